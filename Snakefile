@@ -3,6 +3,8 @@
 #   dns       -> interFoam bridge filling -> bridge.csv per case
 #   closures  -> filling-model fits per case -> closures across sweeps -> closures.yaml
 #   dem       -> LIGGGHTS fix wet/bridge (models A, B, C) -> binary collisions, beds
+#   convergence -> run time against error of the dns + closures chain (Richardson, Pareto)
+#   stability -> stress test of the dns runs (Re, density ratio, dt+, thin films) -> summary + map
 import sys
 from pathlib import Path
 
@@ -29,6 +31,8 @@ include: "workflow/rules/analysis.smk"
 include: "workflow/rules/dns.smk"
 include: "workflow/rules/closures.smk"
 include: "workflow/rules/dem.smk"
+include: "workflow/rules/convergence.smk"
+include: "workflow/rules/stability.smk"
 
 
 rule all:

@@ -29,6 +29,8 @@ STAGE_CHECKS = {
     "dns": "wetbridge.dns:check_config",
     "closures": "wetbridge.fitting:check_config",
     "dem": "wetbridge.dem:check_config",
+    "convergence": "wetbridge.convergence:check_config",
+    "stability": "wetbridge.stability:check_config",
 }
 
 

@@ -14,3 +14,5 @@ properties:
   dns: {$ref: dns.schema.yaml}
   closures: {$ref: closures.schema.yaml}
   dem: {$ref: dem.schema.yaml}
+  convergence: {$ref: convergence.schema.yaml}
+  stability: {$ref: stability.schema.yaml}

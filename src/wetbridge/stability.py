@@ -1,0 +1,7 @@
+"""The stability stage (issue 4): filled in by its engineer."""
+from __future__ import annotations
+
+
+def check_config(section: dict) -> list[str]:
+    """Cross-key checks of config['stability'] (the schema checks types and ranges)."""
+    return []
