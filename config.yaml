@@ -61,6 +61,7 @@ dns:
     dt: 5.0e-3                # fixed dt+ as Table 4.1
     t_end: 3.0
     mesh_type: cartesian      # stair-stepped spheres (stock interFoam); bodyfitted: curved blocks, patched interFoam (README)
+    mesh_grading: graded      # dx at the films and bridge, coarser outward; uniform: dx over the whole domain (thesis)
   cases:                      # a table: each row overrides the defaults
     - {name: mono_S0.01_sym, h1: 0.1, h2: 0.1, S: 0.01, symmetric: true}   # mirror-symmetric half mesh
     - {name: mono_h0.07-0.1_S0, h1: 0.07, h2: 0.1, S: 0.0}                 # Fig. 4.10 scene

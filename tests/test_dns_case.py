@@ -43,6 +43,7 @@ def test_scene_roundtrip_and_mesh_key():
     (dict(initial_shape="cone"), "initial_shape"),
     (dict(symmetric=True, h1=0.07, h2=0.1), "symmetric"),
     (dict(mesh_type="bodyfitted", S=0.0, flatten=0.0), "flatten"),
+    (dict(mesh_grading="even"), "mesh_grading"),
 ])
 def test_scene_errors_name_the_key(kw, word):
     with pytest.raises(SceneError) as e:
@@ -196,6 +197,38 @@ def test_mesh_checkmesh_clean(tmp_path, kw):
         assert "symmetryPlane" in boundary
     if s.mesh_type == "bodyfitted":
         assert res["cells"] == info["cells"]
+
+
+@needs_foam
+@pytest.mark.openfoam
+@pytest.mark.parametrize("mesh_type", ["cartesian", "bodyfitted"])
+def test_uniform_grading_meshes_clean_and_counts_agree(tmp_path, mesh_type):
+    """mesh_grading uniform (Fig. 4.10 scene, dx/h 0.33): checkMesh clean, the predicted cell
+    count is checkMesh's, no cell of the Cartesian mesh is wider than dx (no outward grading)
+    and uniform_cell_count is exactly the cell count of that mesh."""
+    from wetbridge.dns.case import read_back_faces, render_mesh_case
+    from wetbridge.dns.run import make_mesh
+
+    kw = dict(name="u", h1=0.07, h2=0.1, S=0.0, dx_over_h=0.33, mesh_type=mesh_type)
+    cells = {}
+    for grading in ("graded", "uniform"):
+        s = Scene(mesh_grading=grading, **kw)
+        d = tmp_path / grading
+        info = render_mesh_case(s, d)
+        res = make_mesh(d)
+        assert res["mesh_ok"] and "***" not in (d / "log.checkMesh").read_text()
+        assert res["cells"] == info["cells"]
+        cells[grading] = res["cells"]
+    assert cells["graded"] < 0.6 * cells["uniform"]
+    quads = read_back_faces(tmp_path / "uniform")
+    sides = np.linalg.norm(np.roll(quads, -1, axis=1) - quads, axis=2)
+    s = Scene(mesh_grading="uniform", **kw)
+    if mesh_type == "cartesian":
+        assert sides.max() <= s.dx * (1 + 1e-6)
+        assert uniform_cell_count(s) == cells["uniform"]
+    else:  # radial cells at dx everywhere; only the tangential size grows with the radius
+        assert np.median(sides.min(axis=1)) <= s.dx * (1 + 1e-6)
+    assert Scene(mesh_grading="uniform", **kw).mesh_key() != Scene(**kw).mesh_key()
 
 
 def test_first_cell_grading_against_the_geometric_sum():

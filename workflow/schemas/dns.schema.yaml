@@ -32,6 +32,7 @@ $defs:
       write_interval: {type: number, minimum: 0, maximum: 100000}
       sample_interval: {type: number, exclusiveMinimum: 0, maximum: 10000}
       max_co: {type: number, minimum: 0, maximum: 1}
+      mesh_grading: {enum: [graded, uniform], description: "graded: dx at the films and bridge, coarser outward; uniform: dx over the whole domain (the thesis's meshes)"}
       mesh_type: {enum: [cartesian, bodyfitted], description: "cartesian: stair-stepped spheres (stable here); bodyfitted: arc blocks"}
       si:
         type: object

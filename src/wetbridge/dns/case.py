@@ -441,7 +441,7 @@ def write_case_json(scene: Scene, case_dir: Path, extra: dict | None = None) -> 
 
 def render_mesh_case(scene: Scene, mesh_dir: str | Path) -> dict:
     """A minimal case holding system/blockMeshDict for ``scene`` (shared by cases with this mesh)."""
-    from .mesh import block_mesh_dict, cell_count, layout, topo_set_dict
+    from .mesh import block_mesh_dict, layout, mesh_cell_count, topo_set_dict
 
     mesh_dir = Path(mesh_dir)
     lay = layout(scene)
@@ -450,7 +450,7 @@ def render_mesh_case(scene: Scene, mesh_dir: str | Path) -> dict:
     scale = 1.0 if scene.si is None else float(scene.si["R2"])
     for patch, (cx, R) in lay.info.get("cut", {}).items():
         write_text(mesh_dir / "system" / f"topoSetDict.{patch}", topo_set_dict(cx * scale, R * scale, f"keep_{patch}"))
-    info = {"mesh_key": scene.mesh_key(), "cells": cell_count(lay), "params": scene.mesh_dict(),
+    info = {"mesh_key": scene.mesh_key(), "cells": mesh_cell_count(lay), "params": scene.mesh_dict(),
             **{k: v for k, v in lay.info.items()}}
     write_json(mesh_dir / "mesh.json", info)
     return info

@@ -43,6 +43,15 @@ flatten*dx, so that the gap block keeps a finite thickness at the axis; the soli
 removed (2 pi k^2 (R - k/3) each, k = delta - S) become liquid. The effect on the bridge volume
 is below 1% for the default flatten = 0.25 (tests/test_dns_case.py measures it).
 
+Grading (``Scene.mesh_grading``): ``graded`` (default) as above; ``uniform`` keeps the film
+cell size dx over the whole domain, the thesis's setup (for convergence comparisons): the
+Cartesian layout has every block at dx (no cell wider than dx; :func:`uniform_cell_count` is
+its cell count after the cut), the body-fitted layout has radial cells at dx up to the outer
+box and the far-side shells at dx tangentially (no ``far_cell``/``angular_far`` coarsening;
+the tangential size of the O-grid still grows with the radius). Fig. 4.10 scene (h1 0.07,
+h2 0.1, S 0) at dx/h 0.33, measured with checkMesh (clean): Cartesian 11,702 graded vs
+39,590 uniform cells, body-fitted 6,696 graded vs 24,048 uniform.
+
 The axis is a degenerate edge (the axis vertices are shared by the two wedge sides, the
 collapsed faces form the ``axis`` patch of type empty), as in OpenFOAM's wedge tutorials.
 """
@@ -170,7 +179,7 @@ def cartesian_layout(scene: Scene, ring_radius: float | None = None) -> Layout:
             pts[f"p{i}_{j}"] = (x, y)
 
     def count(lo, hi, fine, far_at_lo):
-        if fine:
+        if fine or scene.mesh_grading == "uniform":
             return uniform(hi - lo, dx)
         n, g = graded(hi - lo, dx, scene.far_cell)
         return (n, 1.0 / g) if far_at_lo else (n, g)
@@ -229,8 +238,10 @@ def cartesian_layout(scene: Scene, ring_radius: float | None = None) -> Layout:
     cuts = {"sphere2": [c2, cut_radius(c2, scene.R2)]}
     if c1 is not None and not scene.symmetric:
         cuts["sphere1"] = [c1, cut_radius(c1, scene.R1)]
+    # cells subsetMesh removes (centroid inside a cut sphere; the spheres lie in the fine box)
+    removed = sum(int(np.count_nonzero((CX - c) ** 2 + CY**2 < r * r)) for c, r in cuts.values())
     info = {"dx": dx, "L": L, "R_cyl": R_cyl, "flat_gap": 0.0, "fine_box": [x_lo_f, x_hi_f, y_f],
-            "mesh_type": "cartesian", "cut": cuts}
+            "mesh_type": "cartesian", "mesh_grading": scene.mesh_grading, "cut": cuts, "cells_cut": removed}
     return Layout(pts, edges, blocks, {k: v for k, v in patches.items() if k in keep}, info)
 
 
@@ -250,7 +261,9 @@ def layout(scene: Scene, ring_radius: float | None = None) -> Layout:
     edges: dict = {}
     blocks: list = []
     patches: dict = {"sphere1": [], "sphere2": [], "atmosphere": [], "axis": [], "midPlane": []}
-    info = {"Y_a": Y_a, "L": L, "dx": dx, "R_cyl": R_cyl, "flat_gap": delta}
+    info = {"Y_a": Y_a, "L": L, "dx": dx, "R_cyl": R_cyl, "flat_gap": delta,
+            "mesh_type": "bodyfitted", "mesh_grading": scene.mesh_grading}
+    uniform_grid = scene.mesh_grading == "uniform"
 
     def add_edge(a, b, n, g=1.0, kind="line", centre=None, points=None):
         key = frozenset((a, b))
@@ -286,7 +299,7 @@ def layout(scene: Scene, ring_radius: float | None = None) -> Layout:
         if th_a[i] > math.radians(80):
             raise MeshError(f"sphere {i}: gap block reaches {math.degrees(th_a[i]):.0f} deg > 80 deg; "
                             "the ring is too wide for this layout (R_cyl close to R1)")
-    far_cell = scene.far_cell
+    far_cell = dx if uniform_grid else scene.far_cell
     w_top = {}
     if not scene.single:
         for i in spheres:  # OA top cell width (the OA block keeps the shell's tangential count)
@@ -307,7 +320,7 @@ def layout(scene: Scene, ring_radius: float | None = None) -> Layout:
         if mid:
             patches[mid] += [("m0", "ma"), ("ma", "top0")]
     else:
-        n_r2, g_r2 = graded(L - R_f[2], dx, scene.far_cell)
+        n_r2, g_r2 = graded(L - R_f[2], dx, far_cell)
 
     for i in spheres:
         g = geo[i]
@@ -315,7 +328,7 @@ def layout(scene: Scene, ring_radius: float | None = None) -> Layout:
         s = f"{i}_"
         Rf = R_f[i]
         n_r1 = uniform(Rf - R, dx)[0]
-        far = scene.angular_far * dx
+        far = dx if uniform_grid else scene.angular_far * dx
         nB1, gB1 = graded(R * math.pi / 4, dx, far)
         nB2, gB2 = uniform(R * math.pi / 4, far)
         # points
@@ -450,10 +463,16 @@ def _edge(lay: Layout, a: str, b: str) -> tuple[int, float]:
 
 
 def cell_count(lay: Layout) -> int:
+    """Cells of the blocks (before the spheres are cut out of a Cartesian layout)."""
     n = 0
     for _, c in lay.blocks:
         n += _edge(lay, c[0], c[1])[0] * _edge(lay, c[1], c[2])[0]
     return n
+
+
+def mesh_cell_count(lay: Layout) -> int:
+    """Cells of the finished mesh: the blocks minus the cells a Cartesian layout cuts out."""
+    return cell_count(lay) - int(lay.info.get("cells_cut", 0))
 
 
 def block_mesh_dict(scene: Scene, lay: Layout | None = None, axis_eps: float = 0.0, planar: bool = False) -> str:
@@ -600,14 +619,10 @@ mergePatchPairs
 
 
 def uniform_cell_count(scene: Scene, lay: Layout | None = None) -> int:
-    """Cells of a uniform mesh at the film resolution dx over the same domain (for the benchmark)."""
-    lay = layout(scene) if lay is None else lay
-    L = lay.info["L"]
-    if scene.single:
-        xlo, xhi = -L, L
-    else:
-        xlo = -(scene.R1 + scene.S) - L if not scene.symmetric else 0.0
-        xhi = scene.R2 + scene.S + L
-    area = (xhi - xlo) * L
-    solids = 0.5 * math.pi * (scene.R2**2 + (0 if (scene.symmetric or scene.single) else scene.R1**2))
-    return int(round((area - solids) / scene.dx**2))
+    """Cells of the uniform mesh at the film resolution dx over the same domain: the Cartesian
+    layout with ``mesh_grading: uniform`` after the spheres are cut out (what checkMesh counts
+    for that mesh). ``lay`` is accepted for backward compatibility and ignored."""
+    import dataclasses
+
+    u = dataclasses.replace(scene, mesh_type="cartesian", mesh_grading="uniform")
+    return mesh_cell_count(cartesian_layout(u))

@@ -20,6 +20,7 @@ import math
 from dataclasses import dataclass, field
 
 SHAPES = ("cylinder", "none", "large-cylinder", "circle")
+GRADINGS = ("graded", "uniform")
 
 
 class SceneError(ValueError):
@@ -52,6 +53,7 @@ class Scene:
     sample_interval: float = 0.05  # sampled output every sample_interval t+
     max_co: float = 0.0         # 0: fixed dt (thesis); > 0: adaptive with this max Courant number
     mesh_type: str = "cartesian"  # cartesian (stair-stepped spheres) | bodyfitted (arc blocks, patched interFoam), see mesh.py
+    mesh_grading: str = "graded"  # graded (dx near films/bridge, coarser outward) | uniform (dx everywhere, the thesis's setup)
     si: dict | None = field(default=None, compare=False)
 
     def __post_init__(self):
@@ -100,6 +102,8 @@ class Scene:
             p.append("symmetric and single exclude each other")
         if self.mesh_type not in ("cartesian", "bodyfitted"):
             p.append(f"mesh_type={self.mesh_type!r} not allowed; allowed: one of ['cartesian', 'bodyfitted']")
+        if self.mesh_grading not in GRADINGS:
+            p.append(f"mesh_grading={self.mesh_grading!r} not allowed; allowed: one of {list(GRADINGS)}")
         if self.mesh_type == "bodyfitted" and self.S == 0 and self.flatten == 0 and not self.single:
             p.append("S=0 (touching spheres) needs flatten > 0 (the contact point cannot be meshed)")
         if self.si is not None:
@@ -167,6 +171,8 @@ class Scene:
     def mesh_dict(self) -> dict:
         """The parameters the mesh depends on (fluid properties and the initial shape do not)."""
         d = {k: getattr(self, k) for k in self.MESH_KEYS}
+        if self.mesh_grading != "graded":  # (graded meshes keep the keys they had before this key existed)
+            d["mesh_grading"] = self.mesh_grading
         if self.si is not None:
             d["length"] = float(self.si["R2"])
         return d
