@@ -15,7 +15,7 @@ import pandas as pd
 import pytest
 
 from wetbridge.dns.case import initialise_case, render_case, render_mesh_case
-from wetbridge.dns.run import make_mesh, run_case
+from wetbridge.dns.run import make_mesh, read_dat, run_case
 from wetbridge.dns.scene import Scene
 
 pytestmark = [pytest.mark.openfoam,
@@ -277,13 +277,6 @@ def _umax_liquid(case):
     return umax, liq
 
 
-def read_dat(path, column=1):
-    import numpy as np
-
-    rows = [ln.split("\t") for ln in path.read_text().splitlines() if ln.strip() and not ln.startswith("#")]
-    return np.array([float(r[0]) for r in rows]), np.array([float(r[column]) for r in rows])
-
-
 @pytest.fixture(scope="session")
 def bodyfit_run(tmp_path_factory):
     if patched_interfoam_problem():
@@ -339,3 +332,38 @@ def test_bodyfitted_refused_without_the_patched_solver(tmp_path, monkeypatch):
     s, case = prepare(tmp_path, "bf", **BODYFIT, t_end=0.05)
     st = run_case(case)
     assert st["status"] == "failed" and "needs the patched interFoam" in st["reason"]
+
+
+def test_adaptive_time_step_varies_respects_maxco_and_samples_on_time(tmp_path):
+    """max_co > 0: interFoam's adjustTimeStep on a coarse case (Co ~ 0.035 at dt+ = 0.0167, so
+    max_co = 0.02 must cut the step). Measured: dt+ 0.0078 .. 0.0179; Co with the step's own dt
+    mostly 0.017-0.020, up to 0.024 = 1.2 maxCo on the steps before a sampling time (v1912's
+    function objects with adjustableRunTime stretch the step to land on it)."""
+    from wetbridge.dns.run import parse_log
+    from wetbridge.dns.sampling import SET_NAME
+
+    max_co, dt = 0.02, 0.02
+    s, case = prepare(tmp_path, "adaptive", **{**TINY, "t_end": 0.5, "dt": dt, "max_co": max_co})
+    cd = (case / "system/controlDict").read_text()
+    assert "adjustTimeStep  yes;" in cd and f"maxCo           {max_co};" in cd
+    st = run_case(case, poll=0.5)
+    assert st["status"] == "ok" and st["t_reached_plus"] == pytest.approx(0.5), st
+    log = parse_log((case / "log.interFoam").read_text(), deltaT0=dt)
+    assert len(log) > 0.5 / dt + 5
+    # the step varies; Courant number with each step's own dt at maxCo, exceeded only where
+    # the step is stretched towards a sampling time (the steps just before one)
+    assert log["deltaT"].max() > 1.5 * log["deltaT"].min()
+    later = log.iloc[1:]
+    assert (later["co_max_new"] <= 1.25 * max_co).all() and later["co_max_new"].median() <= max_co * 1.01
+    assert (later["alpha_co_max_new"] <= 1.25 * max_co).all()
+    assert (log["deltaT"] <= 1.25 * dt).all()
+    times = [0.05 * k for k in range(1, 11)]
+    # without the limit the step would stay at dt+ = 0.0167 (Co 0.035 there): it was cut
+    assert log["co_max"].iloc[1] > max_co and log["deltaT"].iloc[2] < 0.75 * log["deltaT"].iloc[0]
+    # samples at the requested solver times (adjustableRunTime), every 0.05 t+
+    sampled = sorted(float(p.name) for p in (case / "postProcessing" / SET_NAME).iterdir())
+    assert sampled == pytest.approx(times, abs=1e-9)
+    df, det = extract(case)
+    assert list(df["t_plus"]) == pytest.approx(times, abs=1e-9)
+    assert (df["V_b_plus"] > 0).all() and df["V_b_plus"].iloc[-1] > df["V_b_plus"].iloc[0]
+    assert df["neck1_angle_deg"].notna().all() and df["neck2_angle_deg"].notna().all()

@@ -381,9 +381,61 @@ def read_probes(path: Path):
 
 
 def read_dat(path: Path, column: int = 1):
+    """(times, values) of column ``column`` of a function-object .dat file.
+
+    Columns are tab-separated: a vector entry such as fieldMinMax's ``location(min)`` holds
+    spaces, so ``max`` of ``mag(U)`` is column 4 (splitting at white space would give the y
+    coordinate of the minimum's location there).
+    """
     import numpy as np
 
-    rows = [ln.split() for ln in Path(path).read_text().splitlines() if ln.strip() and not ln.startswith("#")]
+    rows = [ln.split("\t") for ln in Path(path).read_text().splitlines() if ln.strip() and not ln.startswith("#")]
     t = np.array([float(r[0]) for r in rows])
     v = np.array([float(r[column]) for r in rows])
     return t, v
+
+
+_LOG_LINE = re.compile(r"^(?:(Courant Number mean: (\S+) max: (\S+))|(Interface Courant Number mean: (\S+) max: (\S+))"
+                       r"|(deltaT = (\S+))|(Time = (\S+)))\s*$", re.M)
+
+
+def parse_log(text: str, deltaT0: float | None = None):
+    """Per time step of an interFoam log: a DataFrame with columns ``time``, ``deltaT``,
+    ``co_max``, ``alpha_co_max`` (the Courant numbers printed before the step, i.e. of the
+    velocities at its start with the PREVIOUS deltaT), ``deltaT_prev`` and ``co_max_new`` /
+    ``alpha_co_max_new`` (the same velocities with the step's own deltaT: the number the
+    adjustable time step limits to maxCo / maxAlphaCo).
+
+    With a fixed time step interFoam prints no ``deltaT =`` line; the step is then the time
+    difference (first step: ``deltaT0``). Non-finite Courant numbers ("nan") are kept as NaN.
+    Lines of a resumed run's earlier part are included (the log is appended).
+    """
+    import numpy as np
+    import pandas as pd
+
+    rows, cur = [], {}
+    for m in _LOG_LINE.finditer(text):
+        if m.group(1):
+            cur = {"co_max": float(m.group(3))}
+        elif m.group(4):
+            cur["alpha_co_max"] = float(m.group(6))
+        elif m.group(7):
+            cur["deltaT"] = float(m.group(8))
+        else:
+            try:
+                cur["time"] = float(m.group(10))
+            except ValueError:
+                continue
+            rows.append(cur)
+            cur = {}
+    df = pd.DataFrame(rows, columns=["time", "deltaT", "co_max", "alpha_co_max"])
+    if df.empty:
+        return df.assign(deltaT_prev=[], co_max_new=[], alpha_co_max_new=[])
+    dt_from_t = df["time"].diff()
+    dt_from_t.iloc[0] = deltaT0 if deltaT0 is not None else np.nan
+    df["deltaT"] = df["deltaT"].fillna(dt_from_t)
+    df["deltaT_prev"] = df["deltaT"].shift(1)
+    df.loc[df.index[0], "deltaT_prev"] = deltaT0 if deltaT0 is not None else df["deltaT"].iloc[0]
+    df["co_max_new"] = df["co_max"] * df["deltaT"] / df["deltaT_prev"]
+    df["alpha_co_max_new"] = df["alpha_co_max"] * df["deltaT"] / df["deltaT_prev"]
+    return df
