@@ -1,7 +1,59 @@
 # convergence stage (issue 4, item 4): run time against error of the DNS + closures chain.
-# Owned by the convergence engineer; filled in by them.
+# Module wetbridge.convergence (check_config: cross-key checks; check_cases: against the dns cases).
 type: object
-additionalProperties: true
+additionalProperties: false
 default: {enabled: false}
 properties:
   enabled: {type: boolean, default: false}
+  tolerance:
+    type: number
+    exclusiveMinimum: 0
+    exclusiveMaximum: 1
+    default: 0.02
+    description: "largest relative error (over the quantities) of the recommended setting (0.02 = 2%)"
+  times:
+    type: array
+    default: [1.0, 10.0, 20.0]
+    items: {type: number, exclusiveMinimum: 0, maximum: 100000}
+    description: "t+ at which V_b+ is compared (interpolated in bridge.csv); each <= the cases' t_end"
+  quantities:
+    type: array
+    uniqueItems: true
+    default: [V_b, phi_m1, phi_m2, V_b0]
+    items: {enum: [V_b, phi_m1, phi_m2, V_b0]}
+    description: "V_b at each of times (bridge.csv); phi_m1, phi_m2, V_b0 (V_b0_plus) from closures case_fits.csv"
+  levels:
+    type: array
+    default: []
+    items: {type: string, pattern: "^[A-Za-z0-9_.+-]+$"}
+    description: "DNS case names of the grid levels (same scene and dt, different dx_over_h; at least 3)"
+  dt_variants:
+    type: array
+    default: []
+    items: {type: string, pattern: "^[A-Za-z0-9_.+-]+$"}
+    description: "DNS case names at the dx_over_h of a level with another dt"
+  order_range:
+    type: array
+    minItems: 2
+    maxItems: 2
+    default: [0.5, 4.0]
+    items: {type: number, exclusiveMinimum: 0, maximum: 20}
+    description: "observed Richardson orders accepted; outside it the fallback order is used and flagged"
+  fallback_order: {type: number, exclusiveMinimum: 0, maximum: 20, default: 1.0}
+  thesis:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: "the thesis's setup (uniform mesh, dx/h 0.1, dt+ 5e-3, t+ 100): a short run of it, costed per step"
+    properties:
+      case: {type: [string, "null"], pattern: "^[A-Za-z0-9_.+-]+$", default: null}
+      t_end: {type: number, exclusiveMinimum: 0, maximum: 100000, default: 100.0, description: "t+ the thesis ran to (its cost = steps of this t_end x CPU s per step)"}
+      skip_steps: {type: integer, minimum: 0, maximum: 10000, default: 5, description: "start-up steps left out of the CPU s per step"}
+  grading_check:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: "graded vs uniform mesh at the same dx/h: max relative V_b(t) difference over the uniform case's window"
+    properties:
+      graded: {type: [string, "null"], pattern: "^[A-Za-z0-9_.+-]+$", default: null}
+      uniform: {type: [string, "null"], pattern: "^[A-Za-z0-9_.+-]+$", default: null}

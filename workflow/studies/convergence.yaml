@@ -1,8 +1,18 @@
-# PLACEHOLDER (issue 4, item 4): convergence of the fitted filling parameters with the grid.
-# One scene (h1+ = 0.04, h2+ = 0.08, S+ = 0.02, the thin-film case of Fig. 4.19) at dx/h1 from the
-# demo resolution down to below the thesis's 0.12; each case fitted alone (a free), so that
-# phi_m1, phi_m2, a and V_b0+ in results/convergence/closures/case_fits.csv can be plotted
-# against dx/h1 (and extrapolated). Short t_end keeps it affordable; extend for the rupture time.
+# Run time against error (issue 4, item 4): one reference scene, the Fig. 4.10 scene (h1+ 0.07,
+# h2+ 0.1, S+ 0, R1 = R2 = 1, Re 1, rho_l/rho_g 100, mu_l/mu_g 50, cylinder), body-fitted graded
+# mesh (patched interFoam), at dx/h1 = 0.33, 0.25, 0.2, 0.15 with the thesis's fixed dt+ = 5e-3,
+# plus dt+ = 1e-2 and 2.5e-3 at dx/h1 = 0.25. Each case is fitted alone by the closures stage
+# (a fixed at the published 0.025 so phi_m1/phi_m2 compare), and the convergence stage
+# (wetbridge.convergence) Richardson-extrapolates V_b+ at t+ = 1, 10, 20 and phi_m1, phi_m2,
+# V_b0+ from the three finest levels -> results/convergence/convergence/ (convergence.csv,
+# pareto.csv, pareto.png, recommended.json).
+# Budget: t_end 20, not the issue's 50: on the 2 shared cores the six runs to t+ = 20 cost about
+# 60-70 CPU-minutes (measured ExecutionTime in the report of this study); t+ 50 would be 2.5x that.
+# dx/h1 = 0.12 is left out for the same reason (~100 CPU-s per t+).
+# The thesis's setup (uniform mesh at dx/h1 = 0.1, dt+ 5e-3, t+ 100) is not run here to t+ 100:
+# its cost per step is measured on a short run (scripts/convergence_thesis_cost.py) and multiplied
+# by the 20,000 steps of t+ 100.
+# Run: snakemake --cores 2 --profile workflow/profiles/local --configfile workflow/studies/convergence.yaml
 study:
   name: convergence
   results: results/convergence
@@ -12,17 +22,53 @@ analysis:
 
 dns:
   enabled: true
-  defaults: {R1: 1.0, R2: 1.0, h1: 0.04, h2: 0.08, S: 0.02, Re: 1.0, rho_ratio: 100.0, mu_ratio: 50.0,
-             initial_shape: cylinder, t_end: 50.0, dt: 0.005}
-  sweeps:
-    - {name: dx, dx_over_h: [0.33, 0.25, 0.17, 0.12, 0.08]}
+  defaults: {R1: 1.0, R2: 1.0, h1: 0.07, h2: 0.10, S: 0.0, Re: 1.0, rho_ratio: 100.0, mu_ratio: 50.0,
+             initial_shape: cylinder, mesh_type: bodyfitted, dx_over_h: 0.25, t_end: 20.0, dt: 5.0e-3}
+  cases:
+    - {name: dx0.33, dx_over_h: 0.33}
+    - {name: dx0.25, dx_over_h: 0.25}
+    - {name: dx0.2, dx_over_h: 0.2}
+    - {name: dx0.15, dx_over_h: 0.15}
+    - {name: dx0.25_dt0.01, dx_over_h: 0.25, dt: 1.0e-2}
+    - {name: dx0.25_dt0.0025, dx_over_h: 0.25, dt: 2.5e-3}
+    # the thesis's setup (uniform mesh at dx/h1 0.1, dt+ 5e-3): a short run for its cost per step only
+    - {name: thesis_uniform_dx0.1, dx_over_h: 0.1, mesh_grading: uniform, t_end: 0.2}
+    # graded vs uniform at the same film resolution, over a short window (V_b(t) difference)
+    - {name: uniform_dx0.33, dx_over_h: 0.33, mesh_grading: uniform, t_end: 2.0}
+  sweeps: []
+  verification: {dx_over_h: []}   # no single-sphere check here (config.yaml's would be merged in)
+  run:
+    wall_alpha_dry: 0.05     # stop on film rupture (as the default study)
+    growth_tol: 0.0          # no early stop: every level runs to t_end, so the series compare
+    wall_limit: 1.0e+4       # s per run: the finest level needs ~25 min wall on the shared cores
 
 closures:
   enabled: true
   kind: mono
-  t_end: 50.0
-  a: {mode: free}
-  bootstrap: {n: 100, block: 20}
+  t_start: 1.0               # end of stage I (sec. 4.2.4)
+  t_end: 100.0               # all of the run is fitted
+  min_points: 10
+  ic_window: 0.5             # initial state from a line over 1 <= t+ <= 1.5
+  a: {mode: fixed, value: 0.025}   # the thesis's filling rate (sec. 4.4.1): phi_m1/phi_m2 compare across levels
+  bootstrap: {n: 0}
+  collapse:                  # one scene at six resolutions: no exponent can be fitted, so the published ones
+    stage1: {n: published, powers: [0]}
+    stage1_geometric: {n: published, powers: [0]}
+    phi_m: {n: published, powers: [0]}
 
 dem:
   enabled: false
+
+# Run time against error (wetbridge.convergence): Richardson from the three finest levels, errors
+# against it, Pareto table, the recommended setting (cheapest within tolerance), the speed-up.
+convergence:
+  enabled: true
+  tolerance: 0.02            # 2%: the largest relative error over the quantities of the recommended setting
+  times: [1.0, 10.0, 20.0]   # V_b+ compared at these t+ (the issue's t+ 50 is beyond this study's t_end 20)
+  quantities: [V_b, phi_m1, phi_m2, V_b0]
+  levels: [dx0.33, dx0.25, dx0.2, dx0.15]
+  dt_variants: [dx0.25_dt0.01, dx0.25_dt0.0025]
+  order_range: [0.5, 4.0]    # observed orders outside: fallback_order from the two finest, flagged
+  fallback_order: 1.0
+  thesis: {case: thesis_uniform_dx0.1, t_end: 100.0, skip_steps: 5}
+  grading_check: {graded: dx0.33, uniform: uniform_dx0.33}
