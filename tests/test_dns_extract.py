@@ -256,6 +256,73 @@ def test_slice_area_two_liquid_intervals_and_solid_limit():
     assert not clipped
 
 
+def test_slice_liquid_integrates_the_volume_fraction():
+    """Liquid content of a line: alpha linear between samples, weight 2 pi y, against quad."""
+    y = np.linspace(0.6, 1.4, 41)
+    a = np.clip((1.2 - y) / 0.1, 0.0, 1.0) * 0.9 + 0.05
+    area, clipped = extract.slice_liquid(a, y, r_in=0.5)
+    exp = 2 * math.pi * (a[0] * (0.6**2 - 0.5**2) / 2
+                         + quad(lambda v: np.interp(v, y, a) * v, 0.6, 1.4, points=[1.1, 1.2], limit=200)[0])
+    assert area == pytest.approx(exp, rel=1e-10)
+    assert not clipped
+    assert extract.slice_liquid(np.full(5, np.nan), y[:5], 0.5) == (0.0, False)
+
+
+def _facets(c, R, n, sgn):
+    """(x, r) vertices of a sphere cut into n straight faces (vertices on the sphere)."""
+    th = np.linspace(0.0, math.pi, n + 1)
+    return np.column_stack([c + sgn * R * np.cos(th), R * np.sin(th)])
+
+
+def _in_polygon_body(x, r, P):
+    """Inside the body of revolution of the (x, r) polyline P (from pole to pole)."""
+    o = np.argsort(P[:, 0])
+    return r < np.interp(x, P[o, 0], P[o, 1], left=-1.0, right=-1.0)
+
+
+def test_faceted_wall_budget_closes_against_frustum_volumes():
+    """A body-fitted mesh's walls are straight faces between vertices on the sphere: the fluid
+    (and the film) reaches into the sliver between those faces and the sphere. Synthetic case:
+    the analytic body with its solids cut to 24 faces per sphere (sliver ~1.5% of the liquid),
+    points inside the faceted solids dropped. Expected liquid: the body's volume plus the
+    slivers, each the sphere minus the frustums of its faces (closed form). With the inner limit
+    at the faceted wall (sampling.wall_radius) the budget closes; at the exact sphere it does not."""
+    scene = mono_scene(mesh_type="bodyfitted")
+    plan = sampling.build_plan(scene)
+    body = dip_body(plan)
+    g = plan.geometry
+    walls = {f"sphere{i}": _facets(body.c[i], body.R[i], 24, body.sgn[i]) for i in (1, 2)}
+    sliver = 0.0
+    for i, P in zip((1, 2), walls.values()):
+        (x0, r0), (x1, r1) = P[:-1].T, P[1:].T
+        frustums = np.sum(math.pi / 3 * np.abs(x1 - x0) * (r0**2 + r0 * r1 + r1**2))
+        sliver += 4 / 3 * math.pi * body.R[i] ** 3 - frustums
+    expected = body.total() + sliver
+    assert sliver > 0.01 * expected  # the test is sensitive to the wall treatment
+    w = 2.5 * plan.ds
+    sets = {}
+    for name, pts in plan.sets.items():
+        x, r = pts[:, 0], pts[:, 1]
+        solid = _in_polygon_body(x, r, walls["sphere1"]) | _in_polygon_body(x, r, walls["sphere2"])
+        phi = body.phi(x, r)
+        phi = np.where(body.in_solid(x, r), -1.0, phi)  # the sliver is film liquid
+        a = np.clip(0.5 - phi / w, 0.0, 1.0)
+        sets[name] = np.where(solid, np.nan, a)
+    r_wall = sampling.wall_radius(plan.x_stations, g, walls)
+    # wall_radius against the polygon itself (inside every station's facet)
+    xs = plan.x_stations
+    ref = np.maximum(*[np.interp(xs, P[np.argsort(P[:, 0]), 0], P[np.argsort(P[:, 0]), 1], left=0, right=0)
+                       for P in walls.values()])
+    assert np.allclose(r_wall, ref, atol=1e-12)
+    faceted = extract.analyse_sample(plan, sets, r_wall=r_wall)
+    exact = extract.analyse_sample(plan, sets)
+    total = lambda r: r["V_b"] + r["L_p1"] + r["L_p2"]  # noqa: E731
+    assert total(faceted) == pytest.approx(expected, rel=2e-3)
+    assert abs(total(exact) / expected - 1) > 0.008
+    # the sliver inside the bridge (between the neck planes) is bridge liquid
+    assert faceted["V_b"] > exact["V_b"]
+
+
 # --------------------------------------------------------------------------- synthetic cases
 def test_mono_unequal_films_bridge_and_films_match_quadrature(tmp_path):
     scene = mono_scene()
@@ -535,12 +602,14 @@ def test_function_objects_text_is_v1912_syntax():
 
 # --------------------------------------------------------------------------- real OpenFOAM
 @pytest.mark.openfoam
-def test_real_interfoam_initial_field_sampled_and_conserved(tmp_path):
+@pytest.mark.parametrize("mesh_type, tol", [("bodyfitted", 0.005), ("cartesian", 0.006)])
+def test_real_interfoam_initial_field_sampled_and_conserved(tmp_path, mesh_type, tol):
     """The case engineer's mesh and initial field, sampled by interFoam v1912 itself.
 
     Independent values: the liquid of the initial alpha field as the case initialiser
-    integrates it (init.json) and the analytic film + ring volume; the interface integration
-    must close the liquid balance to the discretisation error at dx/h = 0.33.
+    integrates it (init.json) and the analytic film + ring volume; the slice integration
+    must close the liquid balance to 0.5% (body-fitted: inner limit at the faceted mesh wall)
+    at dx/h = 0.33, on the initial field and on a short real run.
     """
     import shutil
 
@@ -550,20 +619,21 @@ def test_real_interfoam_initial_field_sampled_and_conserved(tmp_path):
 
     if shutil.which("blockMesh") is None or shutil.which("interFoam") is None:
         pytest.skip("OpenFOAM not installed")
-    sc = Scene(name="x", h1=0.07, h2=0.1, S=0.01, dx_over_h=0.33, t_end=0.1, sample_interval=0.05)
+    sc = Scene(name="x", h1=0.07, h2=0.1, S=0.01, dx_over_h=0.33, t_end=0.1, sample_interval=0.05,
+               mesh_type=mesh_type)
     md, cd = tmp_path / "mesh", tmp_path / "case"
     case_mod.render_mesh_case(sc, md)
     run_mod.make_mesh(md)  # blockMesh (+ topoSet/subsetMesh for the stair-step spheres)
     case_mod.render_case(sc, cd)
     rep = case_mod.initialise_case(sc, cd, md)
-    sampling.sample_initial(cd)
+    sampling.sample_initial(cd, str(run_mod.interfoam_binary(mesh_type)))
     df = extract.extract_case(cd)
     row = df.iloc[0]
     assert row.t_plus == 0.0
     assert row.liquid_total_plus == pytest.approx(rep["liquid_initial"], rel=1e-6)
     parts = row.V_b_plus + row.L_p1_plus + row.L_p2_plus
-    assert parts == pytest.approx(rep["analytic"]["total"], rel=0.02)
-    assert extract.conservation_error(df) < 0.02
+    assert parts == pytest.approx(rep["analytic"]["total"], rel=tol)
+    assert extract.conservation_error(df) < tol
     # uniform initial films: the necks (thinnest film) have the film heights
     assert row.h_neck1_plus == pytest.approx(0.07, abs=0.33 * 0.07)
     assert row.h_neck2_plus == pytest.approx(0.1, abs=0.33 * 0.07)
@@ -572,5 +642,5 @@ def test_real_interfoam_initial_field_sampled_and_conserved(tmp_path):
     assert status["status"] == "ok", status
     df = extract.extract_case(cd)
     assert list(df.t_plus.round(6)) == [0.0, 0.05, 0.1]
-    assert extract.conservation_error(df) < 0.02
+    assert extract.conservation_error(df) < tol
     assert np.all(np.isfinite(df[["V_b_plus", "L_p1_plus", "L_p2_plus"]].values))

@@ -221,8 +221,8 @@ def _read_foam_list(path: Path):
     return n, body[k + 1:end]
 
 
-def read_back_faces(mesh_dir: Path):
-    """Per cell, the (x, r) corners of its back wedge face (one per cell): array (nCells, 4, 2)."""
+def _read_poly_mesh(mesh_dir: Path):
+    """(points (n, 3), faces (lists of point numbers), owner, boundary text) of an ASCII polyMesh."""
     poly = Path(mesh_dir) / "constant" / "polyMesh"
     _, ptxt = _read_foam_list(poly / "points")
     pts = np.array(ptxt.replace("(", " ").replace(")", " ").split(), float).reshape(-1, 3)
@@ -236,13 +236,38 @@ def read_back_faces(mesh_dir: Path):
         faces.append([int(v) for v in rest.split()])
     _, otxt = _read_foam_list(poly / "owner")
     owner = np.array(otxt.split(), int)
-    btxt = (poly / "boundary").read_text()
+    return pts, faces, owner, (poly / "boundary").read_text()
+
+
+def _patch_range(btxt: str, patch: str, where="boundary"):
+    """(nFaces, startFace) of ``patch`` in a polyMesh boundary file, None if absent."""
     import re
 
-    m = re.search(r"back\s*\{[^}]*nFaces\s+(\d+);\s*startFace\s+(\d+);", btxt)
-    if not m:
-        raise ValueError(f"{poly}/boundary: no wedge patch 'back'")
-    nb, sb = int(m.group(1)), int(m.group(2))
+    m = re.search(patch + r"\s*\{[^}]*nFaces\s+(\d+);\s*startFace\s+(\d+);", btxt)
+    return (int(m.group(1)), int(m.group(2))) if m else None
+
+
+def patch_points_xr(mesh_dir: Path, patches) -> dict:
+    """(x, r) of the points of each wall patch (r = distance from the axis), e.g. the faceted
+    sphere walls of a body-fitted mesh; patches that the mesh lacks are left out."""
+    pts, faces, _, btxt = _read_poly_mesh(mesh_dir)
+    out = {}
+    for patch in patches:
+        rng = _patch_range(btxt, patch)
+        if rng is None or rng[0] == 0:
+            continue
+        ids = sorted({v for f in faces[rng[1]:rng[1] + rng[0]] for v in f})
+        out[patch] = np.column_stack([pts[ids, 0], np.hypot(pts[ids, 1], pts[ids, 2])])
+    return out
+
+
+def read_back_faces(mesh_dir: Path):
+    """Per cell, the (x, r) corners of its back wedge face (one per cell): array (nCells, 4, 2)."""
+    pts, faces, owner, btxt = _read_poly_mesh(mesh_dir)
+    rng = _patch_range(btxt, "back")
+    if rng is None:
+        raise ValueError(f"{Path(mesh_dir) / 'constant' / 'polyMesh'}/boundary: no wedge patch 'back'")
+    nb, sb = rng
     ncells = int(owner.max()) + 1
     quads = np.zeros((ncells, 4, 2))
     seen = np.zeros(ncells, bool)
@@ -261,14 +286,25 @@ def read_back_faces(mesh_dir: Path):
 
 
 def liquid_fraction(scene: Scene, ring: dict, quads: np.ndarray, n_sub: int = 32, chunk: int = 1000):
-    """alpha per cell by n_sub x n_sub bilinear sub-sampling weighted by r (wedge volume element).
+    """alpha per cell by n_sub^2 bilinear sub-samples weighted by r (wedge volume element).
+
+    The sub-samples form a rank-1 lattice in the cell's (u, v) square, u = (k + 1/2)/m,
+    v = frac((k + 1/2) / golden ratio), m = n_sub^2, not a tensor grid: a film surface or wall
+    parallel to a cell face (the concentric shells of the body-fitted mesh) then cuts the
+    samples at a fraction that converges as 1/m instead of 1/n_sub (a tensor grid gave an
+    initial liquid of +0.155% at n_sub 32, +0.017% at 128 on the Fig. 4.10 scene, dx/h 0.33).
+
+    On a body-fitted mesh the straight wall faces lie inside the sphere; the sliver between them
+    and the sphere is gas here (the exact solid), so that the initial liquid is the nominal
+    film + ring volume: measured on the three demo scenes at dx/h 0.33, n_sub 32: -0.002%,
+    +0.017%, -0.002% (films filling the sliver would hold +0.26 to +0.44% more).
 
     Returns (alpha, area_r): area_r = integral of r dA over each cell's (x, r) quadrilateral, so
     that 2 pi sum(alpha area_r) is the liquid volume of the full revolution.
     """
-    u = (np.arange(n_sub) + 0.5) / n_sub
-    U, V = np.meshgrid(u, u, indexing="ij")
-    U, V = U.ravel(), V.ravel()
+    m = n_sub * n_sub
+    k = np.arange(m) + 0.5
+    U, V = k / m, np.mod(k * (math.sqrt(5.0) - 1.0) / 2.0, 1.0)
     N = np.stack([(1 - U) * (1 - V), U * (1 - V), U * V, (1 - U) * V], axis=1)  # (m, 4)
     dNu = np.stack([-(1 - V), (1 - V), V, -V], axis=1)
     dNv = np.stack([-(1 - U), -U, U, (1 - U)], axis=1)
@@ -279,10 +315,14 @@ def liquid_fraction(scene: Scene, ring: dict, quads: np.ndarray, n_sub: int = 32
         X = N @ q[..., 0].T  # (m, k)
         Y = N @ q[..., 1].T
         J = (dNu @ q[..., 0].T) * (dNv @ q[..., 1].T) - (dNv @ q[..., 0].T) * (dNu @ q[..., 1].T)
-        w = np.abs(J) * Y / (n_sub * n_sub)
+        w = np.abs(J) * Y / m
         chi = liquid_indicator(scene, ring, X, Y)
         W = w.sum(axis=0)
-        area_r[s:s + chunk] = W
+        # exact first moment of the straight-edged quad about the axis (the mesh's cell volume
+        # over sin(wedge)): 1/6 sum (x_i y_j - x_j y_i)(y_i + y_j), j = i + 1
+        xq, yq = q[..., 0], q[..., 1]
+        xj, yj = np.roll(xq, -1, axis=1), np.roll(yq, -1, axis=1)
+        area_r[s:s + chunk] = np.abs(np.sum((xq * yj - xj * yq) * (yq + yj), axis=1)) / 6.0
         alpha[s:s + chunk] = np.where(W > 0, (chi * w).sum(axis=0) / np.where(W > 0, W, 1), 0.0)
     return np.clip(alpha, 0.0, 1.0), area_r
 

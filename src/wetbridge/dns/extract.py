@@ -28,17 +28,29 @@ Reads ``case.json`` and the output of :func:`wetbridge.dns.sampling.function_obj
    the neck ray and its neighbours (a sharp or dry neck is not lifted by the smoothing);
    the neck point on the interface, x_n,i = c_i -/+ (R_i + h_n) cos(theta_n) with the
    refined theta_n, h_n, defines the slice planes that separate bridge from film.
-3. **Volumes by direct integration of the interface** (trapezoidal slices, Fig. 4.3 b): on
-   each slice line x = x_k the liquid cross-section A(x_k) = sum over liquid intervals of
-   pi (y_out^2 - y_in^2), y from the alpha = 0.5 crossings, the inner limit of a liquid
-   interval touching the solid being the exact sphere radius at x_k (the solid cap inside
-   the slice is subtracted). V_b = int_{x_n1}^{x_n2} A dx, L_p1 = int_{-inf}^{x_n1} A dx,
+3. **Volumes by direct integration along slices** (trapezoidal slices, Fig. 4.3 b): on each
+   slice line x = x_k the liquid cross-section A(x_k) = 2 pi int alpha y dy from the solid
+   wall to the end of the line (:func:`slice_liquid`; alpha linear between the samples, the
+   first sample's value between the wall and it), i.e. pi (y_eq^2 - r_in^2) with y_eq the
+   volume-equivalent interface radius. The inner limit r_in is the solid at x_k: on a
+   body-fitted mesh the mesh's own faceted wall, read from ``constant/polyMesh``
+   (straight faces between wall vertices on the sphere; the film fills the sliver between
+   them and the sphere, 0.1-0.2% of the liquid at dx/h 0.33, :func:`mesh_wall_radius`); on the
+   Cartesian mesh and without a mesh the exact sphere (its cut removes exactly the sphere
+   volume). V_b = int_{x_n1}^{x_n2} A dx, L_p1 = int_{-inf}^{x_n1} A dx,
    L_p2 = int_{x_n2}^{inf} A dx. For a symmetric half domain (x >= 0) V_b is doubled and
    L_p1 = L_p2. The three parts are cut by the same planes, so they add up to the sampled
-   liquid exactly. (The film beyond the neck *cone* about the centre, from the ray profile
-   as a body of revolution, :func:`film_volume_rays`, is reported as a diagnostic: it
-   omits the thin film wedge between that cone and the neck plane, ~2% of L_p at the
-   initial state, and would break the balance if mixed with the slice bridge volume.)
+   liquid exactly. Why not the alpha = 0.5 crossings (:func:`slice_area`, kept as the
+   diagnostic ``V_b_iso``): on the body-fitted mesh the crossing of the cellPoint-interpolated
+   field lies ~0.03 dx inside the exact film surface on the initial field (measured), which
+   over the film area is -0.5 to -1.1% of the liquid; the liquid content closes the budget
+   to +0.1 to +0.4% at t = 0 on the three demo scenes at dx/h 0.33 (the Cartesian mesh: +0.4
+   to +0.5%; the alpha = 0.5 crossings there: -0.04 to +0.4%), and V_b differs from V_b_iso by
+   < 0.5% on the Fig. 4.10 scene over t+ 0-9. (The film beyond the neck *cone* about the
+   centre, from the ray profile as a body of revolution, :func:`film_volume_rays`, is
+   reported as a diagnostic: it omits the thin film wedge between that cone and the neck
+   plane, ~2% of L_p at the initial state, and would break the balance if mixed with the
+   slice bridge volume.)
 4. **Audit**: the sum V_b + L_p1 + L_p2 against the mesh total of alpha (volFieldValue
    volIntegrate scaled from the wedge to the full body of revolution by 2 pi / sin(wedge)
    for the flat wedge faces, times 2 for a symmetric half domain).
@@ -264,16 +276,21 @@ def find_neck(h, tol, theta=None):
     return None if r is None else r[0]
 
 
+def _finite_line(alpha, y):
+    """The samples of a line that are in the mesh (alpha finite): (alpha, y) arrays."""
+    a = np.asarray(alpha, dtype=float)
+    y = np.asarray(y, dtype=float)
+    ok = np.isfinite(a)
+    return a[ok], y[ok]
+
+
 def slice_area(alpha, y, r_solid, level=0.5):
     """Liquid cross-section pi sum (y_out^2 - y_in^2) on one slice line (step 3).
 
     Returns (area, clipped) where ``clipped`` says the line ended in liquid (the liquid
     region may extend beyond the sampled shell).
     """
-    a = np.asarray(alpha, dtype=float)
-    y = np.asarray(y, dtype=float)
-    ok = np.isfinite(a)
-    a, y = a[ok], y[ok]
+    a, y = _finite_line(alpha, y)
     if a.size == 0:
         return 0.0, False
     area = 0.0
@@ -292,6 +309,24 @@ def slice_area(alpha, y, r_solid, level=0.5):
     if wet:
         area += y[-1] ** 2 - y_in * y_in
     return math.pi * area, bool(wet)
+
+
+def slice_liquid(alpha, y, r_in, level=0.5):
+    """Liquid cross-section 2 pi int_{r_in} alpha y dy on one slice line (step 3).
+
+    alpha is linear between the samples (integrated exactly with the weight y) and equal to
+    the first sample between the wall r_in and that sample; nothing beyond the last sample.
+    Equivalently pi (y_eq^2 - r_in^2) with y_eq the volume-equivalent interface radius of the
+    line. Returns (area, clipped) where ``clipped`` says the line ended in liquid.
+    """
+    a, y = _finite_line(alpha, y)
+    if a.size == 0:
+        return 0.0, False
+    yy = np.concatenate([[min(r_in, y[0])], y])
+    aa = np.concatenate([[a[0]], a])
+    y0, y1, a0, a1 = yy[:-1], yy[1:], aa[:-1], aa[1:]
+    area = np.sum((y1 - y0) * (a0 * (2 * y0 + y1) + a1 * (y0 + 2 * y1)) / 3.0)
+    return math.pi * float(area), bool(a[-1] >= level)
 
 
 def film_volume_rays(theta, h, R, k_neck):
@@ -437,6 +472,28 @@ def _load_case(case_dir: Path):
     return case, scene, opts
 
 
+def mesh_wall_radius(case_dir: Path, plan: sampling.Plan, scene: dict):
+    """Solid radius at the slice stations from the case's own mesh walls on a body-fitted mesh
+    (:func:`wetbridge.dns.sampling.wall_radius`); None (the exact spheres) for the Cartesian
+    mesh, whose cut radius removes exactly the sphere volume, or without a readable ASCII mesh
+    (synthetic cases)."""
+    if scene.get("mesh_type", "cartesian") != "bodyfitted":
+        return None
+    poly = Path(case_dir) / "constant" / "polyMesh"
+    if not (poly / "faces").is_file():
+        return None
+    from .case import patch_points_xr
+
+    try:
+        walls = patch_points_xr(case_dir, [f"sphere{num}" for num, *_ in plan.spheres])
+    except (ValueError, IndexError) as exc:
+        raise ExtractError(f"{poly}: cannot read the sphere walls ({exc})") from None
+    if not walls:
+        return None
+    L = plan.geometry["length"]
+    return sampling.wall_radius(plan.x_stations, plan.geometry, {k: v / L for k, v in walls.items()})
+
+
 def _scales(scene: dict) -> Scales:
     """Scales in scene units (R2 = 1 as written in case.json; sigma = mu_l = 1)."""
     return Scales(R1=float(scene["R1"]), R2=float(scene["R2"]))
@@ -456,11 +513,16 @@ def _match(plan_pts, data, ds, label):
 
 
 # --------------------------------------------------------------------------- one sample
-def analyse_sample(plan: sampling.Plan, sets: dict, neck_tol=0.25, level=0.5) -> dict:
+def analyse_sample(plan: sampling.Plan, sets: dict, neck_tol=0.25, level=0.5, r_wall=None) -> dict:
     """Profiles, necks and volumes of one sampled time (solver units).
 
     ``sets``: set name -> alpha array aligned with ``plan.sets[name]`` (NaN = not sampled).
-    Returns thickness profiles, neck angles/thicknesses/planes and V_b, L_p1, L_p2.
+    ``r_wall``: the solid radius at each slice station (the mesh's faceted wall,
+    :func:`wetbridge.dns.sampling.wall_radius`); default the exact spheres
+    (:func:`wetbridge.dns.sampling.solid_radius`).
+    Returns thickness profiles, neck angles/thicknesses/planes and V_b, L_p1, L_p2 (liquid
+    content of the slices, :func:`slice_liquid`) and ``V_b_iso`` (the same bridge from the
+    alpha = 0.5 crossings, :func:`slice_area`; a diagnostic).
     """
     g = plan.geometry
     nr, no = plan.theta.size, plan.ray_offsets.size
@@ -500,16 +562,29 @@ def analyse_sample(plan: sampling.Plan, sets: dict, neck_tol=0.25, level=0.5) ->
     pts = plan.sets["slices"]
     a_all = sets["slices"]
     A = np.zeros(xs.size)
+    A_iso = np.zeros(xs.size)
     clipped = 0
-    r_solid = sampling.solid_radius(xs, g)
+    r_solid = sampling.solid_radius(xs, g) if r_wall is None else np.asarray(r_wall, dtype=float)
     order = np.lexsort((ij[:, 1], ij[:, 0]))
     bounds = np.searchsorted(ij[order, 0], np.arange(xs.size + 1))
     for k in range(xs.size):
         sel = order[bounds[k]:bounds[k + 1]]
-        A[k], cl = slice_area(a_all[sel], pts[sel, 1], r_solid[k], level)
+        A[k], cl = slice_liquid(a_all[sel], pts[sel, 1], r_solid[k], level)
+        A_iso[k] = slice_area(a_all[sel], pts[sel, 1], r_solid[k], level)[0]
         clipped += cl
     out["slice_area"] = A
+    out["slice_area_iso"] = A_iso
     out["clipped_slices"] = clipped
+    out.update(_bridge_parts(out, g, xs, A))
+    out["V_b_iso"] = _bridge_parts(out, g, xs, A_iso)["V_b"]
+    return out
+
+
+def _bridge_parts(out: dict, g: dict, xs, A) -> dict:
+    """V_b, L_p1, L_p2 of the cross-sections A at the stations xs, cut at the neck planes
+    of ``out`` (single sphere: all is L_p2; symmetric half: V_b doubled, L_p1 = L_p2), with
+    the particle-1 entries a single or symmetric scene fills in."""
+    out = dict(out)
     if g["single"]:  # verification case: sphere 2 alone, all liquid is its film
         out.update(V_b=math.nan, L_p1=math.nan, L_p2=_integrate(xs, A, -math.inf, math.inf),
                    neck1_angle=math.nan, h_neck1=math.nan, x_neck1=math.nan, L_rays1=math.nan)
@@ -534,7 +609,8 @@ def analyse_sample(plan: sampling.Plan, sets: dict, neck_tol=0.25, level=0.5) ->
         else:
             out.update(V_b=_integrate(xs, A, xn1, xn2), L_p1=_integrate(xs, A, lo, xn1),
                        L_p2=_integrate(xs, A, xn2, hi))
-    return out
+    return {k: out[k] for k in ("V_b", "L_p1", "L_p2", "neck1_angle", "h_neck1", "x_neck1", "L_rays1",
+                                "neck1_fit_angle") if k in out}
 
 
 def _rows(f: Path) -> int:
@@ -640,9 +716,10 @@ def extract_case(case_dir, neck_tol=0.25, rupture_tol=0.5, return_details=False)
     times, skipped = complete_times(case_dir, plan)
     # same-time tolerance relative to the sample spacing (SI solver times are ~1e-6 s)
     t_tol = _same_time_tol([t for t, _ in times] + list(total.index.values))
+    r_wall = mesh_wall_radius(case_dir, plan, scene)
     rows, diag = [], []
     for t, sets in read_sets(case_dir, plan, times):
-        r = analyse_sample(plan, sets, neck_tol=neck_tol)
+        r = analyse_sample(plan, sets, neck_tol=neck_tol, r_wall=r_wall)
         tot = math.nan
         if len(total):
             near = total.index[np.argmin(np.abs(total.index.values - t))]
@@ -655,7 +732,8 @@ def extract_case(case_dir, neck_tol=0.25, rupture_tol=0.5, return_details=False)
             "neck2_angle_deg": math.degrees(r["neck2_angle"]),
             "h_neck1_plus": r["h_neck1"] / length, "h_neck2_plus": r["h_neck2"] / length,
         })
-        diag.append({"t_plus": t / t_ref, "L_p1_rays_plus": r["L_rays1"] / vol,
+        diag.append({"t_plus": t / t_ref, "V_b_iso_plus": r["V_b_iso"] / vol,
+                     "L_p1_rays_plus": r["L_rays1"] / vol,
                      "L_p2_rays_plus": r["L_rays2"] / vol, "x_neck1": r["x_neck1"],
                      "x_neck2": r["x_neck2"], "clipped_slices": r["clipped_slices"],
                      "h_film_min1_plus": r.get("h_film_min1", math.nan) / length,

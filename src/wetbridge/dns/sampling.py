@@ -17,8 +17,10 @@ adaptive time step (``max_co`` > 0); ``every_steps`` forces a step count:
 * ``slices``: lines normal to the axis at stations x_k (interval dx) from the far pole of
   particle 1 to the far pole of particle 2 (Fig. 4.3 b: "sampling between O1 and O2 with an
   interval dx and a large enough sample distance in the y direction"), each covering the
-  shell between the solid surface and ``R_i + shell``. They give the interface radius r(x)
-  for the direct (trapezoidal) integration of the bridge and film volumes.
+  shell between the solid surface and ``R_i + shell``. They give the liquid cross-section
+  A(x) for the direct (trapezoidal) integration of the bridge and film volumes (the
+  extractor integrates alpha along each line from the mesh's own wall,
+  :func:`wall_radius` on a body-fitted mesh, whose straight faces lie inside the sphere).
 
 ``liquidTotal`` (type ``volFieldValue``, ``operation volIntegrate``): the liquid volume of
 the mesh (the wedge; the extractor scales it by 360/wedge angle and by 2 for a symmetric
@@ -179,6 +181,31 @@ def solid_radius(x, geometry) -> np.ndarray:
         inside = np.abs(x) >= g["delta"]  # flat cut of touching spheres
         r2 = np.maximum(r2, np.where(inside, R**2 - (x - c) ** 2, 0.0))
     return np.sqrt(np.maximum(r2, 0.0))
+
+
+def wall_radius(x, geometry, walls) -> np.ndarray:
+    """Radius of the mesh's solid walls at axial position(s) x (0 outside): the polygon through
+    the wall vertices of each sphere patch (``walls``: patch name -> (n, 2) array of (x, r) in
+    plan units, e.g. :func:`wetbridge.dns.case.patch_points_xr`), i.e. the faceted wall of a
+    body-fitted mesh, whose straight faces lie inside the exact sphere (up to the sagitta
+    R (1 - cos(d_theta/2)) of a face spanning d_theta). Vertices are joined in the order of
+    their polar angle about the sphere centre; the flat cut of touching spheres (a face at
+    constant x) is a vertical segment and ends the wall there."""
+    x = np.asarray(x, dtype=float)
+    r = np.zeros_like(x)
+    centres = {f"sphere{num}": c for num, c, _, _ in _spheres(geometry)}
+    for patch, xr in walls.items():
+        if patch not in centres:
+            continue
+        xr = np.unique(np.round(np.asarray(xr, dtype=float), 12), axis=0)
+        ang = np.arctan2(xr[:, 1], xr[:, 0] - centres[patch])
+        P = xr[np.argsort(ang)]
+        for (x0, r0), (x1, r1) in zip(P[:-1], P[1:]):
+            if x1 == x0:
+                continue
+            m = (x >= min(x0, x1)) & (x <= max(x0, x1))
+            r[m] = np.maximum(r[m], r0 + (x[m] - x0) * (r1 - r0) / (x1 - x0))
+    return r
 
 
 def _spheres(g):
