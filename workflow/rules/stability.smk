@@ -1,2 +1,40 @@
-# stability stage: filled in by its engineer (issue 4). Module: wetbridge.stability.
+# stability stage (issue 4, item 5): stress test of the DNS runs. Module: wetbridge.stability.
+#   stability_summary: every run of the folders stability.dns_dirs (under study.results; "dns" is
+#   this study's dns stage) -> stability/summary.csv (stable / unstable / diverged / failed, blow-up
+#   time, liquid drift, max|U|, Courant numbers), map.csv (largest stable dt+ per Re x density
+#   ratio), map.png, summary.json.
+import json
+
 S_STABILITY = config["stability"]
+PY = sys.executable
+STABILITY_DIR = f"{RESULTS}/stability"
+STABILITY_THRESHOLDS = json.dumps({k: S_STABILITY[k] for k in
+                                   ("u_stable_max", "liquid_drift_max", "alpha_tol", "reference_dt")})
+
+
+def _stability_inputs(wildcards):
+    """This study's DNS cases when dns_dirs has the dns stage's folder (other folders are read as they are)."""
+    if "dns" in S_STABILITY["dns_dirs"] and globals().get("DNS_SCENES"):
+        return [f"{DNS_DIR}/{c}/status.json" for c in DNS_SCENES]
+    return []
+
+
+if S_STABILITY["enabled"]:
+    ALL.extend(f"{STABILITY_DIR}/{f}" for f in ("summary.csv", "map.csv", "map.png", "summary.json"))
+
+
+rule stability_summary:
+    input:
+        _stability_inputs,
+    output:
+        csv=f"{STABILITY_DIR}/summary.csv",
+        map=f"{STABILITY_DIR}/map.csv",
+        png=f"{STABILITY_DIR}/map.png",
+        json=f"{STABILITY_DIR}/summary.json",
+    params:
+        thr=STABILITY_THRESHOLDS,
+        dirs=" ".join(f"{RESULTS}/{d}" for d in S_STABILITY["dns_dirs"]),
+    log:
+        f"{RESULTS}/logs/stability/summary.log",
+    shell:
+        "{PY:q} {SCRIPTS}/stability_summary.py {STABILITY_DIR} {params.thr:q} {params.dirs} > {log:q} 2>&1"

@@ -1,8 +1,12 @@
-# PLACEHOLDER (issue 4, item 5): stability of the filling fit with respect to the time step.
-# One scene (h1+ = 0.07, h2+ = 0.10, S+ = 0, the case of Fig. 4.10) with the thesis's fixed
-# dt+ = 5e-3 (Table 4.1), half and double of it, and Courant-adaptive stepping; each case fitted
-# alone at the published a (so that phi_m1, phi_m2 are comparable) in
-# results/stability/closures/case_fits.csv.
+# Stability stress study (issue 4, item 5): which DNS settings stay stable, how well liquid is
+# conserved, how large max|U| gets, from Re 0.01 to 1e4, density ratio 10 to 1000, dt+ from the
+# thesis's 5e-3 (Table 4.1) up to the largest the scene allows (0.1), and thin films (h+ = 0.02).
+# Coarse meshes (dx/h = 0.33), short runs (t+ = 1), mirror-symmetric half meshes; about 90 cases.
+# Not a full factorial: the Re x density-ratio map is the dt+ ladder on the body-fitted mesh
+# (cheap, 1.7k cells); the default Cartesian mesh checks the map's corners at two dt+; the thin
+# film (29k / 46k cells) runs a short ladder at Re = 1 and the stiffest corner.
+# Run: .venv/bin/snakemake --cores 1 --profile workflow/profiles/local --configfile workflow/studies/stability.yaml
+# Results: results/stability/stability/{summary.csv, map.csv, map.png}; per case results/stability/dns/.
 study:
   name: stability
   results: results/stability
@@ -12,18 +16,41 @@ analysis:
 
 dns:
   enabled: true
-  defaults: {R1: 1.0, R2: 1.0, h1: 0.07, h2: 0.10, S: 0.0, Re: 1.0, rho_ratio: 100.0, mu_ratio: 50.0,
-             initial_shape: cylinder, dx_over_h: 0.2, t_end: 20.0}
+  defaults: {R1: 1.0, R2: 1.0, h1: 0.1, h2: 0.1, S: 0.01, Re: 1.0, rho_ratio: 100.0, mu_ratio: 50.0,
+             initial_shape: cylinder, dx_over_h: 0.33, t_end: 1.0, dt: 0.005, symmetric: true,
+             mesh_type: bodyfitted}
+  cases: []                   # (replaces the default config's demo cases)
+  verification: {dx_over_h: []}
   sweeps:
-    - {name: dt, dt: [0.01, 0.005, 0.0025]}
-  cases:
-    - {name: adaptive, dt: 0.005, max_co: 0.2}
+    # the map: Re x density ratio x dt+ ladder, body-fitted mesh (patched interFoam)
+    - {name: map, Re: [0.01, 1.0, 100.0, 1.0e+4], rho_ratio: [10.0, 100.0, 1000.0],
+       dt: [0.005, 0.01, 0.02, 0.05, 0.1]}
+    # the default mesh layout (Cartesian, stock interFoam) at the map's corners
+    - {name: cart, mesh_type: cartesian, Re: [0.01, 1.0, 100.0, 1.0e+4], rho_ratio: [10.0, 1000.0],
+       dt: [0.005, 0.05]}
+    # thin films h+ = 0.02 (dx = 0.0066): Cartesian ladder at Re = 1, the stiffest corner, body-fitted
+    - {name: thin, mesh_type: cartesian, h1: 0.02, h2: 0.02, S: 0.005, rho_ratio: [100.0, 1000.0],
+       dt: [0.005, 0.02, 0.1]}
+    - {name: thinhi, mesh_type: cartesian, h1: 0.02, h2: 0.02, S: 0.005, Re: 1.0e+4, rho_ratio: 1000.0,
+       dt: [0.02, 0.1]}
+    - {name: thinbf, h1: 0.02, h2: 0.02, S: 0.005, rho_ratio: 1000.0, dt: [0.005, 0.02]}
+    # Courant-adaptive stepping (max_co 0.25, dt+ at most 0.1) at the two Re extremes
+    - {name: adaptive, Re: [0.01, 1.0e+4], rho_ratio: 1000.0, dt: 0.1, max_co: 0.25}
+  run:
+    wall_limit: 900           # s per run; beyond: failed (not a divergence)
+    check_every: 5.0
+    growth_tol: 0.0
 
 closures:
-  enabled: true
-  kind: mono
-  t_end: 20.0
-  a: {mode: fixed}             # published 0.025
+  enabled: false
 
 dem:
   enabled: false
+
+stability:
+  enabled: true
+  dns_dirs: [dns]             # folders under results/stability whose work/<case> runs are summarised
+  u_stable_max: 1.0           # max|U| (sigma/mu_l) above which a completed run is "unstable"
+  liquid_drift_max: 1.0e-3    # relative change of the solver's liquid volume (volIntegrate)
+  alpha_tol: 1.0e-3           # alpha.water outside [-tol, 1 + tol] anywhere (solver log): unstable
+  reference_dt: 0.005         # the map's marker: stable at this dt+ (the thesis's, Table 4.1)

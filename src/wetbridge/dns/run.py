@@ -187,6 +187,36 @@ def wall_alpha_min(case_dir: Path) -> dict:
     return out
 
 
+_ALPHA_BOUNDS = re.compile(r"^(?:Time = (\S+)|.*Min\(alpha\.water\) = (\S+)\s+Max\(alpha\.water\) = (\S+))", re.M)
+
+
+def _alpha_bounds(logfile: Path, pos: int) -> tuple[int, tuple[float, float, float] | None]:
+    """Extreme Min/Max(alpha.water) the solver logged after byte ``pos`` (complete lines only):
+    (new position, (time, min, max) of the worst step or None). NaN counts as out of bounds."""
+    try:
+        with open(logfile, "rb") as fh:
+            fh.seek(pos)
+            chunk = fh.read()
+    except FileNotFoundError:
+        return pos, None
+    end = chunk.rfind(b"\n") + 1
+    worst, t = None, float("nan")
+    for m in _ALPHA_BOUNDS.finditer(chunk[:end].decode(errors="replace")):
+        if m.group(1):
+            try:
+                t = float(m.group(1))
+            except ValueError:
+                pass
+            continue
+        lo, hi = float(m.group(2)), float(m.group(3))
+        if worst is None:
+            worst = (t, lo, hi)
+        elif math.isnan(lo) or math.isnan(hi) or lo < worst[1] or hi > worst[2]:
+            worst = (t, lo if (math.isnan(lo) or lo < worst[1]) else worst[1],
+                     hi if (math.isnan(hi) or hi > worst[2]) else worst[2])
+    return pos + end, worst
+
+
 def _set_stop(case_dir: Path) -> None:
     cd = case_dir / "system" / "controlDict"
     text = cd.read_text()
@@ -218,11 +248,14 @@ def time_dirs(case_dir: Path) -> list[float]:
 
 def run_case(case_dir: str | Path, wall_alpha_dry: float = 0.05, growth_tol: float = 0.0,
              growth_window: float = 5.0, wall_limit: float | None = None, poll: float = 1.0,
-             check_every: float = 5.0, solver: str | Path | None = None, u_blowup: float = 1.0e3) -> dict:
+             check_every: float = 5.0, solver: str | Path | None = None, u_blowup: float = 1.0e3,
+             alpha_bound_tol: float = 0.5) -> dict:
     """Run interFoam in ``case_dir`` under the monitor; writes and returns run_status.json.
 
-    A wall alpha below -0.5 or a max |U| above ``u_blowup`` (dimensionless velocities are
-    O(0.1)) stops the run as diverged. ``solver`` overrides the executable chosen by :func:`interfoam_binary` (tests only: e.g. the
+    A wall alpha below -0.5, a max |U| above ``u_blowup`` (dimensionless velocities are
+    O(0.1)) or alpha.water anywhere outside [-alpha_bound_tol, 1 + alpha_bound_tol] (the
+    ``Min(alpha.water)`` / ``Max(alpha.water)`` the solver logs every step; MULES keeps them
+    within ~1e-6 of [0, 1] in a healthy run) stops the run as diverged. ``solver`` overrides the executable chosen by :func:`interfoam_binary` (tests only: e.g. the
     stock interFoam on a body-fitted mesh, to show the defect).
     """
     case_dir = Path(case_dir)
@@ -254,6 +287,7 @@ def run_case(case_dir: str | Path, wall_alpha_dry: float = 0.05, growth_tol: flo
         pass
     last_check = time.time()
     stop_set_at = 0.0
+    log_pos = offset
     stop = None
     try:
         while proc.poll() is None:
@@ -275,6 +309,9 @@ def run_case(case_dir: str | Path, wall_alpha_dry: float = 0.05, growth_tol: flo
             um = _last_value(list((case_dir / "postProcessing").glob("wbUmax/*/fieldMinMax.dat")), column=4)
             if um is not None and not (um[1] < u_blowup):
                 bad.append(f"max |U| {um[1]:.3g} at t+ = {um[0] / t_ref:.4g}")
+            log_pos, bounds = _alpha_bounds(logfile, log_pos)
+            if bounds and not (-alpha_bound_tol <= bounds[1] and bounds[2] <= 1.0 + alpha_bound_tol):
+                bad.append(f"alpha.water out of bounds [{bounds[1]:.3g}, {bounds[2]:.3g}] at t+ = {bounds[0] / t_ref:.4g}")
             if bad:
                 proc.kill()
                 proc.wait()
