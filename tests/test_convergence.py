@@ -171,6 +171,9 @@ def test_log_parsing_sums_restarted_segments_and_measures_the_step_cost(tmp_path
     assert c["segments"] == 2 and c["steps"] == 60
     assert c["cpu_s"] == pytest.approx((1.0 + 40 * 0.25) + (0.5 + 20 * 0.25), abs=0.011)
     assert c["t_reached"] == pytest.approx(0.3)
+    early = cv.run_cost(tmp_path, t_plus_until=0.1)  # costed to t+ 0.1: 20 steps of the first segment
+    assert early["steps"] == 20 and early["cpu_s"] == pytest.approx(1.0 + 20 * 0.25, abs=0.011)
+    assert early["t_reached"] == pytest.approx(0.1)
     s = cv.step_cost(tmp_path, skip_steps=5)  # last segment: 20 steps
     assert s["cpu_per_step_s"] == pytest.approx(0.25, abs=1e-3) and s["measured_steps"] == 14
     with pytest.raises(cv.ConvergenceError, match="skip_steps"):

@@ -16,7 +16,8 @@ beside the level with the same dx, a Richardson extrapolation in dt gives their 
 (a diagnostic of the temporal error at the grid levels' dt).
 
 Cost of a setting = the CPU seconds of its interFoam run (the last ``ExecutionTime`` of each run
-segment of log.interFoam, summed over restarts), beside its cells and wall time.
+segment of log.interFoam, summed over restarts; with ``cost_t_end`` only up to that t+, so that
+runs that went further are costed over the same window), beside its cells and wall time.
 
 The Pareto table lists every setting with its cost and its largest error over the quantities;
 non-dominated settings are flagged; the recommended setting is the cheapest whose largest error
@@ -52,6 +53,7 @@ DEFAULTS = {
     "levels": [],
     "dt_variants": [],
     "order_range": [0.5, 4.0],
+    "cost_t_end": None,
     "fallback_order": 1.0,
     "thesis": {"case": None, "t_end": 100.0, "skip_steps": 5},
     "grading_check": {"graded": None, "uniform": None},
@@ -245,18 +247,28 @@ def log_steps(text: str) -> list[list[tuple[float, float, float]]]:
     return out
 
 
-def run_cost(case_work: str | Path) -> dict:
-    """CPU seconds (ExecutionTime, summed over run segments), steps, cells and wall time of a case."""
+def run_cost(case_work: str | Path, t_plus_until: float | None = None) -> dict:
+    """CPU seconds (ExecutionTime, summed over run segments), steps, cells and wall time of a case.
+
+    ``t_plus_until``: cost of the run up to this t+ only (the last step at or before it; a run
+    that went further is costed as if it had stopped there). t+ = time / t_ref of case.json."""
     d = Path(case_work)
     log = d / "log.interFoam"
     if not log.exists():
         raise ConvergenceError(f"{log}: no interFoam log (the run did not start)")
     segs = log_steps(log.read_text(errors="replace"))
+    t_ref = 1.0
+    if (d / "case.json").exists():
+        t_ref = float(json.loads((d / "case.json").read_text()).get("solver", {}).get("t_ref", 1.0))
+    if t_plus_until is not None:
+        t_max = t_plus_until * t_ref * (1 + 1e-9)
+        segs = [[st for st in seg if st[0] <= t_max] for seg in segs]
+        segs = [seg for seg in segs if seg]
     cpu = sum(s[-1][1] for s in segs)
     clock = sum(s[-1][2] for s in segs)
     steps = sum(len(s) for s in segs)
     out = {"cpu_s": cpu, "clock_s": clock, "steps": steps, "segments": len(segs),
-           "t_reached": segs[-1][-1][0] if segs else float("nan")}
+           "t_reached": segs[-1][-1][0] / t_ref if segs else float("nan")}
     init = d / "init.json"
     out["cells"] = int(json.loads(init.read_text())["cells"]) if init.exists() else None
     st = d / "run_status.json"
@@ -405,7 +417,7 @@ def analyse(cases: dict, fits: pd.DataFrame, settings: dict) -> dict:
         worst = float(np.max(errs)) if np.all(np.isfinite(errs)) else float("inf")
         wq = sub.idxmax() if np.all(np.isfinite(errs)) else ", ".join(sub.index[~np.isfinite(errs)])
         row = {"case": n, "role": "level" if n in levels else "dt_variant", "dx_over_h": float(sc["dx_over_h"]),
-               "dt": float(sc["dt"]), "mesh_grading": sc.get("mesh_grading", "graded"), "t_end": float(sc["t_end"]),
+               "dt": float(sc["dt"]), "mesh_grading": sc.get("mesh_grading", "graded"), "t_costed": c["t_reached"],
                "cells": c.get("cells"), "steps": c["steps"], "cpu_s": c["cpu_s"], "wall_s": c.get("wall_s"),
                "max_rel_error": worst, "worst_quantity": wq}
         row.update({f"err_{q}": float(sub[q]) for q in qnames})
@@ -442,7 +454,7 @@ def analyse(cases: dict, fits: pd.DataFrame, settings: dict) -> dict:
     else:
         b = pareto.loc[best]
         rec["setting"] = {"case": b["case"], "dx_over_h": b["dx_over_h"], "dt": b["dt"], "mesh_grading": b["mesh_grading"],
-                          "cells": b["cells"], "cpu_s": b["cpu_s"], "t_end": b["t_end"]}
+                          "cells": b["cells"], "cpu_s": b["cpu_s"], "t_costed": b["t_costed"]}
         rec["errors"] = {q: b[f"err_{q}"] for q in qnames}
         rec["max_rel_error"] = b["max_rel_error"]
         rec["status"] = "ok"
@@ -490,7 +502,7 @@ def thesis_setup(case: dict, rich: dict, s: dict, levels: list, cases: dict, par
         A, q = cost_model(lv["dx_over_h"], lv["cpu_s"])
         ours = A * dx ** -q
         out["speedup_equal_error"] = cost / ours
-        out["equal_error_setting"] = f"graded at dx/h1 {dx:g}, dt+ {float(lv['dt'].iloc[0]):g}, t_end {float(lv['t_end'].iloc[0]):g} (extrapolated)"
+        out["equal_error_setting"] = f"graded at dx/h1 {dx:g}, dt+ {float(lv['dt'].iloc[0]):g}, to t+ {float(lv['t_costed'].max()):.3g} (extrapolated)"
         out["speedup_equal_error_how"] = (f"no measured setting reaches the thesis setup's error {err:.3g}: our cost at dx/h1 {dx:g} "
                                           f"extrapolated with cost = {A:.4g} (dx/h1)^-{q:.3g} fitted to the grid levels = {ours:.4g} CPU s")
         out["speedup_equal_error_flag"] = "extrapolated"
@@ -500,7 +512,7 @@ def thesis_setup(case: dict, rich: dict, s: dict, levels: list, cases: dict, par
         out["speedup_at_tolerance"] = cost / float(pareto.loc[best, "cpu_s"])
         out["speedup_at_tolerance_how"] = f"thesis cost / cost of the recommended {pareto.loc[best, 'case']}"
     # the same window: per t+ of simulated time (our runs stop at their t_end)
-    lv_t = float(pareto["t_end"].iloc[0])
+    lv_t = float(pareto["t_costed"].max())
     out["speedup_same_window_note"] = (f"our runs stop at t+ {lv_t:g}, the thesis setup runs to t+ {t_end:g}; per simulated t+ the speed-up "
                                        f"is the above divided by {t_end / lv_t:g}")
     return out
@@ -578,7 +590,7 @@ def load_cases(settings: dict, dns_dir, work_dir) -> dict:
         frame = pd.read_csv(csv_p)
         if "t_plus" not in frame or "V_b_plus" not in frame:
             raise ConvergenceError(f"{csv_p}: needs the columns t_plus and V_b_plus, has {list(frame.columns)}")
-        item = {"scene": json.loads(meta_p.read_text()), "frame": frame, "cost": run_cost(Path(work_dir) / n)}
+        item = {"scene": json.loads(meta_p.read_text()), "frame": frame, "cost": run_cost(Path(work_dir) / n, s["cost_t_end"])}
         if n == s["thesis"].get("case"):
             item["step"] = step_cost(Path(work_dir) / n, int(s["thesis"]["skip_steps"]))
         out[n] = item

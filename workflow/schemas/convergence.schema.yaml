@@ -40,6 +40,7 @@ properties:
     items: {type: number, exclusiveMinimum: 0, maximum: 20}
     description: "observed Richardson orders accepted; outside it the fallback order is used and flagged"
   fallback_order: {type: number, exclusiveMinimum: 0, maximum: 20, default: 1.0}
+  cost_t_end: {type: [number, "null"], exclusiveMinimum: 0, maximum: 100000, default: null, description: "CPU s of each run up to this t+ only (null: the whole run); runs that went further are costed over the same window"}
   thesis:
     type: object
     additionalProperties: false

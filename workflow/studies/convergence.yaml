@@ -1,17 +1,21 @@
 # Run time against error (issue 4, item 4): one reference scene, the Fig. 4.10 scene (h1+ 0.07,
 # h2+ 0.1, S+ 0, R1 = R2 = 1, Re 1, rho_l/rho_g 100, mu_l/mu_g 50, cylinder), body-fitted graded
-# mesh (patched interFoam), at dx/h1 = 0.33, 0.25, 0.2, 0.15 with the thesis's fixed dt+ = 5e-3,
-# plus dt+ = 1e-2 and 2.5e-3 at dx/h1 = 0.25. Each case is fitted alone by the closures stage
-# (a fixed at the published 0.025 so phi_m1/phi_m2 compare), and the convergence stage
-# (wetbridge.convergence) Richardson-extrapolates V_b+ at t+ = 1, 10, 20 and phi_m1, phi_m2,
-# V_b0+ from the three finest levels -> results/convergence/convergence/ (convergence.csv,
-# pareto.csv, pareto.png, recommended.json).
-# Budget: t_end 20, not the issue's 50: on the 2 shared cores the six runs to t+ = 20 cost about
-# 60-70 CPU-minutes (measured ExecutionTime in the report of this study); t+ 50 would be 2.5x that.
-# dx/h1 = 0.12 is left out for the same reason (~100 CPU-s per t+).
+# mesh (patched interFoam), at dx/h1 = 0.33, 0.25, 0.2 with the thesis's fixed dt+ = 5e-3, plus
+# dt+ = 1e-2 and 2.5e-3 at dx/h1 = 0.25. Each case is fitted alone by the closures stage (a fixed
+# at the published 0.025 so phi_m1/phi_m2 compare), and the convergence stage
+# (wetbridge.convergence) Richardson-extrapolates V_b+ at t+ = 1 and 10 and phi_m1, phi_m2, V_b0+
+# from the three levels -> results/convergence/convergence/ (convergence.csv, pareto.csv,
+# pareto.png, recommended.json).
+# Budget: the issue asks for t+ 50 and dx/h1 down to the finest affordable. On the 2 cores shared
+# by 4-5 engineers (load 7-11) a solver got ~0.15-0.3 core: measured ExecutionTime ~10 CPU-s per t+
+# at dx/h1 0.33 (6,696 cells), ~24 at 0.25, ~50 at 0.2 (18,032 cells); dx/h1 0.15 (31,630 cells)
+# would need ~90 CPU-s per t+ (hours of wall time at that load). So the cases were rendered with
+# t_end 20 and dx0.25, dx0.2, dx0.25_dt0.0025 were cut at t+ 10 through controlDict's endTime (the
+# first two while running); the study compares t+ <= 10 (times, closures.t_end). dx/h1 0.15 and
+# 0.12 are left out (not affordable); dx0.33 stops at t+ 19.35 anyway (film rupture at the coarse grid).
 # The thesis's setup (uniform mesh at dx/h1 = 0.1, dt+ 5e-3, t+ 100) is not run here to t+ 100:
-# its cost per step is measured on a short run (scripts/convergence_thesis_cost.py) and multiplied
-# by the 20,000 steps of t+ 100.
+# its cost per step is measured on a short run (case thesis_uniform_dx0.1, 40 steps, the first 5
+# left out) and multiplied by the 20,000 steps of t+ 100 (convergence.thesis).
 # Run: snakemake --cores 2 --profile workflow/profiles/local --configfile workflow/studies/convergence.yaml
 study:
   name: convergence
@@ -28,7 +32,6 @@ dns:
     - {name: dx0.33, dx_over_h: 0.33}
     - {name: dx0.25, dx_over_h: 0.25}
     - {name: dx0.2, dx_over_h: 0.2}
-    - {name: dx0.15, dx_over_h: 0.15}
     - {name: dx0.25_dt0.01, dx_over_h: 0.25, dt: 1.0e-2}
     - {name: dx0.25_dt0.0025, dx_over_h: 0.25, dt: 2.5e-3}
     # the thesis's setup (uniform mesh at dx/h1 0.1, dt+ 5e-3): a short run for its cost per step only
@@ -46,7 +49,7 @@ closures:
   enabled: true
   kind: mono
   t_start: 1.0               # end of stage I (sec. 4.2.4)
-  t_end: 100.0               # all of the run is fitted
+  t_end: 10.0                # the window every level reaches (1 <= t+ <= 10)
   min_points: 10
   ic_window: 0.5             # initial state from a line over 1 <= t+ <= 1.5
   a: {mode: fixed, value: 0.025}   # the thesis's filling rate (sec. 4.4.1): phi_m1/phi_m2 compare across levels
@@ -64,11 +67,12 @@ dem:
 convergence:
   enabled: true
   tolerance: 0.02            # 2%: the largest relative error over the quantities of the recommended setting
-  times: [1.0, 10.0, 20.0]   # V_b+ compared at these t+ (the issue's t+ 50 is beyond this study's t_end 20)
+  times: [1.0, 10.0]         # V_b+ compared at these t+ (the issue's t+ 50: not affordable, see the top)
   quantities: [V_b, phi_m1, phi_m2, V_b0]
-  levels: [dx0.33, dx0.25, dx0.2, dx0.15]
+  levels: [dx0.33, dx0.25, dx0.2]
   dt_variants: [dx0.25_dt0.01, dx0.25_dt0.0025]
   order_range: [0.5, 4.0]    # observed orders outside: fallback_order from the two finest, flagged
   fallback_order: 1.0
+  cost_t_end: 10.0           # CPU s up to t+ 10 (dx0.33 and dx0.25_dt0.01 ran on to t+ 20)
   thesis: {case: thesis_uniform_dx0.1, t_end: 100.0, skip_steps: 5}
   grading_check: {graded: dx0.33, uniform: uniform_dx0.33}
