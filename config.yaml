@@ -54,13 +54,13 @@ dns:
   defaults:
     R1: 1.0
     R2: 1.0
-    Re: 1.0                   # rho_l = Re / R_eff with sigma = mu_l = R2 = 1
+    Re: 1.0                   # rho_l = Re / R_eff with sigma = mu_l = R2 = 1 (a row with si: {sigma, mu_l, rho_l, R2} derives Re and runs the same dimensionless case)
     rho_ratio: 100.0          # rho_l / rho_g
     mu_ratio: 50.0            # mu_l / mu_g
     dx_over_h: 0.33           # cell size over the thinner film (thesis 0.05-0.33)
     dt: 5.0e-3                # fixed dt+ as Table 4.1
     t_end: 3.0
-    mesh_type: cartesian      # stair-stepped spheres (stock interFoam); bodyfitted: curved blocks, patched interFoam (README)
+    mesh_type: bodyfitted     # curved blocks, patched interFoam (README); cartesian: stair-stepped spheres (stock interFoam)
     mesh_grading: graded      # dx at the films and bridge, coarser outward; uniform: dx over the whole domain (thesis)
   cases:                      # a table: each row overrides the defaults
     - {name: mono_S0.01_sym, h1: 0.1, h2: 0.1, S: 0.01, symmetric: true}   # mirror-symmetric half mesh

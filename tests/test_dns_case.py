@@ -56,6 +56,44 @@ def _cfg(dns):
     return {"analysis": {"enabled": False}, "dns": dns}
 
 
+def test_si_scene_renders_its_dimensionless_twin(tmp_path):
+    """Dynamic similarity: an SI scene (glycerol-like liquid, R2 = 0.5 mm, R1 = 0.65 R2) and the
+    dimensionless scene with the same Re (sigma R_eff rho_l / mu_l^2, R_eff in metres), ratios
+    and geometry render identical dictionaries and mesh, only case.json differs (si, si_scales)."""
+    from wetbridge.dns.case import render_case, render_mesh_case
+
+    si = {"sigma": 0.063, "mu_l": 0.05, "rho_l": 1260.0, "R2": 5.0e-4}
+    geo = dict(name="x", R1=0.65, h1=0.06, h2=0.06, S=0.018, t_end=1.0)
+    s = Scene(si=si, **geo)
+    R_eff_m = 2 * 0.65 * 1.0 / 1.65 * 5.0e-4
+    Re = 0.063 * R_eff_m * 1260.0 / 0.05**2
+    assert s.Re == pytest.approx(Re, rel=1e-12)
+    twin = Scene(Re=Re, **geo)
+    assert s.mesh_key() == twin.mesh_key()
+    files = {}
+    for name, sc in (("si", s), ("twin", twin)):
+        render_case(sc, tmp_path / name)
+        render_mesh_case(sc, tmp_path / name / "mesh")
+        files[name] = {p.relative_to(tmp_path / name): p.read_text() for p in sorted((tmp_path / name).rglob("*"))
+                       if p.is_file() and p.name not in ("case.json", "mesh.json")}
+    assert files["si"].keys() == files["twin"].keys() and len(files["si"]) > 8
+    for rel, text in files["si"].items():
+        assert text == files["twin"][rel], rel
+    import json
+
+    cj = json.loads((tmp_path / "si" / "case.json").read_text())
+    sc = cj["si_scales"]
+    assert sc["t_ref_s"] == pytest.approx(R_eff_m * 0.05 / 0.063, rel=1e-12)
+    assert sc["u_ref_m_per_s"] == pytest.approx(0.063 / 0.05) and sc["volume_m3"] == pytest.approx(R_eff_m**3)
+    assert cj["solver"]["length"] == 1.0 and cj["solver"]["t_ref"] == pytest.approx(2 * 0.65 / 1.65)
+    assert json.loads((tmp_path / "twin" / "case.json").read_text())["si_scales"] is None
+    # a given Re must agree with the SI values; a default Re does not apply to an SI row
+    with pytest.raises(SceneError, match="Re=1.0 conflicts with si"):
+        Scene(si=si, Re=1.0, **geo)
+    rows = expand_cases({"defaults": {"Re": 1.0}, "cases": [{**geo, "si": si}, {**geo, "name": "y"}]})
+    assert rows[0].Re == pytest.approx(Re) and rows[1].Re == 1.0
+
+
 def test_config_schema_range_message():
     with pytest.raises(ConfigError) as e:
         validate(_cfg({"enabled": True, "defaults": {"dx_over_h": 0.9}, "cases": [{"name": "a"}]}))
@@ -163,8 +201,9 @@ def test_subsampled_fraction_of_a_film_on_a_synthetic_grid():
 
 
 # ----------------------------------------------------------------------------- meshes (OpenFOAM utilities)
-def test_graded_mesh_has_far_fewer_cells_than_uniform():
-    s = Scene(h1=0.1, h2=0.1, S=0.01, dx_over_h=0.2)
+@pytest.mark.parametrize("mesh_type", ["bodyfitted", "cartesian"])
+def test_graded_mesh_has_far_fewer_cells_than_uniform(mesh_type):
+    s = Scene(h1=0.1, h2=0.1, S=0.01, dx_over_h=0.2, mesh_type=mesh_type)
     assert cell_count(layout(s)) < 0.5 * uniform_cell_count(s)
 
 
@@ -176,9 +215,9 @@ def test_graded_mesh_has_far_fewer_cells_than_uniform():
     dict(R1=0.65, h1=0.06, h2=0.06, S=0.018, mesh_type="bodyfitted"),
     dict(h1=0.1, h2=0.1, S=0.01, symmetric=True, mesh_type="bodyfitted"),
     dict(single=True, h2=0.1, mesh_type="bodyfitted"),
-    dict(h1=0.1, h2=0.1, S=0.01),
-    dict(h1=0.1, h2=0.1, S=0.01, symmetric=True),
-    dict(R1=0.65, h1=0.06, h2=0.06, S=0.018, dx_over_h=0.5),
+    dict(h1=0.1, h2=0.1, S=0.01, mesh_type="cartesian"),
+    dict(h1=0.1, h2=0.1, S=0.01, symmetric=True, mesh_type="cartesian"),
+    dict(R1=0.65, h1=0.06, h2=0.06, S=0.018, dx_over_h=0.5, mesh_type="cartesian"),
 ])
 def test_mesh_checkmesh_clean(tmp_path, kw):
     from wetbridge.dns.case import render_mesh_case
@@ -286,7 +325,8 @@ def test_thin_film_bodyfitted_mesh_graded_clean(tmp_path, monkeypatch, h, S):
 
 @needs_foam
 @pytest.mark.openfoam
-@pytest.mark.parametrize("kw, tol", [(dict(h1=0.1, h2=0.1, S=0.01), 0.004), (dict(h1=0.1, h2=0.1, S=0.0, mesh_type="bodyfitted"), 0.002)])
+@pytest.mark.parametrize("kw, tol", [(dict(h1=0.1, h2=0.1, S=0.01, mesh_type="cartesian"), 0.004),
+                                     (dict(h1=0.1, h2=0.1, S=0.0, mesh_type="bodyfitted"), 0.002)])
 def test_initial_liquid_against_analytic(tmp_path, kw, tol):
     """Sub-sampled alpha holds the analytic film + ring liquid; the stair step of setFields does not."""
     from wetbridge.dns.case import initialise_case, render_case, render_mesh_case

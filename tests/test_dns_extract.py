@@ -383,28 +383,39 @@ def test_polydisperse_volumes_over_Reff_cubed(tmp_path):
     assert row.L_p2_plus == pytest.approx(L2 / Reff**3, rel=3e-3)
 
 
-def test_si_units_case_scales_lengths_volumes_and_time(tmp_path):
-    """A scene written in SI units (blockMesh scale = R2): same dimensionless result."""
+def test_si_scene_is_read_as_its_dimensionless_twin(tmp_path):
+    """An SI scene runs its dimensionless twin (wetbridge.dns.scene, dynamic similarity): the same
+    sampling plan and the same rows; its si_scales convert them (t_ref = R mu_l / sigma, 4.1)."""
+    from wetbridge.dns.scene import Scene
+
     si = {"sigma": 0.07, "mu_l": 1e-3, "rho_l": 1000.0, "R2": 1e-4}
-    t_ref = 1e-4 * 1e-3 / 0.07  # R mu_l / sigma (4.1)
-    scene = mono_scene(si=si)
-    plan = sampling.build_plan(scene)
+    keys = ("R1", "R2", "h1", "h2", "S", "dx_over_h", "dt", "sample_interval", "wedge_deg", "flatten")
+    s_si = Scene(name="t", si=si, **{k: mono_scene()[k] for k in keys})
+    twin = Scene(name="t", Re=0.07 * 1e-4 * 1000.0 / 1e-6, **{k: mono_scene()[k] for k in keys})
+    assert s_si.Re == pytest.approx(twin.Re, rel=1e-12)
+    assert sampling.function_objects(s_si) == sampling.function_objects(twin)
+    plan = sampling.build_plan(s_si)
     body = dip_body(plan)
-    case, _ = write_case(tmp_path / "si", scene, {2.0 * t_ref: body})
-    row = extract.extract_case(case).iloc[0]
+    rows = []
+    for name, s in (("si", s_si), ("twin", twin)):
+        case, _ = write_case(tmp_path / name, {**s.to_dict(), "si_scales": s.si_scales()}, {2.0: body})
+        rows.append(extract.extract_case(case).iloc[0])
+    assert rows[0].equals(rows[1])
+    assert rows[0].t_plus == pytest.approx(2.0, rel=1e-9)
+    sc = s_si.si_scales()
+    assert sc["t_ref_s"] == pytest.approx(1e-4 * 1e-3 / 0.07, rel=1e-12)
+    assert sc["volume_m3"] == pytest.approx(1e-12, rel=1e-12) and sc["length_m"] == 1e-4
     L1 = body.film_volume(1, body.neck_x(1))
     L2 = body.film_volume(2, body.neck_x(2))
-    assert row.t_plus == pytest.approx(2.0, rel=1e-9)
-    assert row.V_b_plus == pytest.approx(body.total() - L1 - L2, rel=2e-3)
-    assert row.liquid_total_plus == pytest.approx(body.total(), rel=1e-5)
-    assert row.h_neck1_plus == pytest.approx(0.035, abs=2e-4)
+    assert rows[0].V_b_plus == pytest.approx(body.total() - L1 - L2, rel=2e-3)
 
 
 def test_si_case_json_solver_length_and_t_ref_are_used(tmp_path):
-    """case.json as the case renderer writes it for SI: coordinates in metres, the units in
-    "solver" (length = R2 [m], t_ref [s]); a scene without ``si`` must not give NaN rows."""
+    """A case whose solver units are metres and seconds (case.json "solver": length = R2 [m],
+    t_ref [s]; coordinates in metres) is read through those two keys and must not give NaN
+    rows. (The pipeline writes SI scenes as their dimensionless twin, length 1.)"""
     L, t_ref = 2e-4, 3.5e-6
-    scene = mono_scene(si={"sigma": 0.07, "mu_l": 1e-3, "rho_l": 1000.0, "R2": L})
+    scene = mono_scene(length=L)
     plan = sampling.build_plan(scene)
     body = dip_body(plan)
     case, _ = write_case(tmp_path / "si2", scene, {1.5 * t_ref: body, 3.0 * t_ref: body})

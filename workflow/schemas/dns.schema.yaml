@@ -17,7 +17,7 @@ $defs:
       S: {type: number, minimum: 0, maximum: 0.5, description: "HALF the surface gap"}
       rho_ratio: {type: number, minimum: 1, maximum: 10000}
       mu_ratio: {type: number, minimum: 1, maximum: 10000}
-      Re: {type: number, minimum: 0.001, maximum: 100000}
+      Re: {type: number, minimum: 0.001, maximum: 100000, description: "sigma R_eff rho_l / mu_l^2 (derived for an si scene)"}
       initial_shape: {enum: [cylinder, none, large-cylinder, circle]}
       dx_over_h: {type: number, minimum: 0.02, maximum: 0.5, description: "cell size over the thinner film"}
       t_end: {type: number, exclusiveMinimum: 0, maximum: 100000}
@@ -33,9 +33,10 @@ $defs:
       sample_interval: {type: number, exclusiveMinimum: 0, maximum: 10000}
       max_co: {type: number, minimum: 0, maximum: 1}
       mesh_grading: {enum: [graded, uniform], description: "graded: dx at the films and bridge, coarser outward; uniform: dx over the whole domain (the thesis's meshes)"}
-      mesh_type: {enum: [cartesian, bodyfitted], description: "cartesian: stair-stepped spheres (stable here); bodyfitted: arc blocks"}
+      mesh_type: {enum: [bodyfitted, cartesian], description: "bodyfitted (config.yaml default): arc blocks, patched interFoam; cartesian: stair-stepped spheres, stock interFoam"}
       si:
         type: object
+        description: "SI values (sigma N/m, mu_l Pa s, rho_l kg/m3, R2 m): the scene runs its dimensionless twin with Re = sigma R_eff rho_l / mu_l^2 derived (leave Re out); case.json si_scales convert the results"
         additionalProperties: false
         required: [sigma, mu_l, rho_l, R2]
         properties:

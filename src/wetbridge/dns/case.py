@@ -408,9 +408,7 @@ def monitor_function_objects(scene: Scene) -> str:
         fields          (U);
     }""")
     if scene.single:  # verification: film pressure at mid-film at 7 angles, gas pressure far away
-        ph = scene.physical()
-        L = ph["length"]
-        R, h = scene.R2 * L, scene.h2 * L
+        R, h = scene.R2, scene.h2
         pts = [(-(R + 0.5 * h) * math.cos(a), (R + 0.5 * h) * math.sin(a), 0.0)
                for a in np.radians([15, 40, 65, 90, 115, 140, 165])]
         pts.append((0.0, 0.9 * scene.domain * R, 0.0))
@@ -474,6 +472,9 @@ def write_case_json(scene: Scene, case_dir: Path, extra: dict | None = None) -> 
         "mesh_key": scene.mesh_key(), "flat_gap": scene.flat_gap,
         **solver_record(scene),
     }
+    # SI scenes run their dimensionless twin (dynamic similarity, Scene docstring): the scales
+    # that turn t+, V_b+, h+ ... into seconds, cubic metres, metres
+    d["si_scales"] = scene.si_scales()
     if extra:
         d.update(extra)
     write_json(case_dir / "case.json", d)
@@ -487,9 +488,8 @@ def render_mesh_case(scene: Scene, mesh_dir: str | Path) -> dict:
     lay = layout(scene)
     render_tree(OPENFOAM_TEMPLATES / "mesh", mesh_dir, {"name": scene.mesh_key()})
     write_text(mesh_dir / "system" / "blockMeshDict", block_mesh_dict(scene, lay))
-    scale = 1.0 if scene.si is None else float(scene.si["R2"])
     for patch, (cx, R) in lay.info.get("cut", {}).items():
-        write_text(mesh_dir / "system" / f"topoSetDict.{patch}", topo_set_dict(cx * scale, R * scale, f"keep_{patch}"))
+        write_text(mesh_dir / "system" / f"topoSetDict.{patch}", topo_set_dict(cx, R, f"keep_{patch}"))
     info = {"mesh_key": scene.mesh_key(), "cells": mesh_cell_count(lay), "params": scene.mesh_dict(),
             **{k: v for k, v in lay.info.items()}}
     write_json(mesh_dir / "mesh.json", info)

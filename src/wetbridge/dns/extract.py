@@ -58,9 +58,10 @@ Reads ``case.json`` and the output of :func:`wetbridge.dns.sampling.function_obj
    ``rupture_tol`` cells (or dry); rows after it are discarded.
 
 Normalisation (SPEC §1): t+ = t / t_ref with t_ref = R_eff mu_l / sigma; volumes over
-R_eff^3 (R_eff = R for equal spheres); film thicknesses over R2 (= R). SI cases (coordinates
-in metres, times in seconds) use case.json's ``solver.length`` (= R2 [m]) and
-``solver.t_ref`` [s].
+R_eff^3 (R_eff = R for equal spheres); film thicknesses over R2 (= R), with case.json's
+``solver.length`` and ``solver.t_ref`` as the solver's units (1 and R_eff: SI scenes run their
+dimensionless twin and case.json's ``si_scales`` convert the results; a case written in
+metres and seconds would be read through the same two keys).
 
 Resumed runs: every ``liquidTotal/<startTime>/volFieldValue*.dat`` is read in the order
 written, a later file superseding the earlier rows from its first time on; sampled times
@@ -459,8 +460,8 @@ def _load_case(case_dir: Path):
     if opts is None:
         opts = dict(scene.get("sampling") or case.get("sampling") or {})
     scene = {k: v for k, v in scene.items() if k != "sampling"}
-    # SI cases (coordinates in metres, times in seconds): the solver's length and time units
-    # as the case renderer wrote them (case.json "solver"), over anything derived here
+    # the solver's length and time units as the case renderer wrote them (case.json "solver"),
+    # over anything derived here
     solver = case.get("solver") or {}
     for key in ("length", "t_ref"):
         v = solver.get(key)
@@ -477,7 +478,7 @@ def mesh_wall_radius(case_dir: Path, plan: sampling.Plan, scene: dict):
     (:func:`wetbridge.dns.sampling.wall_radius`); None (the exact spheres) for the Cartesian
     mesh, whose cut radius removes exactly the sphere volume, or without a readable ASCII mesh
     (synthetic cases)."""
-    if scene.get("mesh_type", "cartesian") != "bodyfitted":
+    if scene.get("mesh_type", sampling.DEFAULT_MESH_TYPE) != "bodyfitted":
         return None
     poly = Path(case_dir) / "constant" / "polyMesh"
     if not (poly / "faces").is_file():

@@ -38,8 +38,8 @@ the text so that the extractor can rebuild the plan from ``system/controlDict``.
 
 Scene coordinates (DNS common contract): axis = x, radial = y, wedge about the x axis,
 sample points in the wedge's mid-plane z = 0 at y = r cos(wedge/2) (the flat wedge faces put
-the vertex radius r there, see :func:`write_transform`); lengths in the solver's unit (R2 = 1,
-or R2 in metres for a scene with ``si`` values); touching spheres cut flat at x = -+delta;
+the vertex radius r there, see :func:`write_transform`); lengths in the solver's unit (R2 = 1;
+SI scenes run their dimensionless twin, wetbridge.dns.scene); touching spheres cut flat at x = -+delta;
 sphere 1 centred at x = -(R1 + S), sphere 2 at x = +(R2 + S); dimensionless lengths
 (R2 = 1).
 """
@@ -69,6 +69,10 @@ DEFAULTS = {
     "station_spacing": 2.0,  # distance of the slice stations, in units of the point spacing
     "z_plane": 0.0,
 }
+
+
+#: mesh layout of a scene dict without ``mesh_type`` (wetbridge.dns.scene.Scene's default)
+DEFAULT_MESH_TYPE = "cartesian"
 
 
 class SamplingError(ValueError):
@@ -115,11 +119,10 @@ def scene_geometry(scene) -> dict:
         raise SamplingError(f"cell size dx must be in (0, 2 min(h1, h2)) = (0, {2 * min(h1, h2)}), got {dx}")
     # touching spheres are cut flat at x = -+delta (DNS case mesh, ``flatten``)
     flatten = float(_get(d, "flatten", default=0.0))
-    si = d.get("si") or None
     single = bool(_get(d, "single", default=False))
-    # only the body-fitted mesh cuts touching spheres flat; the Cartesian (stair-step) mesh
-    # (the Scene default) keeps them whole
-    bodyfitted = _get(d, "mesh_type", default="cartesian") == "bodyfitted"
+    # only the body-fitted mesh (the config's default) cuts touching spheres flat; the
+    # Cartesian (stair-step) mesh keeps them whole
+    bodyfitted = _get(d, "mesh_type", default=DEFAULT_MESH_TYPE) == "bodyfitted"
     delta = flatten * dx if (S < flatten * dx and not single and bodyfitted) else 0.0
     return {
         "R1": R1, "R2": R2, "h1": h1, "h2": h2, "S": S,
@@ -128,9 +131,9 @@ def scene_geometry(scene) -> dict:
         "symmetric": bool(_get(d, "symmetric", default=False)),
         "single": single,
         "wedge_deg": float(_get(d, "wedge_deg", "wedge_angle_deg", default=2.0)),
-        # solver length unit: 1 (dimensionless, R2 = 1) or R2 [m] with ``si`` values; an
-        # explicit ``length`` (case.json's solver.length, see extract) wins
-        "length": float(_get(d, "length", default=float(si["R2"]) if si else 1.0)),
+        # solver length unit: 1 (dimensionless, also for SI scenes); an explicit ``length``
+        # (case.json's solver.length, see extract) wins
+        "length": float(_get(d, "length", default=1.0)),
     }
 
 
@@ -325,10 +328,8 @@ def solver_t_ref(scene) -> float:
         names = set(Scene.__dataclass_fields__)
         return float(Scene.from_dict({k: v for k, v in d.items() if k in names}).physical()["t_ref"])
     except (ImportError, ValueError, TypeError, KeyError):
-        si = d.get("si") or {}
-        sigma, mu_l, length = (float(si.get(k, 1.0)) for k in ("sigma", "mu_l", "R2"))
         R1, R2 = float(d["R1"]), float(d["R2"])
-        return 2.0 * R1 * R2 / (R1 + R2) * length * mu_l / sigma
+        return 2.0 * R1 * R2 / (R1 + R2)  # dimensionless: sigma = mu_l = 1
 
 
 def write_control(scene, options: dict) -> tuple[str, str]:

@@ -7,9 +7,14 @@ x = +(R2 + S); S is HALF the surface gap, so the mid-gap plane is x = 0.
 Units are dimensionless by default (thesis 4.2.2 and eqs. 5.1-5.2): sigma = mu_l = R2 = 1 and
 ``rho_l = Re / R_eff`` so that ``Re = sigma R_eff rho_l / mu_l^2`` holds for either the
 monodisperse (R_eff = R) or the polydisperse definition; t_ref = R_eff mu_l / sigma. The gas
-follows from the density and viscosity ratios. With ``si`` values (sigma [N/m], mu_l [Pa s],
-rho_l [kg/m^3], R2 [m]) the case is written in SI units instead: lengths are multiplied by R2
-through blockMesh's ``scale``, times by t_ref, and Re is then derived (not given).
+follows from the density and viscosity ratios. There is no gravity (constant/g is zero).
+
+SI scenes (``si``: sigma [N/m], mu_l [Pa s], rho_l [kg/m^3], R2 [m]) use dynamic similarity:
+the problem is fixed by Re, the two ratios and the geometry over R2, so an SI scene runs
+exactly its dimensionless twin with Re = sigma R_eff rho_l / mu_l^2 (R_eff in metres, derived;
+a given Re must agree) and records the scales that convert its results (:meth:`Scene.si_scales`:
+length, t_ref, u_ref, p_ref, volume; case.json ``si_scales``). The solver dictionaries and
+the mesh (and its key) are those of the twin: one code path for both.
 """
 from __future__ import annotations
 
@@ -37,7 +42,7 @@ class Scene:
     S: float = 0.0
     rho_ratio: float = 100.0
     mu_ratio: float = 50.0
-    Re: float = 1.0
+    Re: float | None = None     # None: 1.0, or derived from ``si``
     initial_shape: str = "cylinder"
     dx_over_h: float = 0.33
     t_end: float = 2.0          # in t+
@@ -52,11 +57,19 @@ class Scene:
     write_interval: float = 0.0  # full-field output every write_interval t+ (0: only at the end)
     sample_interval: float = 0.05  # sampled output every sample_interval t+
     max_co: float = 0.0         # 0: fixed dt (thesis); > 0: adaptive with this max Courant number
+    # the config's default is bodyfitted (config.yaml dns.defaults); the dataclass keeps cartesian
+    # until the run tests that build scenes without mesh_type pin it (tests/test_dns_run.py TINY)
     mesh_type: str = "cartesian"  # cartesian (stair-stepped spheres) | bodyfitted (arc blocks, patched interFoam), see mesh.py
     mesh_grading: str = "graded"  # graded (dx near films/bridge, coarser outward) | uniform (dx everywhere, the thesis's setup)
     si: dict | None = field(default=None, compare=False)
 
     def __post_init__(self):
+        given = self.Re
+        Re_si = self._si_Re()
+        object.__setattr__(self, "Re", Re_si if Re_si is not None else (1.0 if given is None else given))
+        if Re_si is not None and given is not None and not math.isclose(given, Re_si, rel_tol=1e-9):
+            raise SceneError(f"scene {self.name!r}: Re={given!r} conflicts with si (Re = sigma R_eff rho_l / mu_l^2 "
+                             f"= {Re_si!r} with R_eff in metres); leave Re out of an SI scene")
         problems = self.problems()
         if problems:
             raise SceneError(f"scene {self.name!r}: " + "; ".join(problems))
@@ -139,18 +152,49 @@ class Scene:
         d = self.flatten * self.dx
         return d if self.S < d else 0.0
 
-    def physical(self) -> dict:
-        """Solver values: sigma, rho and nu of both phases, time scale, length scale."""
+    def _si(self):
+        """(sigma, mu_l, rho_l, metres per scene length unit) of valid ``si`` values, else None."""
         if self.si is None:
-            sigma, mu_l, length = 1.0, 1.0, 1.0
-            rho_l = self.Re / self.R_eff
-        else:
-            sigma, mu_l, rho_l, length = (float(self.si[k]) for k in ("sigma", "mu_l", "rho_l", "R2"))
+            return None
+        try:
+            sigma, mu_l, rho_l, R2_m = (float(self.si[k]) for k in ("sigma", "mu_l", "rho_l", "R2"))
+        except (KeyError, TypeError, ValueError):
+            return None
+        if not (min(sigma, mu_l, rho_l, R2_m) > 0 and self.R2 > 0 and self.R1 > 0):
+            return None
+        return sigma, mu_l, rho_l, R2_m / self.R2
+
+    def _si_Re(self):
+        v = self._si()
+        if v is None:
+            return None
+        sigma, mu_l, rho_l, L = v
+        return sigma * self.R_eff * L * rho_l / mu_l**2
+
+    def physical(self) -> dict:
+        """Solver values (dimensionless, sigma = mu_l = 1, also for SI scenes): sigma, rho and nu
+        of both phases, time scale t_ref = R_eff, length unit 1, Re."""
+        sigma, mu_l, length = 1.0, 1.0, 1.0
+        rho_l = self.Re / self.R_eff
         t_ref = self.R_eff * length * mu_l / sigma
         rho_g, mu_g = rho_l / self.rho_ratio, mu_l / self.mu_ratio
-        Re = sigma * self.R_eff * length * rho_l / mu_l**2
         return dict(sigma=sigma, mu_l=mu_l, rho_l=rho_l, rho_g=rho_g, mu_g=mu_g,
-                    nu_l=mu_l / rho_l, nu_g=mu_g / rho_g, length=length, t_ref=t_ref, Re=Re)
+                    nu_l=mu_l / rho_l, nu_g=mu_g / rho_g, length=length, t_ref=t_ref, Re=self.Re)
+
+    def si_scales(self) -> dict | None:
+        """SI values of the scales that convert the dimensionless results (None without ``si``):
+        a scene length (h+, S+, x) times ``length_m``; t+ times ``t_ref_s`` = R_eff mu_l / sigma;
+        velocities times ``u_ref_m_per_s`` = sigma / mu_l; pressures times ``p_ref_Pa`` =
+        sigma / R_eff; V_b+, L_p+ (over R_eff^3) times ``volume_m3`` = R_eff^3 (SPEC §1)."""
+        v = self._si()
+        if v is None:
+            return None
+        sigma, mu_l, rho_l, L = v
+        R_eff = self.R_eff * L
+        return {"length_m": L, "R1_m": self.R1 * L, "R2_m": self.R2 * L, "R_eff_m": R_eff,
+                "t_ref_s": R_eff * mu_l / sigma, "u_ref_m_per_s": sigma / mu_l, "p_ref_Pa": sigma / R_eff,
+                "volume_m3": R_eff**3, "sigma_N_per_m": sigma, "mu_l_Pa_s": mu_l, "rho_l_kg_per_m3": rho_l,
+                "mu_g_Pa_s": mu_l / self.mu_ratio, "rho_g_kg_per_m3": rho_l / self.rho_ratio, "Re": self.Re}
 
     # ------------------------------------------------------------------ identity
     def to_dict(self) -> dict:
@@ -173,8 +217,6 @@ class Scene:
         d = {k: getattr(self, k) for k in self.MESH_KEYS}
         if self.mesh_grading != "graded":  # (graded meshes keep the keys they had before this key existed)
             d["mesh_grading"] = self.mesh_grading
-        if self.si is not None:
-            d["length"] = float(self.si["R2"])
         return d
 
     def mesh_key(self) -> str:
@@ -206,10 +248,17 @@ def expand_cases(section: dict) -> list[Scene]:
 
     defaults = dict(section.get("defaults", {}))
     out: list[Scene] = []
+
+    def merged(values):
+        d = {**defaults, **values}
+        if d.get("si") is not None and "Re" not in values:
+            d.pop("Re", None)  # an SI scene derives Re: a default Re does not apply to it
+        return d
+
     for row in section.get("cases", []) or []:
         row = dict(row)
         name = row.pop("name", None) or case_name(row, sorted(row))
-        out.append(Scene(name=name, **{**defaults, **row}))
+        out.append(Scene(name=name, **merged(row)))
     for grid in section.get("sweeps", []) or []:
         grid = dict(grid)
         prefix = grid.pop("name", None)
@@ -221,7 +270,7 @@ def expand_cases(section: dict) -> list[Scene]:
             name = case_name(values, varied)
             if prefix:
                 name = f"{prefix}_{name}" if varied else prefix
-            out.append(Scene(name=name, **{**defaults, **values}))
+            out.append(Scene(name=name, **merged(values)))
     seen = set()
     for s in out:
         if s.name in seen:
