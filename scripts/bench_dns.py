@@ -1,45 +1,64 @@
-"""DNS benchmark: bench_dns.py [OUT_JSON] [--t-end T] [--dx-over-h 0.33 0.2 0.12].
+"""DNS benchmark: bench_dns.py [OUT_JSON] [--t-end T] [--dx-over-h 0.33 0.2 0.12]
+[--mesh-type bodyfitted cartesian].
 
-Reference scene: two equal spheres, h+ = 0.1, S+ = 0.01 (full mesh, Cartesian stair-step wedge).
-Per resolution: cells, time steps, wall time per unit t+ and per cell-step, and the cell count of
-the graded mesh against a uniform mesh with the same film resolution over the same domain.
+Reference scene: two equal spheres, h+ = 0.1, S+ = 0.01 (full mesh), Re 1, rho_l/rho_g 100,
+mu_l/mu_g 50, dt+ 5e-3; by default both mesh layouts side by side (body-fitted with the patched
+interFoam, Cartesian stair-step with the stock one), one solver run at a time. Per resolution
+and layout: cells; the cells of the same layout with ``mesh_grading: uniform`` and of the
+uniform Cartesian mesh (dx everywhere, the thesis's setup; wetbridge.dns.mesh.uniform_cell_count);
+time steps; solver CPU time per unit t+ (interFoam's ExecutionTime, which is CPU time; its
+clockTime is the wall time) and per cell-step (from the ExecutionTime increments after the
+first step, i.e. without the start-up); the run's wall time.
 """
 import argparse
+import dataclasses
 import json
 import re
 import tempfile
-from pathlib import Path
 
-from wetbridge.dns.mesh import cell_count, layout, uniform_cell_count
+from wetbridge.dns.mesh import layout, mesh_cell_count, uniform_cell_count
 from wetbridge.dns.run import run_scene
 from wetbridge.dns.scene import Scene
 from wetbridge.io import write_json
 
+SCENE = dict(h1=0.1, h2=0.1, S=0.01)
+
+
+def solver_times(log: str):
+    """(steps, ExecutionTime [s] after each step) from an interFoam log."""
+    exe = [float(v) for v in re.findall(r"^ExecutionTime = ([\d.eE+-]+) s", log, flags=re.M)]
+    return len(re.findall(r"^Time = ", log, flags=re.M)), exe
+
+
 if __name__ == "__main__":
-    ap = argparse.ArgumentParser()
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("out", nargs="?", default="results/dns/benchmark.json")
-    ap.add_argument("--t-end", type=float, default=0.5)
+    ap.add_argument("--t-end", type=float, default=0.5, help="t+ per run (0.25-0.5 suffices)")
     ap.add_argument("--dx-over-h", type=float, nargs="+", default=[0.33, 0.2, 0.12])
+    ap.add_argument("--mesh-type", nargs="+", default=["bodyfitted", "cartesian"], choices=["bodyfitted", "cartesian"])
     a = ap.parse_args()
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for dxh in a.dx_over_h:
-            s = Scene(name=f"bench_dxh{dxh:g}", h1=0.1, h2=0.1, S=0.01, dx_over_h=dxh, t_end=a.t_end)
-            case, init, st = run_scene(s, tmp, poll=0.5, check_every=1e9)
-            log = (case / "log.interFoam").read_text()
-            steps = len(re.findall(r"^Time = ", log, flags=re.M))
-            exe = re.findall(r"^ExecutionTime = ([\d.eE+-]+) s", log, flags=re.M)
-            solver_s = float(exe[-1]) if exe else st["wall_time_s"]
-            cells = init["cells"]
-            rows.append({"dx_over_h": dxh, "dx_plus": s.dx, "cells": cells,
-                         "cells_blocks_before_cut": cell_count(layout(s)),
-                         "cells_uniform_same_dx": uniform_cell_count(s), "steps": steps,
-                         "status": st["status"], "wall_s": st["wall_time_s"], "solver_cpu_s": solver_s,
-                         "wall_s_per_t_plus": st["wall_time_s"] / a.t_end,
-                         "us_per_cell_step": 1e6 * solver_s / (cells * max(steps, 1))})
-            print(json.dumps(rows[-1]))
-    write_json(a.out, {"scene": "h1=h2=0.1, S=0.01, Re=1, rho_ratio=100, mu_ratio=50, dt+=5e-3", "rows": rows})
-    print(f"{'dx/h':>6} {'cells':>7} {'uniform':>8} {'wall/t+ [s]':>12} {'us/cell-step':>13}")
+            for mt in a.mesh_type:
+                s = Scene(name=f"bench_{mt}_dxh{dxh:g}", dx_over_h=dxh, t_end=a.t_end, mesh_type=mt, **SCENE)
+                case, init, st = run_scene(s, tmp, poll=0.5, check_every=1e9)
+                steps, exe = solver_times((case / "log.interFoam").read_text())
+                cpu = exe[-1] if exe else float("nan")
+                per_step = (exe[-1] - exe[0]) / (len(exe) - 1) if len(exe) > 1 else float("nan")
+                cells = init["cells"]
+                rows.append({
+                    "mesh_type": mt, "dx_over_h": dxh, "dx_plus": s.dx, "cells": cells,
+                    "cells_uniform_same_layout": mesh_cell_count(layout(dataclasses.replace(s, mesh_grading="uniform"))),
+                    "cells_uniform_cartesian": uniform_cell_count(s), "steps": steps, "status": st["status"],
+                    "wall_s": st.get("wall_time_s"), "solver_cpu_s": cpu,
+                    "cpu_s_per_t_plus": cpu / a.t_end, "us_per_cell_step": 1e6 * per_step / cells})
+                print(json.dumps(rows[-1]), flush=True)
+    write_json(a.out, {"scene": "h1=h2=0.1, S=0.01, Re=1, rho_ratio=100, mu_ratio=50, dt+=5e-3",
+                       "t_end_plus": a.t_end, "cpu_time": "interFoam ExecutionTime (CPU s)", "rows": rows})
+    print(f"{'mesh':>10} {'dx/h':>5} {'cells':>7} {'unif(same)':>10} {'unif(cart)':>10} {'steps':>5} "
+          f"{'CPU s/t+':>9} {'us/cell-step':>12} {'wall s':>7}")
     for r in rows:
-        print(f"{r['dx_over_h']:6.2f} {r['cells']:7d} {r['cells_uniform_same_dx']:8d} {r['wall_s_per_t_plus']:12.1f} "
-              f"{r['us_per_cell_step']:13.1f}")
+        print(f"{r['mesh_type']:>10} {r['dx_over_h']:5.2f} {r['cells']:7d} {r['cells_uniform_same_layout']:10d} "
+              f"{r['cells_uniform_cartesian']:10d} {r['steps']:5d} {r['cpu_s_per_t_plus']:9.1f} "
+              f"{r['us_per_cell_step']:12.1f} {r['wall_s'] or float('nan'):7.1f}")

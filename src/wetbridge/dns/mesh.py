@@ -620,7 +620,10 @@ mergePatchPairs
 def uniform_cell_count(scene: Scene, lay: Layout | None = None) -> int:
     """Cells of the uniform mesh at the film resolution dx over the same domain: the Cartesian
     layout with ``mesh_grading: uniform`` after the spheres are cut out (what checkMesh counts
-    for that mesh). ``lay`` is accepted for backward compatibility and ignored."""
+    for that mesh: equal on the Fig. 4.10 scene at dx/h 0.33; the same cut count on the graded
+    reference scene of scripts/bench_dns.py was 1-2 cells high at dx/h 0.2/0.12, centroids
+    within round-off of the cut radius). ``lay`` is accepted for backward compatibility and
+    ignored."""
     import dataclasses
 
     u = dataclasses.replace(scene, mesh_type="cartesian", mesh_grading="uniform")
