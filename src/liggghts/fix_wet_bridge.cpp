@@ -101,7 +101,7 @@ FixWetBridge::FixWetBridge(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg),
       liquid(NULL), model(MODEL_A), maxb(8), sigma(0.0), mu(0.0), theta(0.0),
       roughness(0.05), cutoff_factor(-1.0), form_gap(0.0), capillary(true), viscous(true),
-      film_all(-1.0), nbridge(NULL), rec(NULL), btag(NULL), gen(1.0), out(NULL), dliquid(NULL),
+      film_all(-1.0), nbridge(NULL), rec(NULL), recblk(NULL), btag(NULL), out(NULL), dliquid(NULL),
       touched(NULL), ghost_n(NULL), nmax(0), ncomm_max(0), list(NULL), pairs_ncalls(-1),
       nformed(0), nruptured(0), nlost(0), last_vector_step(-1) {
   clo = wb::published_mono();
@@ -183,6 +183,7 @@ FixWetBridge::FixWetBridge(LAMMPS *lmp, int narg, char **arg)
   restart_peratom = 1; create_attribute = 1;
   comm_forward = 2;
 
+  scan_all = true;
   grow_arrays(atom->nmax);
   atom->add_callback(0);
   atom->add_callback(1);
@@ -192,7 +193,7 @@ FixWetBridge::FixWetBridge(LAMMPS *lmp, int narg, char **arg)
 FixWetBridge::~FixWetBridge() {
   atom->delete_callback(id, 0);
   atom->delete_callback(id, 1);
-  memory->destroy(liquid); memory->destroy(nbridge); memory->destroy(rec); memory->destroy(btag);
+  memory->destroy(liquid); memory->destroy(nbridge); free(recblk); memory->sfree(rec); memory->destroy(btag);
   memory->destroy(out); memory->destroy(dliquid); memory->destroy(ghost_n);
   memory->sfree(touched);
 }
@@ -259,8 +260,8 @@ void FixWetBridge::add_bridge(int i, int tagj, double V, double phis, double phi
   if (k >= maxb + 2) error->one(FLERR, "fix wet/bridge: bridge capacity (max_bridges + 2) exceeded on one particle; raise max_bridges");
   double *r = rec[i] + k * nb;
   r[R_TAG] = tagj; r[R_V] = V;
-  r[R_D3] = -1.0;                 // cache invalid
-  if (model == MODEL_C) { r[R_PHIS] = phis; r[R_PHIO] = phio; r[R_VC] = -1.0; r[R_GEN] = 0.0; }
+  if (model == MODEL_C) { r[R_PHIS] = phis; r[R_PHIO] = phio; r[R_LS] = NAN; }   // step constants to compute
+  else r[R_D3] = -1.0;            // force cache invalid
   btag[i][k] = tagj;
   touched[i * (maxb + 2) + k] = 1;
   nbridge[i] = k + 1;
@@ -282,25 +283,32 @@ void FixWetBridge::remove_bridge(int i, int k) {
    identical caches on any number of processes. */
 
 void FixWetBridge::refresh(double *r, double V, double Reff) const {
-  if (model == MODEL_C) r[R_VC] = V;
   const double k = 1.0 + 0.5 * theta;
   r[R_D3] = k * k * k * V;        // D_rup^3 of (6.13): rupture when D > 0 and D^3 > D3 (no cbrt)
   if (capillary) wb::mikami_coefficients(V, Reff, sigma, theta, r[R_A], r[R_P], r[R_Q]);
+}
+
+/* the time step changed: model C's step constants are recomputed at the next step */
+void FixWetBridge::reset_dt() {
+  if (model != MODEL_C) return;
+  for (int i = 0; i < atom->nlocal; ++i)
+    for (int k = 0; k < nbridge[i]; ++k) rec[i][k * nb + R_LS] = NAN;
 }
 
 void FixWetBridge::setup(int) {
   // forces of the existing bridges only: no time has passed, nothing forms or ruptures
   const int nlocal = atom->nlocal;
   for (int i = 0; i < nlocal; ++i) if (liquid[i] < 0.0) init_liquid(i);
+  build_pairs();                   // partners of each atom, bridge partners included
   if (capillary || viscous) {
     double **x = atom->x, **v = atom->v, **f = atom->f;
     double *radius = atom->radius;
     int *tag = atom->tag, *mask = atom->mask;
-    build_pairs();                 // partners of each atom, bridge partners included
     for (int i = 0; i < nlocal; ++i) {
       if (!(mask[i] & groupbit)) continue;
       for (int q = pstart[i]; q < pstart[i + 1]; ++q) {
-        const int j = pnbr[q];
+        const bool two = pnbr[q] < 0;            // local pair: both sides from here
+        const int j = two ? -pnbr[q] - 1 : pnbr[q];
         const int k = find(i, tag[j]);
         if (k < 0) continue;
         const double V = rec[i][k * nb + R_V];
@@ -315,11 +323,15 @@ void FixWetBridge::setup(int) {
           Fn += wb::pitois_force(V, D, Reff, mu, vn, roughness * 2.0 * Reff);
         }
         const double s = Fn / r;
-        f[i][0] += s * dx; f[i][1] += s * dy; f[i][2] += s * dz;   // j's side under j
+        f[i][0] += s * dx; f[i][1] += s * dy; f[i][2] += s * dz;
+        if (two && (mask[j] & groupbit)) { f[j][0] -= s * dx; f[j][1] -= s * dy; f[j][2] -= s * dz; }
       }
     }
   }
   update_output();
+  // step-start state of post_force
+  for (int i = 0; i < nlocal; ++i) reset_step_state(i);
+  scan_all = false;
 }
 
 void FixWetBridge::post_force(int) {
@@ -328,160 +340,214 @@ void FixWetBridge::post_force(int) {
   double *radius = atom->radius;
   int *tag = atom->tag, *mask = atom->mask;
   const int cap = maxb + 2;
-  for (int i = 0; i < nlocal; ++i) {
-    if (liquid[i] < 0.0) init_liquid(i);
-    ghost_n[i] = nbridge[i];
-    dliquid[i] = 0.0;
-    out[i][1] = 0.0;
-    char *t = touched + (size_t)i * cap;
-    for (int k = 0; k < nbridge[i]; ++k) t[k] = 0;
+  // at step start (kept by the previous step, setup, copy/exchange): for every owned atom
+  // ghost_n = nbridge, dliquid = 0, touched = 0, out[0] = max(liquid, 0). A pass over all atoms
+  // only after new atoms (set_arrays) or a write access to the liquid (liquid_for_write)
+  if (scan_all) {
+    for (int i = 0; i < nlocal; ++i) {
+      if (liquid[i] < 0.0) init_liquid(i);
+      out[i][0] = liquid[i] > 0.0 ? liquid[i] : 0.0;
+    }
+    scan_all = false;
   }
   comm->forward_comm_fix(this);  // liquid and bridge count at step start, for ghosts
 
   const double dt = update->dt;
   const bool forces = capillary || viscous;
-  // One side of a pair: atom i (owned) updates only its own copy of the bridge to j, its own
-  // liquid (dliquid), bridge liquid (out) and force. Both copies of a bridge see the same
-  // inputs (step-start liquid and bridge counts, positions, velocities) and evaluate every
-  // kernel in tag order, so they stay bit-identical, whether j is local (both sides are done
-  // here, from the pair's half list) or a ghost whose own side is done by its process.
-  auto side = [&](const int i, const int j, const double dx, const double dy, const double dz,
-                  const double rsq) {
+  const double k3 = (1.0 + 0.5 * theta) * (1.0 + 0.5 * theta) * (1.0 + 0.5 * theta);   // D_rup^3 / V (6.13)
+  // One pair (i, j), i owned. two: j is owned too and the pair is done once, here, for both
+  // atoms; otherwise (j a ghost, or a bridge partner found by tag) only i's side: i updates its
+  // own copy of the bridge, its liquid (dliquid) and force, and j's process does j's side.
+  // Every value is computed from step-start data (liquid, bridge counts, positions, velocities)
+  // with the kernels evaluated in tag order, so both copies of a bridge stay bit-identical
+  // however the pair is split between processes. Bridge slots: cached per pair entry (ki, kj),
+  // checked against the partner tag, searched only when the cache is stale.
+  auto pair = [&](const int i, const int j, const bool two, const int q, const double dx, const double dy,
+                  const double dz, const double rsq) {
     const double Ri = radius[i], Rj = radius[j];
     const double radsum = Ri + Rj;
     const double touch = radsum + form_gap;
     const bool apart = rsq >= touch * touch;
-    if (apart && nbridge[i] == 0) return;                     // no bridge, not touching
-    const int k = find(i, tag[j]);
-    if (k < 0 && apart) return;
-    const double Li = liquid[i], ni_start = ghost_n[i];
-    const int tagi = tag[i];
-    double &dLi = dliquid[i];
+    const int tagi = tag[i], tagj = tag[j];
+    int ki = pki[q];
+    if (ki >= 0 && (ki >= nbridge[i] || btag[i][ki] != tagj)) pki[q] = ki = find(i, tagj);
+    if (ki < 0 && apart) return;                                 // no bridge, not touching
+    int kj = -1;
+    if (two) {
+      kj = pkj[q];
+      if (kj < 0 || kj >= nbridge[j] || btag[j][kj] != tagi) pkj[q] = kj = find(j, tagi);
+      if ((ki < 0) != (kj < 0)) error->one(FLERR, "fix wet/bridge: the two copies of a bridge disagree (internal error)");
+    }
     const double r = std::sqrt(rsq);
     const double D = r - radsum;
-    const bool ifirst = tagi < tag[j];
+    const bool ifirst = tagi < tagj;
     const double Reff = 2.0 * Ri * Rj / radsum;
     double V;
-    double *ci;
-    if (k >= 0) {
-      double *ri = rec[i] + k * nb;
+    const double *ci;
+    if (ki >= 0) {
+      double *ri = rec[i] + ki * nb, *rj = two ? rec[j] + kj * nb : NULL;
       ci = ri;
       V = ri[R_V];
-      if (model == MODEL_C ? V != ri[R_VC] : ri[R_D3] < 0.0) refresh(ri, V, Reff);
-      if (D > 0.0 && D * D * D > ri[R_D3]) {           // rupture (6.13): half back to i
-        dLi += 0.5 * V;
-        remove_bridge(i, k);
-        if (ifirst) ++nruptured;
+      if (model != MODEL_C && ri[R_D3] < 0.0) { refresh(ri, V, Reff); if (two) refresh(rj, V, Reff); }
+      if (D > 0.0 && D * D * D > (model == MODEL_C ? k3 * V : ri[R_D3])) {   // rupture (6.13): halves back
+        dliquid[i] += 0.5 * V;
+        remove_bridge(i, ki);
+        pki[q] = -1;
+        if (two) { dliquid[j] += 0.5 * V; remove_bridge(j, kj); pkj[q] = -1; }
+        if (ifirst || two) ++nruptured;
         return;
       }
       if (model == MODEL_C) {
         const double phis = ri[R_PHIS], phio = ri[R_PHIO];
-        if (ri[R_GEN] != gen) {                 // step constants of (6.11) for this dt
+        if (std::isnan(ri[R_LS])) {             // step constants of (6.11) for this dt
           const double dtp = dt * sigma / (Reff * mu);
           if (ifirst) wb::filling_coefficients(clo.a, clo.a, phis, phio, dtp, ri[R_LS], ri[R_E], ri[R_G]);
           else wb::filling_coefficients(clo.a, clo.a, phio, phis, dtp, ri[R_LS], ri[R_E], ri[R_G]);
           ri[R_EM1] = std::expm1(ri[R_LS] * dtp);
-          ri[R_GEN] = gen;
         }
-        const double si = Li / ni_start, sj = liquid[j] / ghost_n[j];
+        if (two && std::isnan(rj[R_LS])) {      // the same numbers (same inputs in tag order)
+          rj[R_LS] = ri[R_LS]; rj[R_E] = ri[R_E]; rj[R_G] = ri[R_G]; rj[R_EM1] = ri[R_EM1];
+        }
+        const double si = liquid[i] / ghost_n[i], sj = liquid[j] / ghost_n[j];
         double di, dj;
         if (ifirst) wb::filling_transfer(si, sj, V, clo.a, clo.a, phis, phio, ri[R_LS], ri[R_E], ri[R_EM1], ri[R_G], di, dj);
         else wb::filling_transfer(sj, si, V, clo.a, clo.a, phio, phis, ri[R_LS], ri[R_E], ri[R_EM1], ri[R_G], dj, di);
-        dLi += di;
-        const double Vn = ifirst ? V - (di + dj) : V - (dj + di);
-        ri[R_V] = Vn;
-        V = Vn;
-        if (V != ri[R_VC]) refresh(ri, V, Reff);
+        dliquid[i] += di;
+        V = ifirst ? V - (di + dj) : V - (dj + di);
+        ri[R_V] = V;
+        if (two) { dliquid[j] += dj; rj[R_V] = V; }
       }
-      touched[(size_t)i * cap + k] = 1;
+      touched[(size_t)i * cap + ki] = 1;
+      if (two) touched[(size_t)j * cap + kj] = 1;
     } else {
       // formation at contact; decisions use step-start data known to both processes
-      if (ni_start >= maxb || ghost_n[j] >= maxb) return;
-      const int p = ifirst ? i : j, q = ifirst ? j : i;
-      const double Lp = liquid[p], Lq = liquid[q], Rp = radius[p], Rq = radius[q];
-      double cp = 0.0, cq = 0.0, phip = 0.0, phiq = 0.0;
+      if (ghost_n[i] >= maxb || ghost_n[j] >= maxb) return;
+      const int p = ifirst ? i : j, o = ifirst ? j : i;
+      const double Lp = liquid[p], Lo = liquid[o], Rp = radius[p], Ro = radius[o];
+      double cp = 0.0, co = 0.0, phip = 0.0, phio = 0.0;
       if (model == MODEL_A) {
-        wb::shi_mccarthy(Lp, Lq, Rp, Rq, cp, cq);
+        wb::shi_mccarthy(Lp, Lo, Rp, Ro, cp, co);
       } else {
-        const double hp = wb::film_height(Lp, Rp), hq = wb::film_height(Lq, Rq);
-        const double Rlen = std::max(Rp, Rq), Rr = std::min(Rp, Rq) / Rlen;
-        const double Reffpq = 2.0 * Rp * Rq / (Rp + Rq);
+        const double hp = wb::film_height(Lp, Rp), ho = wb::film_height(Lo, Ro);
+        const double Rlen = std::max(Rp, Ro), Rr = std::min(Rp, Ro) / Rlen;
+        const double Reffpo = 2.0 * Rp * Ro / (Rp + Ro);
         const double Sp = 0.0;   // S = 0 at formation (see the header comment)
-        const double V0 = wb::stage1_volume(clo, 0.5 * (hp + hq) / Rlen, Sp, Rr) * Reffpq * Reffpq * Reffpq;
+        const double V0 = wb::stage1_volume(clo, 0.5 * (hp + ho) / Rlen, Sp, Rr) * Reffpo * Reffpo * Reffpo;
         cp = std::min(0.5 * V0, Lp / (ghost_n[p] + 1.0));
-        cq = std::min(0.5 * V0, Lq / (ghost_n[q] + 1.0));
+        co = std::min(0.5 * V0, Lo / (ghost_n[o] + 1.0));
         if (model == MODEL_C) {
           bool pfirst;   // is p "particle 1" of the closure?
-          if (clo.poly && Rp != Rq) pfirst = Rp < Rq;
-          else pfirst = hp <= hq;
+          if (clo.poly && Rp != Ro) pfirst = Rp < Ro;
+          else pfirst = hp <= ho;
           double phi1, phi2;
-          if (pfirst) { wb::mobilities(clo, hp / Rlen, hq / Rlen, Sp, Rr, phi1, phi2); phip = phi1; phiq = phi2; }
-          else { wb::mobilities(clo, hq / Rlen, hp / Rlen, Sp, Rr, phi1, phi2); phiq = phi1; phip = phi2; }
+          if (pfirst) { wb::mobilities(clo, hp / Rlen, ho / Rlen, Sp, Rr, phi1, phi2); phip = phi1; phio = phi2; }
+          else { wb::mobilities(clo, ho / Rlen, hp / Rlen, Sp, Rr, phi1, phi2); phio = phi1; phip = phi2; }
         }
       }
       if (cp < 0.0) cp = 0.0;
-      if (cq < 0.0) cq = 0.0;
-      V = cp + cq;
+      if (co < 0.0) co = 0.0;
+      V = cp + co;
       if (!(V > 0.0)) return;
-      dLi -= ifirst ? cp : cq;
-      add_bridge(i, tag[j], V, ifirst ? phip : phiq, ifirst ? phiq : phip);
-      ci = rec[i] + (nbridge[i] - 1) * nb;
-      refresh(ci, V, Reff);
-      if (ifirst) ++nformed;
+      dliquid[i] -= ifirst ? cp : co;
+      add_bridge(i, tagj, V, ifirst ? phip : phio, ifirst ? phio : phip);
+      pki[q] = nbridge[i] - 1;
+      double *ri = rec[i] + (nbridge[i] - 1) * nb;
+      if (model != MODEL_C) refresh(ri, V, Reff);
+      if (two) {
+        dliquid[j] -= ifirst ? co : cp;
+        add_bridge(j, tagi, V, ifirst ? phio : phip, ifirst ? phip : phio);
+        pkj[q] = nbridge[j] - 1;
+        if (model != MODEL_C) refresh(rec[j] + (nbridge[j] - 1) * nb, V, Reff);
+      }
+      ci = ri;
+      if (ifirst || two) ++nformed;
     }
-    out[i][1] += 0.5 * V;
     if (forces) {
       double Fn = 0.0;                                  // > 0 pushes i away from j
-      if (capillary) Fn -= wb::mikami_gap(ci[R_A], ci[R_P], ci[R_Q], D, Reff);
+      if (capillary)   // model C: V changes every step, one fused evaluation; A, B: cached coefficients
+        Fn -= model == MODEL_C ? wb::mikami_force(V, D, Reff, sigma, theta) : wb::mikami_gap(ci[R_A], ci[R_P], ci[R_Q], D, Reff);
       if (viscous) {
         const double vn = -((v[i][0] - v[j][0]) * dx + (v[i][1] - v[j][1]) * dy + (v[i][2] - v[j][2]) * dz) / r;
         Fn += wb::pitois_force(V, D, Reff, mu, vn, roughness * 2.0 * Reff);
       }
       const double sc = Fn / r;
       f[i][0] += sc * dx; f[i][1] += sc * dy; f[i][2] += sc * dz;
+      if (two) { f[j][0] -= sc * dx; f[j][1] -= sc * dy; f[j][2] -= sc * dz; }   // = j's side exactly
     }
   };
 
-  // only the list pairs that can touch or carry a bridge before the next build (build_pairs),
-  // visited atom by atom in memory order, each owned atom with all its partners (both sides of
-  // a local pair), so that its bridge records are read in sequence
+  // the active atoms in memory order (build_pairs), each with its entries: partners that are
+  // ghosts or found by tag (one side), and owned partners of larger index (both sides); an atom
+  // is finished after its own entries, and the pairs it shares with atoms of smaller index were
+  // done in their (earlier) iterations
   if (pairs_ncalls != neighbor->ncalls) build_pairs();
-  const int *ps = pstart.data(), *pj = pnbr.data();
+  const int *ps = pstart.data(), *pj = pnbr.data(), *ac = act.data();
+  const int nact = (int)act.size();
   const int PD = 4;                     // prefetch distance (atoms) for the bridge records
-  for (int i = 0; i < nlocal; ++i) {
-    if (i + PD < nlocal && nbridge[i + PD] > 0) {
-      const char *a = (const char *)rec[i + PD];
-      const int bytes = nbridge[i + PD] * nb * (int)sizeof(double);
-      for (int o = 0; o < bytes; o += 64) __builtin_prefetch(a + o, 1, 3);
+  const int PQ = 8;                     // prefetch distance (entries) for the partners' data
+  const int nent = (int)pnbr.size();
+  const double *x0 = x[0], *v0 = v[0];  // contiguous per-atom arrays (LAMMPS memory->create)
+  changed.clear();
+  for (int a = 0; a < nact; ++a) {
+    if (a + PD < nact && nbridge[ac[a + PD]] > 0) {
+      const char *p = (const char *)rec[ac[a + PD]];
+      const int bytes = nbridge[ac[a + PD]] * nb * (int)sizeof(double);
+      for (int o = 0; o < bytes; o += 64) __builtin_prefetch(p + o, 1, 3);
     }
-    if (!(mask[i] & groupbit)) continue;
+    const int i = ac[a];
     const double xi = x[i][0], yi = x[i][1], zi = x[i][2];
     for (int q = ps[i]; q < ps[i + 1]; ++q) {
-      const int j = pj[q];
+      if (q + PQ < nent) {              // the partner's data for an entry PQ ahead (any atom's)
+        const int e = pj[q + PQ], jf = e < 0 ? -e - 1 : e;
+        __builtin_prefetch(x0 + 3 * jf, 0, 3);
+        if (viscous) __builtin_prefetch(v0 + 3 * jf, 0, 3);
+        if (e < 0) {
+          __builtin_prefetch(btag[jf], 0, 3);
+          if (pkj[q + PQ] >= 0) {       // the record's first and last line
+            const double *rf = rec[jf] + pkj[q + PQ] * nb;
+            __builtin_prefetch(rf, 1, 3);
+            __builtin_prefetch(rf + nb - 1, 1, 3);
+          }
+        }
+      }
+      const bool two = pj[q] < 0;
+      const int j = two ? -pj[q] - 1 : pj[q];
       if (!(mask[j] & groupbit)) continue;
       const double dx = xi - x[j][0], dy = yi - x[j][1], dz = zi - x[j][2];
-      side(i, j, dx, dy, dz, dx * dx + dy * dy + dz * dz);
+      pair(i, j, two, q, dx, dy, dz, dx * dx + dy * dy + dz * dz);
     }
-  }
-  // bridges whose pair left the neighbour list: rupture (liquid conserved); apply the liquid
-  for (int i = 0; i < nlocal; ++i) {
-    if (!(mask[i] & groupbit)) continue;
+    // all pairs of i are done: bridges whose pair left the neighbour list rupture (lost, liquid
+    // conserved); outputs; touched back to 0
+    char *t = touched + (size_t)i * cap;
     for (int k = nbridge[i] - 1; k >= 0; --k) {
-      if (touched[(size_t)i * cap + k]) continue;
+      if (t[k]) continue;
       dliquid[i] += 0.5 * rec[i][k * nb + R_V];
       remove_bridge(i, k);
       nlost += 1;
     }
-    liquid[i] += dliquid[i];
-    out[i][0] = liquid[i] > 0.0 ? liquid[i] : 0.0;
+    double b = 0.0;
+    for (int k = 0; k < nbridge[i]; ++k) { t[k] = 0; b += rec[i][k * nb + R_V]; }
+    out[i][1] = 0.5 * b;
     out[i][2] = nbridge[i];
+    if (dliquid[i] != 0.0 || nbridge[i] != ghost_n[i]) changed.push_back(i);
+  }
+  // liquid and bridge counts change only now: every pair above read the step-start values
+  for (const int i : changed) {
+    liquid[i] += dliquid[i];
+    dliquid[i] = 0.0;
+    out[i][0] = liquid[i] > 0.0 ? liquid[i] : 0.0;
+    ghost_n[i] = nbridge[i];
   }
 }
 
 /* The pairs of the neighbour list that post_force has to look at until the next build: those
    closer than R_i + R_j + form_gap + skin, or carrying a bridge. With a build whenever an atom
    moved by more than skin/2 (neigh_modify delay 0 every 1 check yes), no other pair can come
-   into contact before the next build, and bridges form only at contact; otherwise all pairs. */
+   into contact before the next build, and bridges form only at contact; otherwise all pairs.
+   Entries per owned atom (CSR pstart/pnbr): a ghost partner j as j (i's side only), an owned
+   partner of larger index as -j-1 (both sides, done once), narrow mode's bridge partners found
+   by tag as j (i's side only: each atom finds its own). act: the atoms with entries in either
+   direction or bridges, in memory order. */
 void FixWetBridge::build_pairs() {
   pairs_ncalls = neighbor->ncalls;
   pairs.clear();
@@ -490,7 +556,7 @@ void FixWetBridge::build_pairs() {
   const int nlocal = atom->nlocal;
   double **x = atom->x;
   double *radius = atom->radius;
-  int *tag = atom->tag;
+  int *tag = atom->tag, *mask = atom->mask;
   for (int ii = 0; ii < list->inum; ++ii) {
     const int i = list->ilist[ii];
     const int *jlist = list->firstneigh[i];
@@ -506,53 +572,70 @@ void FixWetBridge::build_pairs() {
             || (nbridge[i] > 0 && find(i, tag[j]) >= 0)
             || (j < nlocal && nbridge[j] > 0 && find(j, tag[i]) >= 0);
       }
-      if (keep) { pairs.push_back(i); pairs.push_back(j); }
+      if (keep) { pairs.push_back(std::min(i, j)); pairs.push_back(std::max(i, j)); }
     }
   }
-  // per owned atom: its partners (CSR), in the order of the half list
-  pstart.assign(nlocal + 1, 0);
   const int np = (int)pairs.size() / 2;
+  // narrow mode: bridge partners that are not list partners (gap beyond the plain list), found by
+  // tag: the image of the partner closest to i; each side from its own records
+  std::vector<int> extra;      // (i, j)
+  if (narrow) {
+    std::vector<int> cnt(nlocal + 1, 0), all;   // list partners of each atom, both directions
+    for (int p = 0; p < np; ++p) {
+      ++cnt[pairs[2 * p] + 1];
+      if (pairs[2 * p + 1] < nlocal) ++cnt[pairs[2 * p + 1] + 1];
+    }
+    for (int i = 0; i < nlocal; ++i) cnt[i + 1] += cnt[i];
+    all.resize(cnt[nlocal]);
+    std::vector<int> fl(cnt.begin(), cnt.end() - 1);
+    for (int p = 0; p < np; ++p) {
+      const int i = pairs[2 * p], j = pairs[2 * p + 1];
+      all[fl[i]++] = j;
+      if (j < nlocal) all[fl[j]++] = i;
+    }
+    for (int i = 0; i < nlocal; ++i) {
+      for (int k = 0; k < nbridge[i]; ++k) {
+        const int tj = btag[i][k];
+        bool have = false;
+        for (int q = cnt[i]; q < cnt[i + 1] && !have; ++q) have = tag[all[q]] == tj;
+        if (have) continue;
+        int j = atom->map(tj);
+        if (j < 0) continue;     // not on this process: the bridge is counted as lost (liquid kept)
+        j = domain->closest_image(i, j);
+        extra.push_back(i); extra.push_back(j);
+      }
+    }
+  }
+  // entries: list pairs under their smaller index (both sides if both owned), then the extras
+  const int ne = (int)extra.size() / 2;
+  pstart.assign(nlocal + 1, 0);
+  std::vector<char> seen(nlocal, 0);
   for (int p = 0; p < np; ++p) {
     ++pstart[pairs[2 * p] + 1];
-    if (pairs[2 * p + 1] < nlocal) ++pstart[pairs[2 * p + 1] + 1];
+    seen[pairs[2 * p]] = 1;
+    if (pairs[2 * p + 1] < nlocal) seen[pairs[2 * p + 1]] = 1;
   }
+  for (int e = 0; e < ne; ++e) ++pstart[extra[2 * e] + 1];
   for (int i = 0; i < nlocal; ++i) pstart[i + 1] += pstart[i];
   pnbr.resize(pstart[nlocal]);
   std::vector<int> fill(pstart.begin(), pstart.end() - 1);
   for (int p = 0; p < np; ++p) {
     const int i = pairs[2 * p], j = pairs[2 * p + 1];
-    pnbr[fill[i]++] = j;
-    if (j < nlocal) pnbr[fill[j]++] = i;
+    pnbr[fill[i]++] = j < nlocal ? -j - 1 : j;
   }
-  if (!narrow) return;
-  // narrow mode: bridge partners that are not list partners (gap beyond the plain list), found by
-  // tag: the image of the partner closest to i; each side from its own records
-  std::vector<int> extra;      // (i, j)
-  for (int i = 0; i < nlocal; ++i) {
-    for (int k = 0; k < nbridge[i]; ++k) {
-      const int tj = btag[i][k];
-      bool have = false;
-      for (int q = pstart[i]; q < pstart[i + 1] && !have; ++q) have = tag[pnbr[q]] == tj;
-      if (have) continue;
-      int j = atom->map(tj);
-      if (j < 0) continue;     // not on this process: the bridge is counted as lost (liquid kept)
-      j = domain->closest_image(i, j);
-      extra.push_back(i); extra.push_back(j);
-    }
-  }
-  if (extra.empty()) return;
-  std::vector<int> st(nlocal + 1, 0);
-  const int ne = (int)extra.size() / 2;
-  for (int i = 0; i < nlocal; ++i) st[i + 1] = pstart[i + 1] - pstart[i];
-  for (int e = 0; e < ne; ++e) ++st[extra[2 * e] + 1];
-  for (int i = 0; i < nlocal; ++i) st[i + 1] += st[i];
-  std::vector<int> nn(st[nlocal]);
-  std::vector<int> fl(st.begin(), st.end() - 1);
+  for (int e = 0; e < ne; ++e) pnbr[fill[extra[2 * e]]++] = extra[2 * e + 1];
+  // bridge slot caches
+  pki.assign(pnbr.size(), -1);
+  pkj.assign(pnbr.size(), -1);
   for (int i = 0; i < nlocal; ++i)
-    for (int q = pstart[i]; q < pstart[i + 1]; ++q) nn[fl[i]++] = pnbr[q];
-  for (int e = 0; e < ne; ++e) nn[fl[extra[2 * e]]++] = extra[2 * e + 1];
-  pstart.swap(st);
-  pnbr.swap(nn);
+    for (int q = pstart[i]; q < pstart[i + 1]; ++q) {
+      const int j = pnbr[q] < 0 ? -pnbr[q] - 1 : pnbr[q];
+      if (nbridge[i] > 0) pki[q] = find(i, tag[j]);
+      if (pnbr[q] < 0 && nbridge[j] > 0) pkj[q] = find(j, tag[i]);
+    }
+  act.clear();
+  for (int i = 0; i < nlocal; ++i)
+    if ((mask[i] & groupbit) && (seen[i] || pstart[i + 1] > pstart[i] || nbridge[i] > 0)) act.push_back(i);
 }
 
 void FixWetBridge::update_output() {
@@ -582,7 +665,7 @@ double FixWetBridge::compute_vector(int n) {
 }
 
 void *FixWetBridge::extract(const char *name, int &dim) {
-  if (strcmp(name, "liquid") == 0) { dim = 1; return liquid; }
+  if (strcmp(name, "liquid") == 0) { dim = 1; return liquid_for_write(); }
   if (strcmp(name, "nbridge") == 0) { dim = 1; return nbridge; }
   return NULL;
 }
@@ -593,12 +676,17 @@ void FixWetBridge::grow_arrays(int nmax_new) {
   const int cap = maxb + 2;
   memory->grow(liquid, nmax_new, "wet/bridge:liquid");
   memory->grow(nbridge, nmax_new, "wet/bridge:nbridge");
-  memory->grow(rec, nmax_new, cap * nb, "wet/bridge:rec");
-  {   // transparent huge pages for the record block (fewer TLB misses; a hint, may be refused)
-    const uintptr_t page = 2u << 20;
-    uintptr_t lo = ((uintptr_t)rec[0] + page - 1) & ~(page - 1);
-    const uintptr_t hi = ((uintptr_t)rec[0] + (size_t)nmax_new * cap * nb * sizeof(double)) & ~(page - 1);
-    if (hi > lo) madvise((void *)lo, hi - lo, MADV_HUGEPAGE);
+  {   // the record block, 2 MiB aligned: model C's records on cache lines; transparent huge
+      // pages (fewer TLB misses; a hint, may be refused)
+    const size_t per = (size_t)cap * nb, page = (size_t)2 << 20;
+    const size_t bytes = std::max(page, ((size_t)nmax_new * per * sizeof(double) + page - 1) / page * page);
+    void *blk = NULL;
+    if (posix_memalign(&blk, page, bytes) != 0) error->one(FLERR, "fix wet/bridge: out of memory for the bridge records");
+    madvise(blk, bytes, MADV_HUGEPAGE);
+    if (recblk) { memcpy(blk, recblk, (size_t)nmax * per * sizeof(double)); free(recblk); }
+    recblk = (double *)blk;
+    rec = (double **)memory->srealloc(rec, (size_t)std::max(nmax_new, 1) * sizeof(double *), "wet/bridge:rec");
+    for (int i = 0; i < nmax_new; ++i) rec[i] = recblk + (size_t)i * per;
   }
   memory->grow(btag, nmax_new, cap, "wet/bridge:btag");
   memory->grow(out, nmax_new, 3, "wet/bridge:out");
@@ -616,12 +704,22 @@ void FixWetBridge::copy_arrays(int i, int j, int) {
   memcpy(rec[j], rec[i], sizeof(double) * nb * nbridge[i]);
   memcpy(btag[j], btag[i], sizeof(int) * nbridge[i]);
   out[j][0] = out[i][0]; out[j][1] = out[i][1]; out[j][2] = out[i][2];
+  reset_step_state(j);
+}
+
+/* the step-start state of post_force for an atom whose arrays were just written */
+void FixWetBridge::reset_step_state(int i) {
+  ghost_n[i] = nbridge[i];
+  dliquid[i] = 0.0;
+  memset(touched + (size_t)i * (maxb + 2), 0, maxb + 2);
 }
 
 void FixWetBridge::set_arrays(int i) {
   liquid[i] = -1.0;   // initialised from the film at the next step (radius known then)
   nbridge[i] = 0;
   out[i][0] = out[i][1] = out[i][2] = 0.0;
+  reset_step_state(i);
+  scan_all = true;
 }
 
 int FixWetBridge::pack_exchange(int i, double *buf) {
@@ -638,6 +736,7 @@ int FixWetBridge::unpack_exchange(int nlocal, double *buf) {
   nbridge[nlocal] = (int)buf[m++];
   for (int q = 0; q < nb * nbridge[nlocal]; ++q) rec[nlocal][q] = buf[m++];
   for (int k = 0; k < nbridge[nlocal]; ++k) btag[nlocal][k] = (int)rec[nlocal][k * nb + R_TAG];
+  reset_step_state(nlocal);
   return m;
 }
 
@@ -666,10 +765,11 @@ void FixWetBridge::unpack_restart(int nlocal, int nth) {
     double *r = rec[nlocal] + k * nb;
     r[R_TAG] = extra[nlocal][m++]; r[R_V] = extra[nlocal][m++];
     const double phis = extra[nlocal][m++], phio = extra[nlocal][m++];
-    r[R_D3] = -1.0;                                   // caches invalid: refreshed at the next step
-    if (model == MODEL_C) { r[R_PHIS] = phis; r[R_PHIO] = phio; r[R_VC] = -1.0; r[R_GEN] = 0.0; }
+    if (model == MODEL_C) { r[R_PHIS] = phis; r[R_PHIO] = phio; r[R_LS] = NAN; }   // caches invalid:
+    else r[R_D3] = -1.0;                                                          // refreshed at the next step
     btag[nlocal][k] = (int)r[R_TAG];
   }
+  reset_step_state(nlocal);
 }
 
 int FixWetBridge::size_restart(int i) { return 3 + NREC * nbridge[i]; }

@@ -40,14 +40,19 @@ class FixWetBridge : public Fix {
 
   // public for the C API
   double *liquid;             // surface liquid per atom (volume)
+  /* the liquid for writing from outside (C API, extract): the next step re-reads every atom's */
+  double *liquid_for_write() { scan_all = true; return liquid; }
 
  private:
   enum { MODEL_A = 0, MODEL_B = 1, MODEL_C = 2 };
   enum { NREC = 4 };          // restart record per bridge: partner tag, V_b, phi_self, phi_other
-  // one bridge in rec (stride nb): the hot values first, model C's state and step cache after
-  enum { R_TAG = 0, R_V = 1, R_D3 = 2, R_A = 3, R_P = 4, R_Q = 5,     // D_rup^3 (< 0: cache invalid), Mikami A P Q
-         R_PHIS = 6, R_PHIO = 7, R_VC = 8, R_GEN = 9, R_LS = 10, R_E = 11, R_G = 12, R_EM1 = 13 };
-  enum { NB_AB = 6, NB_C = 14 };
+  // one bridge in rec (stride nb): partner tag, V_b, then per model
+  //   A, B: force cache: D_rup^3 (< 0: invalid), Mikami A P Q (V_b is constant)
+  //   C:    phi_self, phi_other, step constants of (6.11) for the current dt: ls (NaN: to be
+  //         computed), e, g, e - 1 (8 values: one cache line); forces from V_b every step
+  enum { R_TAG = 0, R_V = 1, R_D3 = 2, R_A = 3, R_P = 4, R_Q = 5 };
+  enum { R_PHIS = 2, R_PHIO = 3, R_LS = 4, R_E = 5, R_G = 6, R_EM1 = 7 };
+  enum { NB_AB = 6, NB_C = 8 };
   int nb;                     // stride of one bridge in rec (NB_AB for models A, B; NB_C for C)
   int model;
   int maxb;                   // bridges per particle
@@ -58,9 +63,9 @@ class FixWetBridge : public Fix {
   double film_all;
 
   int *nbridge;               // bridges per atom
-  double **rec;               // [cap*NB]: per bridge NREC state values, then NC cache values
+  double **rec;               // [cap*nb] per atom: its bridges (layout above), rows of recblk
+  double *recblk;             // the record block (2 MiB aligned)
   int **btag;                 // [cap] partner tags (contiguous copy of rec's tags, for find)
-  double gen;                 // generation of the model-C step cache (changes with dt)
   double **out;               // per-atom output: surface liquid, bridge liquid (half of each V_b), bridges
   double *dliquid;            // per-step accumulator (owned atoms)
   char *touched;              // [nmax*maxb]
@@ -71,6 +76,11 @@ class FixWetBridge : public Fix {
   std::vector<int> pstart, pnbr;   // partners of each owned atom (CSR) from pairs
   bigint pairs_ncalls;        // neighbor->ncalls when pairs was built
   void build_pairs();
+  std::vector<int> act;       // owned atoms with partners or bridges, memory order (build_pairs)
+  std::vector<int> pki, pkj;  // per entry: bridge slot of i, of j (two-sided entries), -1: none
+  bool scan_all;              // new atoms or liquid written from outside: one pass over all atoms
+  std::vector<int> changed;   // atoms whose liquid or bridge count changed in this step
+  void reset_step_state(int i);
   bool narrow;                // list not widened; bridge partners by tag among the ghosts
   double reach_factor;        // (2R + 1.1 D_rup)/(2R) of the largest bridge (default_cutoff_factor)
   void init_ghost_cutoff();
@@ -83,7 +93,7 @@ class FixWetBridge : public Fix {
   void init_liquid(int i);
   void update_output();
   void refresh(double *c, double V, double Reff) const;
-  void reset_dt() { gen += 1.0; }
+  void reset_dt();
   double default_cutoff_factor() const;
 };
 

@@ -179,10 +179,16 @@ inline double mikami_gap(double A, double P, double Q, double D, double R) {
   return D > 0.0 ? P * std::exp(A * D / R) + Q : P + Q;
 }
 
+/* the same force in one evaluation, F = pi R sigma (exp(A D+ + B) + C): three transcendentals
+   instead of four (model C, whose V changes every step, uses this form) */
 inline double mikami_force(double V, double D, double R, double sigma, double theta) {
-  double A, P, Q;
-  mikami_coefficients(V, R, sigma, theta, A, P, Q);
-  return mikami_gap(A, P, Q, D, R);
+  if (V <= 0.0) return 0.0;
+  const double Vp = V / (R * R * R);
+  const double lnV = std::log(Vp);
+  const double B = (-0.34 * lnV - 0.96) * theta * theta - 0.019 * lnV + 0.48;
+  const double C = 0.0042 * lnV + 0.078;
+  const double e = D > 0.0 ? -1.1 * std::exp(-0.53 * lnV) * (D / R) + B : B;
+  return PI * R * sigma * (std::exp(e) + C);
 }
 
 /* Pitois viscous force (6.15-6.16) for a normal approach speed vn (> 0 approaching):

@@ -49,7 +49,7 @@ int wetbridge_register(void *ptr) {
 /* surface liquid of the owned atoms (length nlocal); writable: scatter initial liquid */
 double *wetbridge_liquid(void *ptr, const char *id) {
   FixWetBridge *f = find_fix(ptr, id);
-  return f ? f->liquid : NULL;
+  return f ? f->liquid_for_write() : NULL;
 }
 
 /* global totals (collective): surface liquid, bridge liquid, bridges, formed, ruptured, lost */
