@@ -7,7 +7,10 @@ every particle carries ~4 bridges (a stress test of the bridge bookkeeping).
 Variants: plain contact (pair gran hooke/stiffness only), wet/bridge model A, B, C, model C
 with forces switched off (bookkeeping cost), and LIGGGHTS's built-in easo/capillary/viscous
 cohesion with the same liquid; each with 1 and 2 MPI ranks. Each run: WARM steps (bridges
-form), then STEPS timed steps (LIGGGHTS's loop time of the second run).
+form), then STEPS timed steps (timed.in, run by the driver with WETBRIDGE_TIMED_INPUT). The
+machine is shared with other jobs, so the cost is the CPU time of the timed steps (largest over
+the ranks; the driver measures it): particle-steps per CPU second. LIGGGHTS's loop time (wall)
+is kept in bench.csv. The variants are interleaved and each keeps its best of N runs.
 
 Bridge reach (default ``--cutoff common``): one contact distance factor F, the one fix wet/bridge
 needs for model C (largest bridge: the (6.11) fixed point of two equal films, D.3, D_rup (6.13)
@@ -75,7 +78,8 @@ def case(root: Path, scene, variant, steps, warm, factor=None, wet_factor=None):
             f"fix e5 all property/global fluidViscosity scalar {mu!r}",
             "fix e6 all property/global contactAngle peratomtype 0.0"])
         (d / "contact.in").write_text(props + "\n" + contact)
-    inp.write_text(text + f"run {warm}\nrun {steps}\n")
+    inp.write_text(text + f"run {warm}\n")
+    (d / "timed.in").write_text(f"run {steps}\n")
     return inp
 
 
@@ -83,6 +87,14 @@ def loop_time(log: str):
     m = re.findall(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms", log)
     t, p, s, n = m[-1]
     return float(t), int(p), int(s), int(n)
+
+
+def timed_cpu(stdout: str):
+    """(cpu_max, cpu_sum, wall) of the driver's timed input (see driver.cpp)."""
+    m = re.findall(r"wetbridge timed input: cpu_max ([0-9.eE+-]+) cpu_sum ([0-9.eE+-]+) wall ([0-9.eE+-]+)", stdout)
+    if not m:
+        raise RuntimeError("the driver printed no timed-input line (rebuild: cmake --build build)")
+    return tuple(float(v) for v in m[-1])
 
 
 def bridges(log: str):
@@ -116,7 +128,7 @@ def main():
     factor = common_factor() if a.cutoff in ("common", "wide") else None
     wet_factor = factor if a.cutoff == "wide" else None
     variants = a.variants.split(",") + (BEFORE if a.before else [])
-    rows = []
+    rows, loads = [], []
     for scene in a.scenes.split(","):
         for ranks in [int(r) for r in a.ranks.split(",")]:
             cases = {v: case(root / "cases", scene, v, a.steps, a.warm, factor, wet_factor) for v in variants}
@@ -125,24 +137,30 @@ def main():
                 for variant, inp in cases.items():
                     load = os.getloadavg()[0]
                     t0 = time.perf_counter()
-                    old = os.environ.get("LD_LIBRARY_PATH")
+                    saved = {k: os.environ.get(k) for k in ("LD_LIBRARY_PATH", "WETBRIDGE_TIMED_INPUT")}
+                    os.environ["WETBRIDGE_TIMED_INPUT"] = "timed.in"
                     if variant.endswith("_before"):            # the driver's RUNPATH yields to this
                         os.environ["LD_LIBRARY_PATH"] = str(Path(a.before).resolve())
                     try:
-                        run_driver(inp.name, cwd=inp.parent, nprocs=ranks)
+                        out = run_driver(inp.name, cwd=inp.parent, nprocs=ranks)
                     finally:
-                        if old is None:
-                            os.environ.pop("LD_LIBRARY_PATH", None)
-                        else:
-                            os.environ["LD_LIBRARY_PATH"] = old
+                        for k, v in saved.items():
+                            if v is None:
+                                os.environ.pop(k, None)
+                            else:
+                                os.environ[k] = v
                     wall = time.perf_counter() - t0
                     log = (inp.parent / "log.liggghts").read_text()
                     t, p, s_, n = loop_time(log)
-                    if variant not in best or t < best[variant]["loop_s"]:
-                        best[variant] = dict(scene=scene, variant=variant, ranks=p, atoms=n, steps=s_, loop_s=t,
-                                             steps_per_s=s_ / t, particle_steps_per_s=n * s_ / t,
+                    cpu, cpu_sum, _ = timed_cpu(out)
+                    loads.append(load)
+                    if variant not in best or cpu < best[variant]["cpu_s"]:
+                        best[variant] = dict(scene=scene, variant=variant, ranks=p, atoms=n, steps=s_, cpu_s=cpu,
+                                             cpu_sum_s=cpu_sum, loop_s=t, steps_per_s=s_ / cpu,
+                                             particle_steps_per_s=n * s_ / cpu, particle_steps_per_wall_s=n * s_ / t,
                                              bridges=bridges(log), wall_s=wall, load_before=load)
-                    print(scene, ranks, rep, variant, f"{n * s_ / t:.3g} particle-steps/s", flush=True)
+                    print(scene, ranks, rep, variant, f"{n * s_ / cpu:.3g} particle-steps/CPU s",
+                          f"(loop {n * s_ / t:.3g}/s, load {load:.1f})", flush=True)
             rows.extend(best.values())
     df = pd.DataFrame(rows)
     base = df[df.variant == "easo"].set_index(["scene", "ranks"]).particle_steps_per_s
@@ -160,8 +178,11 @@ def main():
                f"ghosts to 2 R F + skin, bridge partners by tag (*_before: list widened to F)")
     else:
         cut = f"{skin}: easo maxSeparationDistanceRatio 1.1 (list F = 1.21), wet/bridge default, plain F = 1"
-    md = [f"particle-steps/s, best of {a.repeat} (LIGGGHTS loop time of {a.steps} steps after {a.warm} warm-up "
-          "steps; shared machine: load average before each run in bench.csv)", "", cut,
+    md = [f"particle-steps per CPU second (largest over the ranks), best of {a.repeat} interleaved runs, "
+          f"{a.steps} timed steps after {a.warm} warm-up steps, dt 1e-6 s",
+          f"shared machine: 1-min load average before the runs {min(loads):.1f} to {max(loads):.1f} "
+          f"(median {sorted(loads)[len(loads) // 2]:.1f}; per run in bench.csv, with LIGGGHTS's wall loop time)",
+          "", cut,
           "(*_before: the same cases with the library given by --before)" if a.before else "", "",
           table.map(lambda x: f"{x:.3g}").to_markdown(), "",
           "ratio to easo (target for wet/bridge: >= 1.2):", ""]
