@@ -655,3 +655,40 @@ def test_real_interfoam_initial_field_sampled_and_conserved(tmp_path, mesh_type,
     assert list(df.t_plus.round(6)) == [0.0, 0.05, 0.1]
     assert extract.conservation_error(df) < tol
     assert np.all(np.isfinite(df[["V_b_plus", "L_p1_plus", "L_p2_plus"]].values))
+
+
+def test_smooth_profile_equals_polyfit_per_window():
+    """The batched normal-equation smoother against numpy.polyfit on each window (an
+    independent least-squares solver), with inf (bridge) and NaN (no sample) rays."""
+    rng = np.random.default_rng(7)
+    for trial in range(60):
+        n = int(rng.integers(5, 120))
+        th = np.sort(rng.uniform(0, math.pi, n)) if trial % 2 else np.linspace(0, math.pi, n)
+        h = 0.05 + 0.01 * np.cos(3 * th) + 1e-3 * rng.standard_normal(n)
+        h[rng.random(n) < 0.1] = np.inf
+        h[rng.random(n) < 0.05] = np.nan
+        ref = h.copy()
+        fin = np.isfinite(h)
+        for k in np.flatnonzero(fin):
+            j = np.arange(max(0, k - 3), min(n, k + 4))
+            j = j[fin[j]]
+            if j.size >= 4:
+                ref[k] = np.polyfit(th[j] - th[k], h[j], 2)[2]
+        got = extract.smooth_profile(th, h)
+        assert np.array_equal(np.isfinite(got), np.isfinite(ref))
+        assert np.array_equal(np.isinf(got), np.isinf(ref))
+        assert np.allclose(got[fin], ref[fin], rtol=0, atol=1e-12)
+
+
+def test_incremental_extraction_after_a_time_matches_the_full_series(tmp_path):
+    """The run monitor extracts only the samples after its last one (after_t_plus)."""
+    scene = mono_scene()
+    plan = sampling.build_plan(scene)
+    body = dip_body(plan)
+    case, _ = write_case(tmp_path / "c", scene, {0.5: body, 1.0: body, 1.5: body})
+    full = extract.extract_case(case)
+    part = extract.extract_case(case, after_t_plus=0.5)
+    assert list(part.t_plus) == [1.0, 1.5]
+    assert np.allclose(part.V_b_plus.values, full.V_b_plus.values[1:])
+    none, det = extract.extract_case(case, return_details=True, after_t_plus=1.5)
+    assert len(none) == 0 and det["rupture_time_plus"] is None

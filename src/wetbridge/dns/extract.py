@@ -138,17 +138,38 @@ def profile_noise(theta, h):
 def smooth_profile(theta, h, half=3):
     """Local least-squares quadratic of h(theta) over the finite rays within ``half`` rays of
     each ray (Savitzky-Golay-like; exact for a quadratic profile, so no bias at a smooth
-    minimum), evaluated at the ray; inf/NaN rays stay as they are and are not used."""
+    minimum), evaluated at the ray; inf/NaN rays stay as they are and are not used (a ray
+    with fewer than 4 finite rays in its window is left as it is).
+
+    Vectorised over the rays: the 3x3 normal equations of every window are assembled from
+    masked moments of x = (theta_j - theta_k)/s (s = the median ray spacing, for conditioning)
+    and solved in one batch; equal to :func:`numpy.polyfit` per window to round-off
+    (tests/test_dns_extract.py)."""
     th = np.asarray(theta, dtype=float)
     h = np.asarray(h, dtype=float)
     out = h.copy()
+    n = h.size
     fin = np.isfinite(h)
-    for k in np.flatnonzero(fin):
-        j = np.arange(max(0, k - half), min(h.size, k + half + 1))
-        j = j[fin[j]]
-        if j.size >= 4:
-            c = np.polyfit(th[j] - th[k], h[j], 2)
-            out[k] = c[2]
+    if n == 0 or not fin.any():
+        return out
+    offs = np.arange(-half, half + 1)
+    idx = np.arange(n)[:, None] + offs[None, :]
+    inb = (idx >= 0) & (idx < n)
+    idx_c = np.clip(idx, 0, n - 1)
+    m = inb & fin[idx_c]
+    steps = np.abs(np.diff(th))
+    s = float(np.median(steps)) if steps.size and np.median(steps) > 0 else 1.0
+    x = np.where(m, (th[idx_c] - th[:, None]) / s, 0.0)
+    y = np.where(m, h[idx_c], 0.0)
+    w = m.astype(float)
+    P = [w.sum(1)] + [(w * x**p).sum(1) for p in range(1, 5)]
+    T = [(w * y).sum(1), (w * x * y).sum(1), (w * x * x * y).sum(1)]
+    use = fin & (P[0] >= 4)
+    if not use.any():
+        return out
+    A = np.stack([np.stack([P[i + j][use] for j in range(3)], -1) for i in range(3)], -2)
+    b = np.stack([t[use] for t in T], -1)
+    out[use] = np.linalg.solve(A, b[..., None])[..., 0, 0]
     return out
 
 
@@ -485,6 +506,10 @@ def mesh_wall_radius(case_dir: Path, plan: sampling.Plan, scene: dict):
         return None
     from .case import patch_points_xr
 
+    key = (str(poly.resolve()), (poly / "faces").stat().st_mtime_ns, (poly / "points").stat().st_mtime_ns,
+           len(plan.x_stations), float(plan.x_stations[0]), float(plan.x_stations[-1]))
+    if key in _WALL_CACHE:  # the run monitor extracts every few seconds; the mesh is static
+        return _WALL_CACHE[key]
     try:
         walls = patch_points_xr(case_dir, [f"sphere{num}" for num, *_ in plan.spheres])
     except (ValueError, IndexError) as exc:
@@ -492,7 +517,13 @@ def mesh_wall_radius(case_dir: Path, plan: sampling.Plan, scene: dict):
     if not walls:
         return None
     L = plan.geometry["length"]
-    return sampling.wall_radius(plan.x_stations, plan.geometry, {k: v / L for k, v in walls.items()})
+    r = sampling.wall_radius(plan.x_stations, plan.geometry, {k: v / L for k, v in walls.items()})
+    _WALL_CACHE.clear()
+    _WALL_CACHE[key] = r
+    return r
+
+
+_WALL_CACHE: dict = {}
 
 
 def _scales(scene: dict) -> Scales:
@@ -614,13 +645,28 @@ def _bridge_parts(out: dict, g: dict, xs, A) -> dict:
                                 "neck1_fit_angle") if k in out}
 
 
+_ROWS_CACHE: dict = {}
+
+
 def _rows(f: Path) -> int:
-    """Data rows of a raw set file (newline count; 0 if missing)."""
+    """Data rows of a raw set file (newline count; 0 if missing). Cached by (path, size,
+    mtime): the run monitor asks again every few seconds while the solver writes new times."""
     try:
-        b = f.read_bytes()
+        st = f.stat()
     except FileNotFoundError:
         return 0
-    return b.count(b"\n") + (1 if b and not b.endswith(b"\n") else 0)
+    key = (str(f), st.st_size, st.st_mtime_ns)
+    n = _ROWS_CACHE.get(key)
+    if n is None:
+        try:
+            b = f.read_bytes()
+        except FileNotFoundError:
+            return 0
+        n = b.count(b"\n") + (1 if b and not b.endswith(b"\n") else 0)
+        if len(_ROWS_CACHE) > 200000:
+            _ROWS_CACHE.clear()
+        _ROWS_CACHE[key] = n
+    return n
 
 
 def complete_times(case_dir: Path, plan: sampling.Plan):
@@ -691,7 +737,7 @@ def read_sets(case_dir: Path, plan: sampling.Plan, times=None):
 
 
 # --------------------------------------------------------------------------- public API
-def extract_case(case_dir, neck_tol=0.25, rupture_tol=0.5, return_details=False):
+def extract_case(case_dir, neck_tol=0.25, rupture_tol=0.5, return_details=False, after_t_plus=None):
     """Time series of one DNS case (columns :data:`COLUMNS`), truncated after rupture.
 
     ``neck_tol`` and ``rupture_tol`` are in cells (dx = dx_over_h * min(h1, h2) unless
@@ -700,7 +746,9 @@ def extract_case(case_dir, neck_tol=0.25, rupture_tol=0.5, return_details=False)
     ``diagnostics`` (per sample: the films beyond the neck cones from the ray profiles,
     :func:`film_volume_rays`, the neck planes x_neck1/2 and the clipped slices) and the
     solver times skipped as incomplete (``incomplete_times``, e.g. a run still writing).
-    Safe to call on a running case.
+    Safe to call on a running case. ``after_t_plus``: only the sampled times after this t+
+    (the run monitor's incremental checks; the rupture time is then the first thin neck
+    among those).
     """
     case_dir = Path(case_dir)
     case, scene, opts = _load_case(case_dir)
@@ -715,6 +763,13 @@ def extract_case(case_dir, neck_tol=0.25, rupture_tol=0.5, return_details=False)
     factor /= g["length"] ** 3
     total = read_total(case_dir)
     times, skipped = complete_times(case_dir, plan)
+    if after_t_plus is not None:
+        times = [(t, d) for t, d in times if t / t_ref > after_t_plus + 1e-9 * max(1.0, abs(after_t_plus))]
+        if not times:
+            frame = pd.DataFrame(columns=COLUMNS)
+            return (frame, {"rupture_time_plus": None, "ruptured_particle": None, "clipped_slices": [],
+                            "full": frame, "diagnostics": pd.DataFrame(), "wedge_angle_deg": wedge,
+                            "incomplete_times": skipped}) if return_details else frame
     # same-time tolerance relative to the sample spacing (SI solver times are ~1e-6 s)
     t_tol = _same_time_tol([t for t, _ in times] + list(total.index.values))
     r_wall = mesh_wall_radius(case_dir, plan, scene)

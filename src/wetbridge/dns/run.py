@@ -161,10 +161,14 @@ def _last_value(dat_files: list[Path], column: int = 1) -> tuple[float, float] |
     """Last (time, value) row of OpenFOAM function-object .dat files (the latest start folder)."""
     best = None
     for f in dat_files:
-        try:
-            lines = [ln for ln in f.read_text().splitlines() if ln and not ln.startswith("#")]
+        try:  # the last few kB only: these files grow by a row every time step
+            with open(f, "rb") as fh:
+                size = fh.seek(0, os.SEEK_END)
+                fh.seek(max(0, size - 8192))
+                tail = fh.read().decode(errors="replace")
         except FileNotFoundError:
             continue
+        lines = [ln for ln in tail.splitlines()[(1 if size > 8192 else 0):] if ln and not ln.startswith("#")]
         if not lines:
             continue
         parts = lines[-1].split("\t") if column > 1 else lines[-1].split()
@@ -282,10 +286,13 @@ def run_case(case_dir: str | Path, wall_alpha_dry: float = 0.05, growth_tol: flo
     proc = subprocess.Popen([str(binary)], cwd=case_dir, env=foam_env(), stdout=log, stderr=subprocess.STDOUT)
     extract_case = None
     try:
+        import pandas as pd
+
         from .extract import extract_case  # noqa: F811
     except ImportError:
         pass
     last_check = time.time()
+    seen = []  # the monitor's bridge series so far: each check extracts only the new samples
     stop_set_at = 0.0
     log_pos = offset
     stop = None
@@ -329,10 +336,16 @@ def run_case(case_dir: str | Path, wall_alpha_dry: float = 0.05, growth_tol: flo
             # the extractor's neck thickness (rupture) and the bridge growth, every check_every s
             if stop is None and extract_case and time.time() - last_check > check_every:
                 last_check = time.time()
+                after = float(seen[-1]["t_plus"].iloc[-1]) if seen else None
                 try:
-                    df, det = extract_case(case_dir, return_details=True)
+                    new, det = extract_case(case_dir, return_details=True, after_t_plus=after)
                 except Exception:  # partial output: try again later
                     continue
+                if len(new):
+                    seen = [pd.concat(seen + [new], ignore_index=True)] if seen else [new]
+                if not seen:
+                    continue
+                df = seen[0]
                 if det.get("rupture_time_plus") is not None:
                     tr = det["rupture_time_plus"]
                     stop = ("ok", f"film rupture on particle {det.get('ruptured_particle')} at t+ = {tr:.4g}")
