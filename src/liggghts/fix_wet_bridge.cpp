@@ -340,6 +340,17 @@ void FixWetBridge::post_force(int) {
   double *radius = atom->radius;
   int *tag = atom->tag, *mask = atom->mask;
   const int cap = maxb + 2;
+  // row pointers are not loaded in the pair loop (each would be one more cache miss): the
+  // per-atom arrays are contiguous blocks (recblk; LAMMPS memory->create for the others)
+  const size_t per = (size_t)cap * nb;
+  double *const R0 = recblk;
+  int *const T0 = btag[0];
+  double *const x0 = x[0], *const v0 = v[0], *const f0 = f[0], *const o0 = out[0];
+  auto slot = [&](const int i, const int tagj) {
+    const int *t = T0 + (size_t)i * cap;
+    for (int k = 0, n = nbridge[i]; k < n; ++k) if (t[k] == tagj) return k;
+    return -1;
+  };
   // at step start (kept by the previous step, setup, copy/exchange): for every owned atom
   // ghost_n = nbridge, dliquid = 0, touched = 0, out[0] = max(liquid, 0). A pass over all atoms
   // only after new atoms (set_arrays) or a write access to the liquid (liquid_for_write)
@@ -370,12 +381,12 @@ void FixWetBridge::post_force(int) {
     const bool apart = rsq >= touch * touch;
     const int tagi = tag[i], tagj = tag[j];
     int ki = pki[q];
-    if (ki >= 0 && (ki >= nbridge[i] || btag[i][ki] != tagj)) pki[q] = ki = find(i, tagj);
+    if (ki >= 0 && (ki >= nbridge[i] || T0[(size_t)i * cap + ki] != tagj)) pki[q] = ki = slot(i, tagj);
     if (ki < 0 && apart) return;                                 // no bridge, not touching
     int kj = -1;
     if (two) {
       kj = pkj[q];
-      if (kj < 0 || kj >= nbridge[j] || btag[j][kj] != tagi) pkj[q] = kj = find(j, tagi);
+      if (kj < 0 || kj >= nbridge[j] || T0[(size_t)j * cap + kj] != tagi) pkj[q] = kj = slot(j, tagi);
       if ((ki < 0) != (kj < 0)) error->one(FLERR, "fix wet/bridge: the two copies of a bridge disagree (internal error)");
     }
     const double r = std::sqrt(rsq);
@@ -385,7 +396,7 @@ void FixWetBridge::post_force(int) {
     double V;
     const double *ci;
     if (ki >= 0) {
-      double *ri = rec[i] + ki * nb, *rj = two ? rec[j] + kj * nb : NULL;
+      double *ri = R0 + i * per + ki * nb, *rj = two ? R0 + j * per + kj * nb : NULL;
       ci = ri;
       V = ri[R_V];
       if (model != MODEL_C && ri[R_D3] < 0.0) { refresh(ri, V, Reff); if (two) refresh(rj, V, Reff); }
@@ -451,13 +462,13 @@ void FixWetBridge::post_force(int) {
       dliquid[i] -= ifirst ? cp : co;
       add_bridge(i, tagj, V, ifirst ? phip : phio, ifirst ? phio : phip);
       pki[q] = nbridge[i] - 1;
-      double *ri = rec[i] + (nbridge[i] - 1) * nb;
+      double *ri = R0 + i * per + (nbridge[i] - 1) * nb;
       if (model != MODEL_C) refresh(ri, V, Reff);
       if (two) {
         dliquid[j] -= ifirst ? co : cp;
         add_bridge(j, tagi, V, ifirst ? phio : phip, ifirst ? phip : phio);
         pkj[q] = nbridge[j] - 1;
-        if (model != MODEL_C) refresh(rec[j] + (nbridge[j] - 1) * nb, V, Reff);
+        if (model != MODEL_C) refresh(R0 + j * per + (nbridge[j] - 1) * nb, V, Reff);
       }
       ci = ri;
       if (ifirst || two) ++nformed;
@@ -467,12 +478,14 @@ void FixWetBridge::post_force(int) {
       if (capillary)   // model C: V changes every step, one fused evaluation; A, B: cached coefficients
         Fn -= model == MODEL_C ? wb::mikami_force(V, D, Reff, sigma, theta) : wb::mikami_gap(ci[R_A], ci[R_P], ci[R_Q], D, Reff);
       if (viscous) {
-        const double vn = -((v[i][0] - v[j][0]) * dx + (v[i][1] - v[j][1]) * dy + (v[i][2] - v[j][2]) * dz) / r;
+        const double *vi = v0 + 3 * i, *vj = v0 + 3 * j;
+        const double vn = -((vi[0] - vj[0]) * dx + (vi[1] - vj[1]) * dy + (vi[2] - vj[2]) * dz) / r;
         Fn += wb::pitois_force(V, D, Reff, mu, vn, roughness * 2.0 * Reff);
       }
       const double sc = Fn / r;
-      f[i][0] += sc * dx; f[i][1] += sc * dy; f[i][2] += sc * dz;
-      if (two) { f[j][0] -= sc * dx; f[j][1] -= sc * dy; f[j][2] -= sc * dz; }   // = j's side exactly
+      double *fi = f0 + 3 * i;
+      fi[0] += sc * dx; fi[1] += sc * dy; fi[2] += sc * dz;
+      if (two) { double *fj = f0 + 3 * j; fj[0] -= sc * dx; fj[1] -= sc * dy; fj[2] -= sc * dz; }   // = j's side exactly
     }
   };
 
@@ -486,25 +499,24 @@ void FixWetBridge::post_force(int) {
   const int PD = 4;                     // prefetch distance (atoms) for the bridge records
   const int PQ = 8;                     // prefetch distance (entries) for the partners' data
   const int nent = (int)pnbr.size();
-  const double *x0 = x[0], *v0 = v[0];  // contiguous per-atom arrays (LAMMPS memory->create)
   changed.clear();
   for (int a = 0; a < nact; ++a) {
     if (a + PD < nact && nbridge[ac[a + PD]] > 0) {
-      const char *p = (const char *)rec[ac[a + PD]];
+      const char *p = (const char *)(R0 + ac[a + PD] * per);
       const int bytes = nbridge[ac[a + PD]] * nb * (int)sizeof(double);
       for (int o = 0; o < bytes; o += 64) __builtin_prefetch(p + o, 1, 3);
     }
     const int i = ac[a];
-    const double xi = x[i][0], yi = x[i][1], zi = x[i][2];
+    const double xi = x0[3 * i], yi = x0[3 * i + 1], zi = x0[3 * i + 2];
     for (int q = ps[i]; q < ps[i + 1]; ++q) {
       if (q + PQ < nent) {              // the partner's data for an entry PQ ahead (any atom's)
         const int e = pj[q + PQ], jf = e < 0 ? -e - 1 : e;
         __builtin_prefetch(x0 + 3 * jf, 0, 3);
         if (viscous) __builtin_prefetch(v0 + 3 * jf, 0, 3);
         if (e < 0) {
-          __builtin_prefetch(btag[jf], 0, 3);
+          __builtin_prefetch(T0 + (size_t)jf * cap, 0, 3);
           if (pkj[q + PQ] >= 0) {       // the record's first and last line
-            const double *rf = rec[jf] + pkj[q + PQ] * nb;
+            const double *rf = R0 + jf * per + pkj[q + PQ] * nb;
             __builtin_prefetch(rf, 1, 3);
             __builtin_prefetch(rf + nb - 1, 1, 3);
           }
@@ -513,7 +525,7 @@ void FixWetBridge::post_force(int) {
       const bool two = pj[q] < 0;
       const int j = two ? -pj[q] - 1 : pj[q];
       if (!(mask[j] & groupbit)) continue;
-      const double dx = xi - x[j][0], dy = yi - x[j][1], dz = zi - x[j][2];
+      const double dx = xi - x0[3 * j], dy = yi - x0[3 * j + 1], dz = zi - x0[3 * j + 2];
       pair(i, j, two, q, dx, dy, dz, dx * dx + dy * dy + dz * dz);
     }
     // all pairs of i are done: bridges whose pair left the neighbour list rupture (lost, liquid
@@ -521,21 +533,21 @@ void FixWetBridge::post_force(int) {
     char *t = touched + (size_t)i * cap;
     for (int k = nbridge[i] - 1; k >= 0; --k) {
       if (t[k]) continue;
-      dliquid[i] += 0.5 * rec[i][k * nb + R_V];
+      dliquid[i] += 0.5 * R0[i * per + k * nb + R_V];
       remove_bridge(i, k);
       nlost += 1;
     }
     double b = 0.0;
-    for (int k = 0; k < nbridge[i]; ++k) { t[k] = 0; b += rec[i][k * nb + R_V]; }
-    out[i][1] = 0.5 * b;
-    out[i][2] = nbridge[i];
+    for (int k = 0; k < nbridge[i]; ++k) { t[k] = 0; b += R0[i * per + k * nb + R_V]; }
+    o0[3 * i + 1] = 0.5 * b;
+    o0[3 * i + 2] = nbridge[i];
     if (dliquid[i] != 0.0 || nbridge[i] != ghost_n[i]) changed.push_back(i);
   }
   // liquid and bridge counts change only now: every pair above read the step-start values
   for (const int i : changed) {
     liquid[i] += dliquid[i];
     dliquid[i] = 0.0;
-    out[i][0] = liquid[i] > 0.0 ? liquid[i] : 0.0;
+    o0[3 * i] = liquid[i] > 0.0 ? liquid[i] : 0.0;
     ghost_n[i] = nbridge[i];
   }
 }
