@@ -588,63 +588,55 @@ void FixWetBridge::build_pairs() {
     }
   }
   const int np = (int)pairs.size() / 2;
-  // narrow mode: bridge partners that are not list partners (gap beyond the plain list), found by
-  // tag: the image of the partner closest to i; each side from its own records
-  std::vector<int> extra;      // (i, j)
-  if (narrow) {
-    std::vector<int> cnt(nlocal + 1, 0), all;   // list partners of each atom, both directions
-    for (int p = 0; p < np; ++p) {
-      ++cnt[pairs[2 * p] + 1];
-      if (pairs[2 * p + 1] < nlocal) ++cnt[pairs[2 * p + 1] + 1];
-    }
-    for (int i = 0; i < nlocal; ++i) cnt[i + 1] += cnt[i];
-    all.resize(cnt[nlocal]);
-    std::vector<int> fl(cnt.begin(), cnt.end() - 1);
-    for (int p = 0; p < np; ++p) {
-      const int i = pairs[2 * p], j = pairs[2 * p + 1];
-      all[fl[i]++] = j;
-      if (j < nlocal) all[fl[j]++] = i;
-    }
-    for (int i = 0; i < nlocal; ++i) {
-      for (int k = 0; k < nbridge[i]; ++k) {
-        const int tj = btag[i][k];
-        bool have = false;
-        for (int q = cnt[i]; q < cnt[i + 1] && !have; ++q) have = tag[all[q]] == tj;
-        if (have) continue;
-        int j = atom->map(tj);
-        if (j < 0) continue;     // not on this process: the bridge is counted as lost (liquid kept)
-        j = domain->closest_image(i, j);
-        extra.push_back(i); extra.push_back(j);
-      }
-    }
-  }
-  // entries: list pairs under their smaller index (both sides if both owned), then the extras
-  const int ne = (int)extra.size() / 2;
-  pstart.assign(nlocal + 1, 0);
+  // list entries under the smaller index (both sides if both owned), with their bridge slots;
+  // the slots found are marked in touched (zero for every bridge at step start, reset below)
+  const int cap = maxb + 2;
+  std::vector<int> ls(nlocal + 1, 0), ln(np), lki(np, -1), lkj(np, -1);
   std::vector<char> seen(nlocal, 0);
   for (int p = 0; p < np; ++p) {
-    ++pstart[pairs[2 * p] + 1];
+    ++ls[pairs[2 * p] + 1];
     seen[pairs[2 * p]] = 1;
     if (pairs[2 * p + 1] < nlocal) seen[pairs[2 * p + 1]] = 1;
   }
-  for (int e = 0; e < ne; ++e) ++pstart[extra[2 * e] + 1];
-  for (int i = 0; i < nlocal; ++i) pstart[i + 1] += pstart[i];
-  pnbr.resize(pstart[nlocal]);
-  std::vector<int> fill(pstart.begin(), pstart.end() - 1);
-  for (int p = 0; p < np; ++p) {
-    const int i = pairs[2 * p], j = pairs[2 * p + 1];
-    pnbr[fill[i]++] = j < nlocal ? -j - 1 : j;
-  }
-  for (int e = 0; e < ne; ++e) pnbr[fill[extra[2 * e]]++] = extra[2 * e + 1];
-  // bridge slot caches
-  pki.assign(pnbr.size(), -1);
-  pkj.assign(pnbr.size(), -1);
-  for (int i = 0; i < nlocal; ++i)
-    for (int q = pstart[i]; q < pstart[i + 1]; ++q) {
-      const int j = pnbr[q] < 0 ? -pnbr[q] - 1 : pnbr[q];
-      if (nbridge[i] > 0) pki[q] = find(i, tag[j]);
-      if (pnbr[q] < 0 && nbridge[j] > 0) pkj[q] = find(j, tag[i]);
+  for (int i = 0; i < nlocal; ++i) ls[i + 1] += ls[i];
+  {
+    std::vector<int> fl(ls.begin(), ls.end() - 1);
+    for (int p = 0; p < np; ++p) {
+      const int i = pairs[2 * p], j = pairs[2 * p + 1], q = fl[i]++;
+      ln[q] = j < nlocal ? -j - 1 : j;
+      if (nbridge[i] > 0 && (lki[q] = find(i, tag[j])) >= 0) touched[(size_t)i * cap + lki[q]] = 1;
+      if (j < nlocal && nbridge[j] > 0 && (lkj[q] = find(j, tag[i])) >= 0) touched[(size_t)j * cap + lkj[q]] = 1;
     }
+  }
+  // narrow mode: bridges without a list entry (gap beyond the plain list): the partner found by
+  // tag, the image closest to i; one side each (each atom finds its own)
+  std::vector<int> extra;      // (i, j, slot)
+  for (int i = 0; i < nlocal; ++i) {
+    char *t = touched + (size_t)i * cap;
+    for (int k = 0; k < nbridge[i]; ++k) {
+      if (t[k]) { t[k] = 0; continue; }
+      if (!narrow) continue;
+      int j = atom->map(btag[i][k]);
+      if (j < 0) continue;     // not on this process: the bridge is counted as lost (liquid kept)
+      j = domain->closest_image(i, j);
+      extra.push_back(i); extra.push_back(j); extra.push_back(k);
+    }
+  }
+  const int ne = (int)extra.size() / 3;
+  if (ne == 0) {
+    pstart.swap(ls); pnbr.swap(ln); pki.swap(lki); pkj.swap(lkj);
+  } else {                     // merge: each atom's list entries, then its extras
+    pstart.assign(nlocal + 1, 0);
+    for (int i = 0; i < nlocal; ++i) pstart[i + 1] = ls[i + 1] - ls[i];
+    for (int e = 0; e < ne; ++e) ++pstart[extra[3 * e] + 1];
+    for (int i = 0; i < nlocal; ++i) pstart[i + 1] += pstart[i];
+    const int n = pstart[nlocal];
+    pnbr.resize(n); pki.assign(n, -1); pkj.assign(n, -1);
+    std::vector<int> fl(pstart.begin(), pstart.end() - 1);
+    for (int i = 0; i < nlocal; ++i)
+      for (int q = ls[i]; q < ls[i + 1]; ++q) { const int d = fl[i]++; pnbr[d] = ln[q]; pki[d] = lki[q]; pkj[d] = lkj[q]; }
+    for (int e = 0; e < ne; ++e) { const int d = fl[extra[3 * e]]++; pnbr[d] = extra[3 * e + 1]; pki[d] = extra[3 * e + 2]; }
+  }
   act.clear();
   for (int i = 0; i < nlocal; ++i)
     if ((mask[i] & groupbit) && (seen[i] || pstart[i + 1] > pstart[i] || nbridge[i] > 0)) act.push_back(i);
