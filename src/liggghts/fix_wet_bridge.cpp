@@ -55,11 +55,13 @@
      otherwise the list is widened by register_contact_dist_factor. At each neighbour build the
      list is filtered to the pairs that can touch before the next build (R_i + R_j + form_gap +
      skin, builds with delay 0 every 1 check yes) or carry a bridge, and regrouped per owned
-     atom (both sides of a local pair), so each step reads the bridge records in memory order.
-     Every atom keeps its own copy of each of its bridges (partner tag, V_b, a force cache;
-     model C also phi_self, phi_other and the step constants) and changes only its own liquid,
-     record and force, whether the partner is local or a ghost of another process. All pair
-     kernels are evaluated in tag order from step-start data, so both copies stay bit-identical.
+     atom in memory order: a pair of two owned atoms under the smaller index, done once for
+     both; a ghost partner under the owned atom (its side only). Each step visits only the
+     atoms with such entries or bridges. Every atom keeps its own copy of each of its bridges
+     (partner tag, V_b; models A, B a force cache; model C phi_self, phi_other and the step
+     constants); with a ghost partner only the own copy, liquid and force change here, the
+     partner's process does its side. All pair kernels are evaluated in tag order from
+     step-start data, so both copies stay bit-identical however the pair is split.
      Records travel with their atom (pack_exchange) and are written to restart files (pack_restart).
    * Output: per-atom array f_ID[1] surface liquid, f_ID[2] bridge liquid (half of each of
      its bridges), f_ID[3] number of bridges; global vector f_ID[1..6]: total surface
