@@ -20,7 +20,8 @@ Neither shrinks with resolution: interFoam's curvature from the gradient of alph
 that the surface cuts at varying angles does not converge. The body-fitted layout (the film
 shell between two arc edges, surface along the cell faces): +0.37%, -0.02%, +0.02% (every probe
 within 0.7%), spurious max |U| at the end 3.2e-3, 1.2e-3, 2.2e-4. Against the thesis's 2 sigma/R
-the exact film pressure is itself -9.1%, so the thesis's -4.6% is not reproducible as stated.
+the exact film pressure 2 sigma/(R+h) is itself -9.1% (h/R = 0.1): the thesis's -4.6% cannot be
+an error against the exact value unless its reference or film height differ from this scene.
 Liquid change below 3e-8 in all cases. p_rgh equals p (no gravity; checked on the fields).
 
 A failed or diverged run is reported with its status and reason, without numbers.

@@ -27,7 +27,9 @@ numbers: a blown-up run is reported, never turned into results.
 :func:`stability_map` condenses the cases per group (mesh type, film height, Re, density ratio,
 adaptive or fixed dt): the largest dt+ up to which every tested dt+ is stable, the smallest
 that is not, whether the ``reference_dt`` run is stable, and the V_b+ spread across the stable
-dt+ of the ladder (relative to the smallest dt+); :func:`map_figure` draws it.
+dt+ of the ladder (relative to the smallest dt+); :func:`map_figure` draws it. ``Vb_dev_rel``
+(:func:`add_accuracy`) is each stable case's V_b+ at the end against the smallest dt+ of its
+group: a time step can be stable and still inaccurate.
 """
 from __future__ import annotations
 
@@ -47,7 +49,7 @@ SCENE_COLUMNS = ["mesh_type", "h1", "h2", "S", "dx_over_h", "Re", "rho_ratio", "
                  "symmetric"]
 COLUMNS = (["case"] + SCENE_COLUMNS + ["cells", "status", "reason", "stop", "t_reached_plus", "blowup_t_plus",
            "liquid_drift_rel", "umax_max", "umax_end", "co_max", "alpha_co_max", "alpha_min", "alpha_max",
-           "dt_min_plus", "dt_max_plus", "n_steps", "V_b_end_plus", "cpu_s", "run_dir"])
+           "dt_min_plus", "dt_max_plus", "n_steps", "V_b_end_plus", "V_b_t_plus", "Vb_dev_rel", "cpu_s", "run_dir"])
 GROUP_KEYS = ["mesh_type", "h1", "h2", "S", "dx_over_h", "Re", "rho_ratio", "mu_ratio", "adaptive"]
 DIVERGED_MARKS = ("diverged", "floating point", "out of bounds", "max |U|", "nan")
 
@@ -187,6 +189,7 @@ def case_record(case_dir: str | Path, thr: dict | None = None, results_dir: str 
         b = pd.read_csv(res / "bridge.csv")
         if len(b) and "V_b_plus" in b:
             rec["V_b_end_plus"] = float(b["V_b_plus"].iloc[-1])
+            rec["V_b_t_plus"] = float(b["t_plus"].iloc[-1])
     except (FileNotFoundError, pd.errors.EmptyDataError):
         pass
     return rec
@@ -202,6 +205,20 @@ def summarise(dns_dirs: list[str | Path], thr: dict | None = None) -> pd.DataFra
             raise StabilityError(f"stability.dns_dirs: {d} holds no DNS runs (expected {work}/<case>/case.json)")
         rows += [case_record(c, thr) for c in cases]
     df = pd.DataFrame(rows, columns=COLUMNS)
+    return add_accuracy(df)
+
+
+def add_accuracy(df: pd.DataFrame) -> pd.DataFrame:
+    """``Vb_dev_rel``: V_b+ at the end relative to the stable run with the smallest dt+ of the
+    same group (GROUP_KEYS: same scene but dt): the time-step error, not a stability measure."""
+    df = df.copy()
+    df["Vb_dev_rel"] = np.nan
+    key = df.assign(adaptive=df["max_co"].fillna(0) > 0)
+    for _, g in key.groupby(GROUP_KEYS, dropna=False):
+        ok = g[(g["status"] == "stable") & g["V_b_end_plus"].notna()].sort_values("dt")
+        ok = ok[np.isclose(ok["V_b_t_plus"], ok["V_b_t_plus"].max())]  # compared at one time
+        if len(ok):
+            df.loc[ok.index, "Vb_dev_rel"] = ok["V_b_end_plus"] / ok["V_b_end_plus"].iloc[0] - 1.0
     return df
 
 
@@ -259,7 +276,7 @@ def map_figure(smap: pd.DataFrame, path: str | Path, reference_dt: float = DEFAU
             elif math.isnan(r["dt_stable_max"]):
                 label = "none stable (" + r["statuses"].split()[0] + ")"
             else:
-                label = f"dt+ <= {r['dt_stable_max']:g}" + ("" if math.isnan(r["dt_first_not_stable"]) else
+                label = f"dt+ <= {r['dt_stable_max']:g}" + ("\n(all tested)" if math.isnan(r["dt_first_not_stable"]) else
                                                            f"\n(not: {r['dt_first_not_stable']:g})")
             ax.annotate(label, (r["Re"], r["rho_ratio"]), textcoords="offset points", xytext=(6, 4), fontsize=7)
         ax.set_xscale("log")
