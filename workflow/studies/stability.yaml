@@ -7,6 +7,11 @@
 # film (29k / 46k cells) runs a short ladder at Re = 1 and the stiffest corner.
 # Run: .venv/bin/snakemake --cores 1 --profile workflow/profiles/local --configfile workflow/studies/stability.yaml
 # Results: results/stability/stability/{summary.csv, map.csv, map.png}; per case results/stability/dns/.
+# Measured (one core, machine shared by 4-5 engineers): 88 cases, interFoam CPU (ExecutionTime)
+# 620 s in total, 57 min wall for the dns stage. 86 stable, 2 unstable (thin film, Cartesian,
+# dt+ = 0.1, Courant 6.9: alpha down to -0.0047), none diverged: every body-fitted map point is
+# stable up to dt+ = 0.1 (the scene's largest dt); the time step is limited by accuracy (V_b+ at
+# t+ = 1 is 6-9% below the dt+ = 0.005 value at dt+ = 0.1 for Re <= 100; see Vb_dev_rel).
 study:
   name: stability
   results: results/stability
