@@ -55,7 +55,10 @@ def test_order_outside_the_range_falls_back_and_is_flagged():
 
 def test_non_monotone_sequence_is_flagged_and_missing_values_are_left_out():
     r = cv.richardson([0.33, 0.25, 0.2], [1.0, 1.1, 1.05], fallback_order=2.0)
-    assert r.flag == "non_monotone" and math.isnan(r.p_observed) and r.p == 2.0
+    assert r.flag == "oscillatory" and math.isnan(r.p_observed) and r.p == 2.0
+    # same sign but growing changes (1.0 -> 1.01 -> 1.03): no order p > 0 fits
+    r = cv.richardson([0.33, 0.25, 0.2], [1.0, 1.01, 1.03])
+    assert r.flag == "no_order" and r.p == 1.0 and "asymptotic" in r.note
     # a level without a value (nan) is skipped: the three finest finite ones are used
     f0, C, p = 2.0, 1.0, 1.5
     h = [0.33, 0.25, 0.2, 0.15]

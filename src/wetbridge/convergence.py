@@ -161,7 +161,7 @@ class Richardson:
     p: float            # order used (observed, or the fallback)
     C: float
     p_observed: float   # nan when the sequence gives none
-    flag: str           # ok | order_out_of_range | non_monotone | converged | missing
+    flag: str           # ok | order_out_of_range | oscillatory | no_order | converged | missing
     note: str
     h: tuple
     f: tuple
@@ -219,10 +219,14 @@ def richardson(h, f, order_range=(0.5, 4.0), fallback_order: float = 1.0, rtol_c
         p, flag, note = p_obs, "ok", f"observed order {p_obs:.3g}"
     else:
         p = float(fallback_order)
+        fb = f"fallback p = {p:g} from the two finest levels (not in the asymptotic range: the error is an estimate under that assumption)"
         if math.isfinite(p_obs):
-            flag, note = "order_out_of_range", f"observed order {p_obs:.3g} outside {list(order_range)}: fallback p = {p:g} from the two finest levels"
+            flag, note = "order_out_of_range", f"observed order {p_obs:.3g} outside {list(order_range)}: {fb}"
+        elif (f1 - f2) * (f2 - f3) < 0:
+            flag, note = "oscillatory", f"changes {f1 - f2:.3g}, {f2 - f3:.3g} between the levels change sign: {fb}"
         else:
-            flag, note = "non_monotone", f"no observed order (differences {f1 - f2:.3g}, {f2 - f3:.3g} change sign or do not fit): fallback p = {p:g} from the two finest levels"
+            flag, note = "no_order", (f"changes {f1 - f2:.3g}, {f2 - f3:.3g} between the levels do not shrink as h^p with p > 0 "
+                                      f"for these level ratios: {fb}")
     C = (f2 - f3) / (h2**p - h3**p)
     f0 = f3 - C * h3**p
     return Richardson(float(f0), float(p), float(C), float(p_obs), flag, note, hs, fs)
@@ -319,7 +323,8 @@ def quantity_names(settings: dict) -> list[str]:
 
 
 def case_values(name: str, frame: pd.DataFrame, fits: pd.DataFrame, settings: dict) -> dict:
-    """The quantities of one case (nan where the series or the fit has none)."""
+    """The quantities of one case (nan where the series or the fit has none, or where phi_m was
+    fitted over a window ending before the last of ``times``)."""
     vals = {}
     for q in settings["quantities"]:
         if q == "V_b":
@@ -328,6 +333,9 @@ def case_values(name: str, frame: pd.DataFrame, fits: pd.DataFrame, settings: di
         else:
             row = fits[fits["case"] == name]
             ok = not row.empty and row["status"].iloc[0] == "fitted" and FIT_COLUMNS[q] in row
+            if ok and q != "V_b0" and "t_last" in row and settings["times"]:
+                # phi_m fitted over a shorter window (a run cut early) does not compare
+                ok = float(row["t_last"].iloc[0]) >= 0.95 * max(settings["times"])
             vals[q] = float(row[FIT_COLUMNS[q]].iloc[0]) if ok else float("nan")
     return vals
 
@@ -390,6 +398,12 @@ def analyse(cases: dict, fits: pd.DataFrame, settings: dict) -> dict:
             dts = [float(cases[n]["scene"]["dt"]) for n in group]
             dt_rich[dx] = {q: richardson(dts, [vals[n][q] for n in group], lo_hi, s["fallback_order"]) for q in qnames}
 
+    # the change to the next finer level (an estimate that assumes no order): |f(h) - f(h_finer)| / |f(h_finer)|
+    change = {}
+    for q in qnames:
+        fin = [n for n in levels if math.isfinite(vals[n][q])]
+        for a, b in zip(fin[:-1], fin[1:]):
+            change[(a, q)] = abs(vals[a][q] - vals[b][q]) / abs(vals[b][q]) if vals[b][q] else float("nan")
     rows = []
     for n in settings_names:
         sc, c = cases[n]["scene"], cases[n]["cost"]
@@ -403,6 +417,7 @@ def analyse(cases: dict, fits: pd.DataFrame, settings: dict) -> dict:
                 "dt": float(sc["dt"]), "cells": c.get("cells"), "cpu_s": c["cpu_s"], "quantity": q, "value": v,
                 "extrapolated": r.f0, "rel_error": err, "order": r.p, "order_observed": r.p_observed,
                 "order_flag": r.flag, "richardson_levels": " ".join(f"{x:g}" for x in r.h),
+                "rel_change_to_finer": change.get((n, q), float("nan")),
                 "dt_extrapolated": dtr.f0 if dtr else float("nan"), "dt_order_observed": dtr.p_observed if dtr else float("nan"),
                 "dt_order_flag": dtr.flag if dtr else "",
                 "note": r.note + ("" if math.isfinite(v) else "; no value (series too short, or the case was not fitted)"),
@@ -421,6 +436,8 @@ def analyse(cases: dict, fits: pd.DataFrame, settings: dict) -> dict:
                "cells": c.get("cells"), "steps": c["steps"], "cpu_s": c["cpu_s"], "wall_s": c.get("wall_s"),
                "max_rel_error": worst, "worst_quantity": wq}
         row.update({f"err_{q}": float(sub[q]) for q in qnames})
+        ch = conv[conv["case"] == n]["rel_change_to_finer"].to_numpy(float)
+        row["max_rel_change_to_finer"] = float(np.max(ch)) if ch.size and np.all(np.isfinite(ch)) else float("nan")
         prow.append(row)
     pareto = pd.DataFrame(prow)
     pareto["pareto"] = pareto_flags(pareto["cpu_s"], pareto["max_rel_error"])
@@ -508,6 +525,12 @@ def thesis_setup(case: dict, rich: dict, s: dict, levels: list, cases: dict, par
         out["speedup_equal_error_flag"] = "extrapolated"
         out["our_cost_extrapolated_s"] = ours
         out["cost_model"] = {"A": A, "q": q}
+        Ac, qc = cost_model(lv["dx_over_h"], lv["cells"].astype(float))
+        our_steps = float(lv["steps"].max())
+        out["our_cells_extrapolated"] = Ac * dx ** -qc
+        out["factors"] = {"per_step": st["cpu_per_step_s"] / (ours / our_steps), "steps": n_steps / our_steps,
+                          "how": f"speed-up = (thesis CPU s per step / ours at dx/h1 {dx:g}, i.e. uniform vs graded mesh) x "
+                                 f"(thesis steps {n_steps} / our steps {our_steps:.0f})"}
     if best is not None:
         out["speedup_at_tolerance"] = cost / float(pareto.loc[best, "cpu_s"])
         out["speedup_at_tolerance_how"] = f"thesis cost / cost of the recommended {pareto.loc[best, 'case']}"
@@ -515,6 +538,7 @@ def thesis_setup(case: dict, rich: dict, s: dict, levels: list, cases: dict, par
     lv_t = float(pareto["t_costed"].max())
     out["speedup_same_window_note"] = (f"our runs stop at t+ {lv_t:g}, the thesis setup runs to t+ {t_end:g}; per simulated t+ the speed-up "
                                        f"is the above divided by {t_end / lv_t:g}")
+    out["speedup_equal_error_per_simulated_t"] = out["speedup_equal_error"] * lv_t / t_end
     return out
 
 

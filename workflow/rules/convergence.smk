@@ -19,9 +19,6 @@ if S_CONVERGENCE["enabled"]:
     _fitted = [q for q in _conv["quantities"] if q != "V_b"]
     if _fitted and not config["closures"]["enabled"]:
         _problems.append(f"convergence.quantities {_fitted} come from the closures fits: set closures.enabled: true")
-    _missing = [n for n in _conv["levels"] + _conv["dt_variants"] if n not in CLOSURE_CASES] if _fitted else []
-    if _missing:
-        _problems.append(f"convergence.levels/dt_variants: {_missing} are not fitted by the closures stage (closures.cases)")
     if _problems:
         raise WorkflowError("invalid configuration:\n  - " + "\n  - ".join(_problems))
     _conv_cases = list(dict.fromkeys(_conv["levels"] + _conv["dt_variants"] + [
