@@ -21,7 +21,7 @@ from wetbridge.dns.scene import Scene
 pytestmark = [pytest.mark.openfoam,
               pytest.mark.skipif(shutil.which("interFoam") is None, reason="OpenFOAM not installed")]
 
-TINY = dict(h1=0.1, h2=0.1, S=0.01, dx_over_h=0.5, domain=2.0, t_end=1.0, sample_interval=0.05)
+TINY = dict(mesh_type="cartesian", h1=0.1, h2=0.1, S=0.01, dx_over_h=0.5, domain=2.0, t_end=1.0, sample_interval=0.05)
 
 
 def prepare(root, name, **kw):

@@ -442,7 +442,9 @@ def test_study_configs_validate_and_cover_their_ranges(repo, study):
     from wetbridge.dns.scene import expand_cases
 
     cfg = load(repo / "workflow" / "studies" / f"{study}.yaml")
-    assert cfg["closures"]["enabled"] and cfg["dns"]["enabled"]
+    assert cfg["dns"]["enabled"]
+    if study != "stability":  # the stability study classifies runs; it fits nothing
+        assert cfg["closures"]["enabled"]
     scenes = expand_cases(cfg["dns"])
     assert len(scenes) >= 3
     h = [x for s in scenes for x in (s.h1, s.h2)]
@@ -462,11 +464,13 @@ def test_study_configs_validate_and_cover_their_ranges(repo, study):
         assert {s.Re for s in scenes} >= {1.0, 100.0, 1e4} and {s.rho_ratio for s in scenes} >= {10.0, 1000.0}
 
 
-def test_study_dry_run(repo):
+def test_study_dry_run(repo, tmp_path):
     import subprocess
     import sys
 
-    r = subprocess.run([sys.executable, "-m", "snakemake", "-n", "--cores", "1", "--configfile", "workflow/studies/stability.yaml"],
+    # -d tmp_path: a fresh working directory, so existing results do not make it "nothing to be done"
+    r = subprocess.run([sys.executable, "-m", "snakemake", "-n", "--cores", "1", "-s", str(repo / "Snakefile"),
+                        "-d", str(tmp_path), "--configfile", str(repo / "workflow/studies/thesis-ch4.yaml")],
                        cwd=repo, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr[-2000:]
     assert "closures_fit_sweep" in r.stdout

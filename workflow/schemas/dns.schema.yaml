@@ -21,7 +21,7 @@ $defs:
       initial_shape: {enum: [cylinder, none, large-cylinder, circle]}
       dx_over_h: {type: number, minimum: 0.02, maximum: 0.5, description: "cell size over the thinner film"}
       t_end: {type: number, exclusiveMinimum: 0, maximum: 100000}
-      dt: {type: number, exclusiveMinimum: 0, maximum: 0.1, description: "time step in t+ (thesis 5e-3)"}
+      dt: {type: number, exclusiveMinimum: 0, maximum: 1.0, description: "time step in t+ (thesis 5e-3; stability study: stable to 0.1 on body-fitted meshes, accuracy limits it)"}
       symmetric: {type: boolean, description: "mesh the half x >= 0 (R1 = R2, h1 = h2)"}
       single: {type: boolean, description: "verification: one coated sphere"}
       wedge_deg: {type: number, minimum: 0.5, maximum: 10}

@@ -72,7 +72,7 @@ DEFAULTS = {
 
 
 #: mesh layout of a scene dict without ``mesh_type`` (wetbridge.dns.scene.Scene's default)
-DEFAULT_MESH_TYPE = "cartesian"
+DEFAULT_MESH_TYPE = "bodyfitted"
 
 
 class SamplingError(ValueError):

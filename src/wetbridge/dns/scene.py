@@ -56,10 +56,12 @@ class Scene:
     flatten: float = 0.25       # S < flatten*dx: spheres cut flat at x = +-flatten*dx (contact point)
     write_interval: float = 0.0  # full-field output every write_interval t+ (0: only at the end)
     sample_interval: float = 0.05  # sampled output every sample_interval t+
-    max_co: float = 0.0         # 0: fixed dt (thesis); > 0: adaptive with this max Courant number
-    # the config's default is bodyfitted (config.yaml dns.defaults); the dataclass keeps cartesian
-    # until the run tests that build scenes without mesh_type pin it (tests/test_dns_run.py TINY)
-    mesh_type: str = "cartesian"  # cartesian (stair-stepped spheres) | bodyfitted (arc blocks, patched interFoam), see mesh.py
+    # 0: fixed dt (thesis); > 0: adaptive with this max Courant number (measured: the sampling
+    # times stretch the step before them, Courant up to 1.2x max_co; tests/test_dns_run.py)
+    max_co: float = 0.0
+    # bodyfitted (arc blocks, patched interFoam): film pressure within 0.4% of 2 sigma/(R+h) at
+    # dx/h 0.33-0.1; cartesian (stair-stepped spheres, stock solver): -9 to -11%, not converging
+    mesh_type: str = "bodyfitted"
     mesh_grading: str = "graded"  # graded (dx near films/bridge, coarser outward) | uniform (dx everywhere, the thesis's setup)
     si: dict | None = field(default=None, compare=False)
 
@@ -100,7 +102,7 @@ class Scene:
             p.append(f"initial_shape={self.initial_shape!r} not allowed; allowed: one of {list(SHAPES)}")
         rng("dx_over_h", 0.02, 0.5)
         rng("t_end", 0, 1e5, True)
-        rng("dt", 0, 0.1, True)
+        rng("dt", 0, 1.0, True)
         rng("wedge_deg", 0.5, 10.0)
         rng("domain", 1.5, 20.0)
         rng("far_cell", 0.01, 1.0)
