@@ -68,7 +68,7 @@ dns:
     - {name: poly_Rr0.65, R1: 0.65, h1: 0.06, h2: 0.06, S: 0.018, t_end: 2.0}  # Fig. 5.8a scene
   sweeps: []                  # grids, e.g. {name: grid, S: [0.0, 0.02], h1: [0.07, 0.1], h2: 0.1}
   verification:               # single coated sphere: film pressure vs 2 sigma/(R+h), spurious currents
-    dx_over_h: [0.33, 0.2]    # (the thesis: -4.6% vs 2 sigma/R at dx/h = 0.10)
+    dx_over_h: [0.33, 0.2]    # (thesis: -4.6% vs 2 sigma/R at dx/h 0.10, where the exact value is -9.1%)
     t_end: 0.5
   run:
     wall_alpha_dry: 0.05      # stop on film rupture: a dry sphere wall cell, or (every check_every s)

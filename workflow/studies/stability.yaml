@@ -1,17 +1,19 @@
 # Stability stress study (issue 4, item 5): which DNS settings stay stable, how well liquid is
 # conserved, how large max|U| gets, from Re 0.01 to 1e4, density ratio 10 to 1000, dt+ from the
-# thesis's 5e-3 (Table 4.1) up to the largest the scene allows (0.1), and thin films (h+ = 0.02).
-# Coarse meshes (dx/h = 0.33), short runs (t+ = 1), mirror-symmetric half meshes; about 90 cases.
+# thesis's 5e-3 (Table 4.1) up to 1, and thin films (h+ = 0.02).
+# Coarse meshes (dx/h = 0.33), short runs (t+ = 1), mirror-symmetric half meshes; 96 cases.
 # Not a full factorial: the Re x density-ratio map is the dt+ ladder on the body-fitted mesh
-# (cheap, 1.7k cells); the default Cartesian mesh checks the map's corners at two dt+; the thin
-# film (29k / 46k cells) runs a short ladder at Re = 1 and the stiffest corner.
+# (cheap, 1.7k cells; dt+ 0.3 and 1 at density ratio 1000); the Cartesian stair-step mesh checks
+# the map's corners at two dt+; the thin film (29k / 46k cells) runs a short ladder at Re = 1 and
+# the stiffest corner.
 # Run: .venv/bin/snakemake --cores 1 --profile workflow/profiles/local --configfile workflow/studies/stability.yaml
 # Results: results/stability/stability/{summary.csv, map.csv, map.png}; per case results/stability/dns/.
-# Measured (one core, machine shared by 4-5 engineers): 88 cases, interFoam CPU (ExecutionTime)
-# 620 s in total, 57 min wall for the dns stage. 86 stable, 2 unstable (thin film, Cartesian,
+# Measured (one core, machine shared by 4-5 engineers): 96 cases, interFoam CPU (ExecutionTime)
+# 621 s in total (the first 88 took 57 min wall). 94 stable, 2 unstable (thin film, Cartesian,
 # dt+ = 0.1, Courant 6.9: alpha down to -0.0047), none diverged: every body-fitted map point is
-# stable up to dt+ = 0.1 (the scene's largest dt); the time step is limited by accuracy (V_b+ at
-# t+ = 1 is 6-9% below the dt+ = 0.005 value at dt+ = 0.1 for Re <= 100; see Vb_dev_rel).
+# stable up to the largest dt+ tested (0.1; 1 at density ratio 1000, Courant up to 4.8 at 0.3);
+# the time step is limited by accuracy: V_b+ at t+ = 1 is 6-9% below the dt+ = 0.005 value at
+# dt+ = 0.1 and 43-44% below at dt+ = 1 for Re <= 100 (10% at Re = 1e4); see Vb_dev_rel.
 study:
   name: stability
   results: results/stability
@@ -30,7 +32,9 @@ dns:
     # the map: Re x density ratio x dt+ ladder, body-fitted mesh (patched interFoam)
     - {name: map, Re: [0.01, 1.0, 100.0, 1.0e+4], rho_ratio: [10.0, 100.0, 1000.0],
        dt: [0.005, 0.01, 0.02, 0.05, 0.1]}
-    # the default mesh layout (Cartesian, stock interFoam) at the map's corners
+    # beyond the thesis's range: dt+ 0.3 and 1 (Courant >> 1) at density ratio 1000, every Re
+    - {name: map, Re: [0.01, 1.0, 100.0, 1.0e+4], rho_ratio: 1000.0, dt: [0.3, 1.0]}
+    # the Cartesian stair-step layout (stock interFoam) at the map's corners
     - {name: cart, mesh_type: cartesian, Re: [0.01, 1.0, 100.0, 1.0e+4], rho_ratio: [10.0, 1000.0],
        dt: [0.005, 0.05]}
     # thin films h+ = 0.02 (dx = 0.0066): Cartesian ladder at Re = 1, the stiffest corner, body-fitted
