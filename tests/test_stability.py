@@ -210,5 +210,9 @@ def test_stability_study_dry_run_has_the_stage(tmp_path):
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert "stability_summary" in proc.stdout and "results/stability/stability/summary.csv" in proc.stdout
     assert "closures_" not in proc.stdout and "dem_" not in proc.stdout
-    # 88 cases, each its own chain
-    assert proc.stdout.count("rule dns_run:") == 88
+    # every case of the study's grids, each its own chain
+    from wetbridge.config import load
+    from wetbridge.dns.scene import expand_cases
+
+    n = len(expand_cases(load(repo / "workflow/studies/stability.yaml")["dns"]))
+    assert n >= 90 and proc.stdout.count("rule dns_run:") == n
