@@ -433,7 +433,7 @@ def analyse(cases: dict, fits: pd.DataFrame, settings: dict) -> dict:
         wq = sub.idxmax() if np.all(np.isfinite(errs)) else ", ".join(sub.index[~np.isfinite(errs)])
         row = {"case": n, "role": "level" if n in levels else "dt_variant", "dx_over_h": float(sc["dx_over_h"]),
                "dt": float(sc["dt"]), "mesh_grading": sc.get("mesh_grading", "graded"), "t_costed": c["t_reached"],
-               "cells": c.get("cells"), "steps": c["steps"], "cpu_s": c["cpu_s"], "wall_s": c.get("wall_s"),
+               "cells": c.get("cells"), "steps": c["steps"], "cpu_s": c["cpu_s"], "clock_s": c["clock_s"],
                "max_rel_error": worst, "worst_quantity": wq}
         row.update({f"err_{q}": float(sub[q]) for q in qnames})
         ch = conv[conv["case"] == n]["rel_change_to_finer"].to_numpy(float)
@@ -506,6 +506,10 @@ def thesis_setup(case: dict, rich: dict, s: dict, levels: list, cases: dict, par
                        f"{s['thesis']['skip_steps']} start-up steps of a {st['steps_run']}-step run) x {n_steps} steps (t+ {t_end:g} / dt+ {dt:g})",
            "errors_model": errs, "max_rel_error_model": err,
            "error_how": f"E(h) = |C| h^p / |f0| of the grid levels' Richardson fit, at h = dx/h1 = {dx:g} (graded mesh at the same film resolution)"}
+    flagged = sorted(q for q, r in rich.items() if r.flag != "ok")
+    if flagged:
+        out["error_model_flagged"] = (f"the Richardson fit of {flagged} has no usable observed order (fallback p): the thesis setup's "
+                                      "error and so the speed-up at equal error rest on that assumed order")
     ok = pareto[np.isfinite(pareto["max_rel_error"]) & (pareto["max_rel_error"] <= err)] if math.isfinite(err) else pareto.iloc[0:0]
     if not ok.empty:
         j = ok["cpu_s"].idxmin()
@@ -516,17 +520,20 @@ def thesis_setup(case: dict, rich: dict, s: dict, levels: list, cases: dict, par
         out["speedup_equal_error_flag"] = "measured"
     else:
         lv = pareto[pareto["role"] == "level"]
-        A, q = cost_model(lv["dx_over_h"], lv["cpu_s"])
+        # per step (levels costed over a shorter window count too), times the steps of the common window
+        our_steps = float(lv["steps"].max())
+        A, q = cost_model(lv["dx_over_h"], lv["cpu_s"] / lv["steps"])
+        A *= our_steps
         ours = A * dx ** -q
         out["speedup_equal_error"] = cost / ours
         out["equal_error_setting"] = f"graded at dx/h1 {dx:g}, dt+ {float(lv['dt'].iloc[0]):g}, to t+ {float(lv['t_costed'].max()):.3g} (extrapolated)"
         out["speedup_equal_error_how"] = (f"no measured setting reaches the thesis setup's error {err:.3g}: our cost at dx/h1 {dx:g} "
-                                          f"extrapolated with cost = {A:.4g} (dx/h1)^-{q:.3g} fitted to the grid levels = {ours:.4g} CPU s")
+                                          f"extrapolated with cost = {A:.4g} (dx/h1)^-{q:.3g} (CPU s per step fitted to the grid levels, "
+                                          f"x {our_steps:.0f} steps) = {ours:.4g} CPU s")
         out["speedup_equal_error_flag"] = "extrapolated"
         out["our_cost_extrapolated_s"] = ours
         out["cost_model"] = {"A": A, "q": q}
         Ac, qc = cost_model(lv["dx_over_h"], lv["cells"].astype(float))
-        our_steps = float(lv["steps"].max())
         out["our_cells_extrapolated"] = Ac * dx ** -qc
         out["factors"] = {"per_step": st["cpu_per_step_s"] / (ours / our_steps), "steps": n_steps / our_steps,
                           "how": f"speed-up = (thesis CPU s per step / ours at dx/h1 {dx:g}, i.e. uniform vs graded mesh) x "
@@ -583,7 +590,8 @@ def plot_pareto(pareto: pd.DataFrame, rec: dict, path) -> None:
     if th and math.isfinite(th.get("max_rel_error_model", float("nan"))):
         ax.loglog([th["cpu_s_extrapolated"]], [th["max_rel_error_model"]], "D", color="tab:green",
                   label=f"thesis setup (cost extrapolated, error model)")
-        ax.set_title(f"speed-up at equal error x{th['speedup_equal_error']:.3g} ({th['speedup_equal_error_flag']})", fontsize=9)
+        ax.set_title(f"speed-up at equal error x{th['speedup_equal_error']:.3g} ({th['speedup_equal_error_flag']})"
+                     + ("; error model from a fallback order" if th.get("error_model_flagged") else ""), fontsize=9)
     ax.set_xlabel("cost [CPU s, interFoam ExecutionTime]")
     ax.set_ylabel("max relative error over the quantities")
     ax.legend(fontsize=7)
