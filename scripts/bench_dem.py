@@ -120,7 +120,7 @@ def main():
     ap.add_argument("--ranks", default="1,2")
     ap.add_argument("--variants", default=",".join(VARIANTS))
     ap.add_argument("--repeat", type=int, default=2, help="best of N runs (the machine is shared)")
-    ap.add_argument("--cutoff", choices=["common", "own"], default="common",
+    ap.add_argument("--cutoff", choices=["common", "wide", "own"], default="common",
                     help="common: one neighbour contact factor for wet/bridge and easo (see the docstring)")
     ap.add_argument("--before", default=None, help="folder with another libwetbridge_liggghts.so: adds A_before, C_before")
     a = ap.parse_args()
