@@ -351,3 +351,18 @@ def test_initial_films_and_ring_hold_exactly_the_nominal_liquid(h1, h2, S, R1):
     budget = analytic_liquid(s, ring_geometry(s))
     nominal = film_to_liquid(h1 / R1, radius=R1) + film_to_liquid(h2)
     assert budget["total"] - budget["caps"] == pytest.approx(nominal, rel=1e-7)  # ring by quadrature
+
+
+def test_wall_cell_inside_the_exact_sphere_starts_wet():
+    """The contact cusp at S = 0 on a fine body-fitted mesh (Fig. 4.10 scene, dx/h 0.15): cells
+    on sphere 1's wall lie wholly inside the exact sphere (vertices 3e-4 deep, measured). As
+    wall cells they take the liquid of the bridge (a dry wall cell would stop the run as a
+    rupture); a cell that is not on a wall and inside the solid stays dry."""
+    s = Scene(h1=0.07, h2=0.1, S=0.0, dx_over_h=0.15, mesh_type="bodyfitted")
+    ring = ring_geometry(s)
+    quad = np.array([[[-0.0041, 0.08741], [-0.00496, 0.09611], [-0.00479, 0.09677], [-0.00396, 0.088]]])
+    dry, _ = liquid_fraction(s, ring, quad)
+    wet, _ = liquid_fraction(s, ring, quad, wall_cells=np.array([True]))
+    assert dry[0] == 0.0 and wet[0] == 1.0
+    deep = np.array([[[-0.5, 0.1], [-0.49, 0.1], [-0.49, 0.11], [-0.5, 0.11]]])  # inside sphere 1
+    assert liquid_fraction(s, ring, deep, wall_cells=np.array([False]))[0][0] == 0.0

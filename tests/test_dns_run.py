@@ -10,6 +10,7 @@ import json
 import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -367,3 +368,46 @@ def test_adaptive_time_step_varies_respects_maxco_and_samples_on_time(tmp_path):
     assert list(df["t_plus"]) == pytest.approx(times, abs=1e-9)
     assert (df["V_b_plus"] > 0).all() and df["V_b_plus"].iloc[-1] > df["V_b_plus"].iloc[0]
     assert df["neck1_angle_deg"].notna().all() and df["neck2_angle_deg"].notna().all()
+
+
+def test_dry_wall_in_the_initial_field_is_a_fault_not_a_rupture(tmp_path):
+    """A wall dry within the first steps (here: no liquid at all) is reported as a fault of the
+    initial field (failed), not as a film rupture (ok, stop = rupture)."""
+    import re
+
+    s, case = prepare(tmp_path, "dry0", **TINY)
+    f = case / "0" / "alpha.water"
+    f.write_text(re.sub(r"internalField\s+nonuniform\s+List<scalar>\s*\d+\s*\([^)]*\)\s*;", "internalField uniform 0;",
+                        f.read_text()))
+    st = run_case(case, poll=0.2)
+    assert st["status"] == "failed" and "initial field" in st["reason"] and st.get("stop") != "rupture", st
+
+
+def test_run_killed_from_outside_is_not_a_divergence(tmp_path):
+    """SIGTERM to interFoam (a user or the batch system) is recorded as stopped by a signal."""
+    import os
+    import signal
+    import threading
+    import time
+
+    s, case = prepare(tmp_path, "term", **{**TINY, "t_end": 50.0})
+    out = {}
+    th = threading.Thread(target=lambda: out.update(st=run_case(case, poll=0.2)))
+    th.start()
+    pid, t0 = None, time.time()
+    while pid is None and time.time() - t0 < 60:
+        time.sleep(0.5)
+        log = case / "log.interFoam"
+        if not (log.exists() and log.read_text(errors="replace").count("\nTime = ") > 3):
+            continue
+        for p in Path("/proc").iterdir():
+            try:
+                if p.name.isdigit() and os.readlink(p / "cwd") == str(case.resolve()) and "interFoam" in (p / "cmdline").read_text():
+                    pid = int(p.name)
+            except OSError:
+                pass
+    assert pid is not None
+    os.kill(pid, signal.SIGTERM)
+    th.join(60)
+    st = out["st"]
+    assert st["status"] == "failed" and "signal 15" in st["reason"] and "diverged" not in st["reason"], st

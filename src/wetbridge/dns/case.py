@@ -149,8 +149,9 @@ def _circle_ring(scene: Scene, V_target: float) -> dict:
     return {"kind": "circle", "R_cyl": Ye, "x_a": x_a, "x_b": x_b, "arc_xm": xm, "arc_yc": yc, "arc_rc": rc}
 
 
-def liquid_indicator(scene: Scene, ring: dict, x, y):
-    """1 where the initial state is liquid: inside a film or the ring, outside the solids."""
+def liquid_indicator(scene: Scene, ring: dict, x, y, exclude_solids: bool = True):
+    """1 where the initial state is liquid: inside a film or the ring, outside the solids
+    (``exclude_solids=False``: the solids are not subtracted)."""
     x, y = np.asarray(x, float), np.asarray(y, float)
     c1, c2 = _centres(scene)
     r2sq = (x - c2) ** 2 + y**2
@@ -162,7 +163,7 @@ def liquid_indicator(scene: Scene, ring: dict, x, y):
         solid |= r1sq < scene.R1**2
     if scene.flat_gap > 0:
         solid &= np.abs(x) >= scene.flat_gap  # the cut caps are fluid (liquid: inside the films)
-    if scene.mesh_type == "cartesian":
+    if scene.mesh_type == "cartesian" or not exclude_solids:
         solid &= False  # stair-stepped walls: fluid cells reaching into a sphere hold film liquid
     if ring["kind"] == "cylinder":
         inside |= (y <= ring["R_cyl"]) & (x >= ring["x_a"]) & (x <= ring["x_b"])
@@ -285,7 +286,8 @@ def read_back_faces(mesh_dir: Path):
     return quads
 
 
-def liquid_fraction(scene: Scene, ring: dict, quads: np.ndarray, n_sub: int = 32, chunk: int = 1000):
+def liquid_fraction(scene: Scene, ring: dict, quads: np.ndarray, n_sub: int = 32, chunk: int = 1000,
+                    wall_cells: np.ndarray | None = None):
     """alpha per cell by n_sub^2 bilinear sub-samples weighted by r (wedge volume element).
 
     The sub-samples form a rank-1 lattice in the cell's (u, v) square, u = (k + 1/2)/m,
@@ -297,7 +299,13 @@ def liquid_fraction(scene: Scene, ring: dict, quads: np.ndarray, n_sub: int = 32
     On a body-fitted mesh the straight wall faces lie inside the sphere; the sliver between them
     and the sphere is gas here (the exact solid), so that the initial liquid is the nominal
     film + ring volume: measured on the three demo scenes at dx/h 0.33, n_sub 32: -0.002%,
-    +0.017%, -0.002% (films filling the sliver would hold +0.26 to +0.44% more).
+    +0.017%, -0.002% (films filling the sliver would hold +0.26 to +0.44% more). A cell that
+    lies mostly inside the exact sphere (the thin cells of the contact cusp at S = 0 on fine
+    meshes, where the mesh wall lies inside the sphere by more than the cell; ``wall_cells``:
+    the cells on a sphere wall, :func:`wall_cell_mask`) is fluid in the mesh: it takes the liquid
+    fraction of its samples outside the solid (1 if none), so that no wall cell starts dry (a
+    dry wall is a rupture; measured: Fig. 4.10 scene at dx/h 0.15 had 3 wall cells per sphere
+    with alpha < 0.05, two of them 0).
 
     Returns (alpha, area_r): area_r = integral of r dA over each cell's (x, r) quadrilateral, so
     that 2 pi sum(alpha area_r) is the liquid volume of the full revolution.
@@ -318,6 +326,17 @@ def liquid_fraction(scene: Scene, ring: dict, quads: np.ndarray, n_sub: int = 32
         w = np.abs(J) * Y / m
         chi = liquid_indicator(scene, ring, X, Y)
         W = w.sum(axis=0)
+        if scene.mesh_type == "bodyfitted":
+            # sub-samples inside an exact solid (all of them lie inside a film sphere); a cell
+            # mostly inside one is a fluid cell of the contact cusp: alpha over its other samples
+            # (liquid), or 1 if it has none
+            w_sol = ((liquid_indicator(scene, ring, X, Y, exclude_solids=False) - chi) * w).sum(axis=0)
+            buried = w_sol > 0.5 * W
+            buried &= wall_cells[s:s + chunk] if wall_cells is not None else False
+            if buried.any():
+                rest = W[buried] - w_sol[buried]
+                liq = (chi[:, buried] * w[:, buried]).sum(axis=0)
+                chi[:, buried] = np.where(rest > 0, liq / np.where(rest > 0, rest, 1.0), 1.0)[None, :]
         # exact first moment of the straight-edged quad about the axis (the mesh's cell volume
         # over sin(wedge)): 1/6 sum (x_i y_j - x_j y_i)(y_i + y_j), j = i + 1
         xq, yq = q[..., 0], q[..., 1]
@@ -325,6 +344,18 @@ def liquid_fraction(scene: Scene, ring: dict, quads: np.ndarray, n_sub: int = 32
         area_r[s:s + chunk] = np.abs(np.sum((xq * yj - xj * yq) * (yq + yj), axis=1)) / 6.0
         alpha[s:s + chunk] = np.where(W > 0, (chi * w).sum(axis=0) / np.where(W > 0, W, 1), 0.0)
     return np.clip(alpha, 0.0, 1.0), area_r
+
+
+def wall_cell_mask(mesh_dir: Path, n_cells: int) -> np.ndarray:
+    """True for the cells that own a face of a sphere wall patch (sphere1, sphere2)."""
+    _, _, owner, btxt = _read_poly_mesh(mesh_dir)
+    mask = np.zeros(n_cells, bool)
+    for patch in ("sphere1", "sphere2"):
+        rng = _patch_range(btxt, patch)
+        if rng is not None:
+            nf, sf = rng
+            mask[np.asarray(owner[sf:sf + nf], dtype=int)] = True
+    return mask
 
 
 def cell_centre_fraction(scene: Scene, ring: dict, quads: np.ndarray):
@@ -524,7 +555,8 @@ def initialise_case(scene: Scene, case_dir: str | Path, mesh_dir: str | Path, n_
     copy_mesh(mesh_dir, case_dir)
     ring = ring_geometry(scene)
     quads = read_back_faces(case_dir)
-    alpha, area_r = liquid_fraction(scene, ring, quads, n_sub=n_sub)
+    walls = wall_cell_mask(case_dir, len(quads)) if scene.mesh_type == "bodyfitted" else None
+    alpha, area_r = liquid_fraction(scene, ring, quads, n_sub=n_sub, wall_cells=walls)
     stair = cell_centre_fraction(scene, ring, quads)
     write_alpha(case_dir, alpha, scene)
     factor = 2.0 if scene.symmetric else 1.0

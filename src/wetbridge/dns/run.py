@@ -221,6 +221,34 @@ def _alpha_bounds(logfile: Path, pos: int) -> tuple[int, tuple[float, float, flo
     return pos + end, worst
 
 
+def _early_dry_wall(case_dir: Path, t_max: float, dry: float):
+    """(checked, (patch, t, alpha) or None): the first rows (t <= t_max) of every wall-alpha
+    monitor; checked once a row beyond t_max has been written for every patch."""
+    files = sorted((case_dir / "postProcessing").glob("wbWallAlpha_*/0/surfaceFieldValue.dat"))
+    if not files:
+        return False, None
+    done = True
+    for f in files:
+        patch = f.parent.parent.name.split("_", 1)[1]
+        past = False
+        with open(f, errors="replace") as fh:
+            for ln in fh:
+                parts = ln.split()
+                if not parts or ln.startswith("#"):
+                    continue
+                try:
+                    t, a = float(parts[0]), float(parts[1])
+                except (ValueError, IndexError):
+                    break
+                if t > t_max:
+                    past = True
+                    break
+                if t > 0 and a < dry:
+                    return True, (patch, t, a)
+        done &= past
+    return done, None
+
+
 def _set_stop(case_dir: Path) -> None:
     cd = case_dir / "system" / "controlDict"
     text = cd.read_text()
@@ -292,6 +320,9 @@ def run_case(case_dir: str | Path, wall_alpha_dry: float = 0.05, growth_tol: flo
     except ImportError:
         pass
     last_check = time.time()
+    # a wall dry within the first 5 steps was dry in the initial field (a rupture takes t+ ~ 10)
+    t_init_check = 5.0 * float(scene["solver"].get("deltaT", 0.0))
+    init_checked = t_init_check <= 0
     seen = []  # the monitor's bridge series so far: each check extracts only the new samples
     stop_set_at = 0.0
     log_pos = offset
@@ -324,6 +355,16 @@ def run_case(case_dir: str | Path, wall_alpha_dry: float = 0.05, growth_tol: flo
                 proc.wait()
                 stop = ("failed", "interFoam diverged (" + "; ".join(bad) + ")")
                 break
+            # a wall dry within the first steps was dry in the initial field: a fault, not a rupture
+            if not init_checked and resumed_from is None:
+                init_checked, dry0 = _early_dry_wall(case_dir, t_init_check, wall_alpha_dry)
+                if dry0:
+                    patch, t, a = dry0
+                    proc.kill()
+                    proc.wait()
+                    stop = ("failed", f"initial field: dry wall on {patch} within the first steps "
+                                      f"(t+ = {t / t_ref:.4g}, min alpha {a:.3g}); not a rupture")
+                    break
             # a dry wall cell anywhere (robust on stair-stepped walls only for a low threshold)
             for patch, (t, a) in wall_alpha_min(case_dir).items():
                 if a < wall_alpha_dry and t > 0:
@@ -379,6 +420,9 @@ def run_case(case_dir: str | Path, wall_alpha_dry: float = 0.05, growth_tol: flo
     status["t_reached_plus"] = float(m[-1]) / t_ref if m else 0.0
     if stop and stop[0] == "failed":
         status.update(status="failed", reason=stop[1])
+    elif rc is not None and rc < 0 and "sigFpe::sigHandler" not in tail:
+        status.update(status="failed", reason=f"interFoam stopped by signal {-rc} at t+ = {status['t_reached_plus']:.4g} "
+                      "(killed from outside: not a divergence; run again to resume)")
     elif rc != 0 or "sigFpe::sigHandler" in tail or re.search(r"^Courant Number mean: nan", tail, flags=re.M | re.I):
         why = "floating point exception" if "sigFpe::sigHandler" in tail else f"exit code {rc}"
         cou = re.findall(r"^Courant Number mean: \S+ max: (\S+)", tail, flags=re.M)
