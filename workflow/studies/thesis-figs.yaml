@@ -1,11 +1,14 @@
 # The three fitted monodisperse scenes of Figs. 4.10, 4.11 and 4.13 (R = 1), for the closing note
 # of the closures issue: fitted phi_m1, phi_m2 and V_b0+ = V_b+(t+ = 1) beside the thesis's values
 # (Fig. 4.10: 0.49/0.38; Fig. 4.11: 0.45/0.43; Fig. 4.13: 0.42/0.39; a = 0.025).
-# Budget-limited: the thesis ran to t+ = 100 at dx/h1 = 0.10-0.12; this study runs dx/h1 = 0.33
-# (cell size over the thinner film h1; 8.0k/8.1k/11.7k cells) to t+ = 20 on the 2 shared cores
-# (~18 min wall per case at a load of ~10), so the numbers are coarse-grid, short-window estimates
-# (filling levels off only by t+ ~ 50). (The first run was rendered with t_end 25 and cut at 20
-# through controlDict's endTime when the machine got loaded; same result as t_end 20.)
+# Budget-limited: the thesis ran to t+ = 100 at dx/h1 = 0.10-0.12; this study runs body-fitted
+# meshes at dx/h1 = 0.33 (cell size over the thinner film h1) to t+ = 20.
+# Measured (2026-12-15, shared 2-core machine): 343/187/229 s interFoam CPU, 18.5 min wall for the
+# study; phi_m1/phi_m2 = 0.750/0.609, 0.814/0.699, 0.661/0.594 (R^2 0.81-0.87), V_b0+ 0.274, 0.356,
+# 0.229. These are coarse-grid numbers: the convergence study (convergence.yaml, the Fig. 4.10
+# scene) shows the fitted phi_m1 falling by 14-16% per refinement level from dx/h1 0.33 to 0.2,
+# so they are upper estimates, not converged values. (The Cartesian stair-step mesh gave
+# 0.577/0.508, 0.642/0.620, 0.563/0.515 in an earlier run; its film pressure is 9-11% low.)
 # Fluid: Re = 1, rho_l/rho_g = 100, mu_l/mu_g = 50, dt+ = 5e-3 as in thesis-ch4.yaml (Table 4.1).
 # Run: snakemake --cores 2 --profile workflow/profiles/local --configfile workflow/studies/thesis-figs.yaml
 study:
@@ -18,7 +21,7 @@ analysis:
 dns:
   enabled: true
   defaults: {R1: 1.0, R2: 1.0, Re: 1.0, rho_ratio: 100.0, mu_ratio: 50.0, initial_shape: cylinder,
-             mesh_type: cartesian, dx_over_h: 0.33, t_end: 20.0, dt: 0.005}
+             mesh_type: bodyfitted, dx_over_h: 0.33, t_end: 20.0, dt: 0.005}
   cases:
     - {name: fig4_10, h1: 0.07, h2: 0.10, S: 0.0}     # thesis phi_m1 0.49, phi_m2 0.38
     - {name: fig4_11, h1: 0.09, h2: 0.10, S: 0.0}     # thesis 0.45 / 0.43
