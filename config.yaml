@@ -1,4 +1,4 @@
-# wetbridge default study: a small demo of every stage (measured: 2 min 8 s for `make demo` on an idle 2-core machine).
+# wetbridge default study: a small demo of every stage (measured: 1 min 58 s for `make demo` on an idle 2-core machine).
 # Edit one copy of this file per study; `snakemake -n` shows what would run.
 # Every key is checked against workflow/schemas/ before any job starts.
 study:
@@ -48,7 +48,7 @@ analysis:
 
 # DNS (SPEC §2-3): interFoam bridge filling between two coated spheres, one chain of jobs per
 # case (render -> mesh -> initialise -> run -> extract); failed cases go to results/dns/failures.csv.
-# Lengths over R2 (S is HALF the gap), times in t+. Demo: three coarse cases (dx/h = 0.33), ~2.5 min on 2 cores.
+# Lengths over R2 (S is HALF the gap), times in t+. Demo: three coarse body-fitted cases (dx/h = 0.33), 1 min 45 s on 2 cores.
 dns:
   enabled: true
   defaults:
