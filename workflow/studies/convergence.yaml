@@ -14,9 +14,11 @@
 # t+ 10 and dx0.15 at t+ 5 through controlDict's endTime; the study compares t+ <= 10 (times,
 # closures.t_end, cost_t_end), dx0.15 only at t+ 1 and 5 (V_b) and through V_b0+ (its phi_m,
 # fitted over 1-5, does not compare). dx/h1 0.12 is left out; dx0.33 stops at t+ 19.35 anyway
-# (film rupture at the coarse grid). dx0.15 and the thesis-setup run start with alpha 0 on a few
-# wall faces in the contact wedge (initialisation), which the monitor's dry-wall check takes for a
-# rupture at the first step: both were continued with interFoam alone (no monitor).
+# (film rupture at the coarse grid). dx0.15 and the thesis-setup run started with alpha 0 on a few
+# wall faces in the contact wedge (initialisation), which the monitor's dry-wall check took for a
+# rupture at the first step: both were continued with interFoam alone (no monitor). Fixed since
+# (wetbridge.dns.case: wall cells inside the exact sphere start wet, min wall alpha 0.60 at dx0.15;
+# the monitor reports a dry wall in the first steps as an initial-field fault).
 # The thesis's setup (uniform mesh at dx/h1 = 0.1, dt+ 5e-3, t+ 100) is not run here to t+ 100:
 # its cost per step is measured on a short run (case thesis_uniform_dx0.1, 259,450 cells, cut at
 # 20 steps through controlDict's endTime, the first 5 left out) and multiplied by the 20,000
