@@ -366,3 +366,24 @@ def test_wall_cell_inside_the_exact_sphere_starts_wet():
     assert dry[0] == 0.0 and wet[0] == 1.0
     deep = np.array([[[-0.5, 0.1], [-0.49, 0.1], [-0.49, 0.11], [-0.5, 0.11]]])  # inside sphere 1
     assert liquid_fraction(s, ring, deep, wall_cells=np.array([False]))[0][0] == 0.0
+
+
+@needs_foam
+@pytest.mark.openfoam
+def test_fine_bodyfitted_contact_cusp_wall_cells_start_wet(tmp_path):
+    """The real mesh of the Fig. 4.10 scene at dx/h 0.15 (S = 0): no sphere-wall cell starts
+    dry (measured before the fix: 3 per sphere below alpha 0.05; one of them still at 0 when
+    the round-off of W - w_sol was taken for liquid-free samples)."""
+    from wetbridge.dns.case import initialise_case, read_back_faces, render_case, render_mesh_case, wall_cell_mask
+    from wetbridge.dns.run import make_mesh
+
+    s = Scene(name="cusp", h1=0.07, h2=0.1, S=0.0, dx_over_h=0.15, mesh_type="bodyfitted")
+    render_mesh_case(s, tmp_path / "mesh")
+    make_mesh(tmp_path / "mesh")
+    render_case(s, tmp_path / "case")
+    rep = initialise_case(s, tmp_path / "case", tmp_path / "mesh")
+    quads = read_back_faces(tmp_path / "case")
+    walls = wall_cell_mask(tmp_path / "case", len(quads))
+    alpha, _ = liquid_fraction(s, ring_geometry(s), quads, wall_cells=walls)
+    assert alpha[walls].min() > 0.5
+    assert abs(rep["init_error_rel"]) < 1e-3

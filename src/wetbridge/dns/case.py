@@ -326,17 +326,19 @@ def liquid_fraction(scene: Scene, ring: dict, quads: np.ndarray, n_sub: int = 32
         w = np.abs(J) * Y / m
         chi = liquid_indicator(scene, ring, X, Y)
         W = w.sum(axis=0)
-        if scene.mesh_type == "bodyfitted":
-            # sub-samples inside an exact solid (all of them lie inside a film sphere); a cell
-            # mostly inside one is a fluid cell of the contact cusp: alpha over its other samples
-            # (liquid), or 1 if it has none
-            w_sol = ((liquid_indicator(scene, ring, X, Y, exclude_solids=False) - chi) * w).sum(axis=0)
-            buried = w_sol > 0.5 * W
-            buried &= wall_cells[s:s + chunk] if wall_cells is not None else False
+        wall = np.flatnonzero(wall_cells[s:s + chunk]) if (wall_cells is not None and scene.mesh_type == "bodyfitted") else []
+        if len(wall):
+            # sub-samples of the wall cells inside an exact solid (all of them lie inside a film
+            # sphere); a wall cell mostly inside one is a fluid cell of the contact cusp: alpha
+            # over its other samples (liquid), or 1 if it has none
+            cw, ww = chi[:, wall], w[:, wall]
+            w_sol = ((liquid_indicator(scene, ring, X[:, wall], Y[:, wall], exclude_solids=False) - cw) * ww).sum(axis=0)
+            buried = w_sol > 0.5 * W[wall]
             if buried.any():
-                rest = W[buried] - w_sol[buried]
-                liq = (chi[:, buried] * w[:, buried]).sum(axis=0)
-                chi[:, buried] = np.where(rest > 0, liq / np.where(rest > 0, rest, 1.0), 1.0)[None, :]
+                rest = W[wall][buried] - w_sol[buried]
+                some = rest > 1e-9 * W[wall][buried]  # (not round-off of W - w_sol)
+                liq = (cw[:, buried] * ww[:, buried]).sum(axis=0)
+                chi[:, wall[buried]] = np.where(some, liq / np.where(some, rest, 1.0), 1.0)[None, :]
         # exact first moment of the straight-edged quad about the axis (the mesh's cell volume
         # over sin(wedge)): 1/6 sum (x_i y_j - x_j y_i)(y_i + y_j), j = i + 1
         xq, yq = q[..., 0], q[..., 1]
