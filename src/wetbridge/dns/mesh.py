@@ -2,7 +2,7 @@
 
 Two layouts (``Scene.mesh_type``):
 
-``cartesian`` (Scene's dataclass default; opt-in in the config)
+``cartesian`` (opt-in)
     Rectangular blocks in (x, r): uniform dx in a box around both films and the bridge, graded
     to ``far_cell`` towards the open boundary; the spheres are cut out by topoSet sphereToCell +
     subsetMesh (stair-stepped walls, patches sphere1/sphere2). Every cell is a rectangle. The
@@ -14,7 +14,7 @@ Two layouts (``Scene.mesh_type``):
     The stock /usr/bin/interFoam is used (the patched one agrees to round-off on these cells:
     max |dU| 1e-12 at |U| 0.09 after 20 steps; the wedge faces make the tensor not diagonal).
 
-``bodyfitted`` (the config's default, config.yaml dns.defaults)
+``bodyfitted`` (default)
     Hexahedral blocks whose edges follow the spheres (arc edges); checkMesh clean. Debian's
     openfoam 1912.200626-1+b1 miscomputes fvc::reconstruct on every non-rectangular cell (an
     in-place tensor & vector product on a reused vector temporary; wrong y component in every
@@ -617,13 +617,12 @@ mergePatchPairs
 """
 
 
-def uniform_cell_count(scene: Scene, lay: Layout | None = None) -> int:
+def uniform_cell_count(scene: Scene) -> int:
     """Cells of the uniform mesh at the film resolution dx over the same domain: the Cartesian
     layout with ``mesh_grading: uniform`` after the spheres are cut out (what checkMesh counts
     for that mesh: equal on the Fig. 4.10 scene at dx/h 0.33; the same cut count on the graded
     reference scene of scripts/bench_dns.py was 1-2 cells high at dx/h 0.2/0.12, centroids
-    within round-off of the cut radius). ``lay`` is accepted for backward compatibility and
-    ignored."""
+    within round-off of the cut radius)."""
     import dataclasses
 
     u = dataclasses.replace(scene, mesh_type="cartesian", mesh_grading="uniform")

@@ -323,7 +323,7 @@ def run_case(case_dir: str | Path, wall_alpha_dry: float = 0.05, growth_tol: flo
     # a wall dry within the first 5 steps was dry in the initial field (a rupture takes t+ ~ 10)
     t_init_check = 5.0 * float(scene["solver"].get("deltaT", 0.0))
     init_checked = t_init_check <= 0
-    seen = []  # the monitor's bridge series so far: each check extracts only the new samples
+    df = None  # the monitor's bridge series so far: each check extracts only the new samples
     stop_set_at = 0.0
     log_pos = offset
     stop = None
@@ -377,16 +377,15 @@ def run_case(case_dir: str | Path, wall_alpha_dry: float = 0.05, growth_tol: flo
             # the extractor's neck thickness (rupture) and the bridge growth, every check_every s
             if stop is None and extract_case and time.time() - last_check > check_every:
                 last_check = time.time()
-                after = float(seen[-1]["t_plus"].iloc[-1]) if seen else None
+                after = float(df["t_plus"].iloc[-1]) if df is not None else None
                 try:
                     new, det = extract_case(case_dir, return_details=True, after_t_plus=after)
                 except Exception:  # partial output: try again later
                     continue
                 if len(new):
-                    seen = [pd.concat(seen + [new], ignore_index=True)] if seen else [new]
-                if not seen:
+                    df = new if df is None else pd.concat([df, new], ignore_index=True)
+                if df is None:
                     continue
-                df = seen[0]
                 if det.get("rupture_time_plus") is not None:
                     tr = det["rupture_time_plus"]
                     stop = ("ok", f"film rupture on particle {det.get('ruptured_particle')} at t+ = {tr:.4g}")

@@ -120,7 +120,7 @@ def scene_geometry(scene) -> dict:
     # touching spheres are cut flat at x = -+delta (DNS case mesh, ``flatten``)
     flatten = float(_get(d, "flatten", default=0.0))
     single = bool(_get(d, "single", default=False))
-    # only the body-fitted mesh (the config's default) cuts touching spheres flat; the
+    # only the body-fitted mesh (the default) cuts touching spheres flat; the
     # Cartesian (stair-step) mesh keeps them whole
     bodyfitted = _get(d, "mesh_type", default=DEFAULT_MESH_TYPE) == "bodyfitted"
     delta = flatten * dx if (S < flatten * dx and not single and bodyfitted) else 0.0
