@@ -1,9 +1,13 @@
 """Benchmark of fix wet/bridge (issue 5): steps/s and particle-steps/s, side by side.
 
 Scenes: periodic boxes of ~20k (28 x 28 x 26 = 20,384) and 64k (40^3) particles of Table 6.2
-(d_p 145 um, solids fraction phi_p = 0.05 on a cubic lattice, random velocities 0.5 m/s,
-Bo = BoCa = 1, h0+ = 0.05), and "20k_dense": the same at phi_p = 0.45 (lattice 1.05 d_p), where
-every particle carries ~4 bridges (a stress test of the bridge bookkeeping).
+(d_p 145 um, random velocities 0.5 m/s, Bo = BoCa = 1, h0+ = 0.05) on a cubic lattice. The main
+block are the bridged beds "20k_dense" and "64k_dense" (lattice 1.05 d_p, phi_p = 0.45: every
+particle carries ~5 bridges; the issue's prototype numbers, plain contact = 4x easo, describe such
+a bed); the secondary block the dilute "20k" and "64k" (lattice 2.19 d_p, phi_p = 0.05 of Table
+6.2: almost no bridges, they show the fixed per-step cost of neighbour list, integration and the
+fix). bench.md gives the bridges per particle of each scene (mean of the fix's per-atom output
+f_wb[3] after the timed steps).
 Variants: plain contact (pair gran hooke/stiffness only), wet/bridge model A, B, C, model C
 with forces switched off (bookkeeping cost), and LIGGGHTS's built-in easo/capillary/viscous
 cohesion with the same liquid; each with 1 and 2 MPI ranks. Each run: WARM steps (bridges
@@ -22,7 +26,8 @@ same ghost shell as easo's). ``--cutoff wide``: wet/bridge also widens the list 
 F, the behaviour before the narrow mode). ``--cutoff own``: easo ratio 1.1, wet/bridge default. ``--before LIBDIR``: also runs A and C with another build of
 libwetbridge_liggghts.so (e.g. an older commit), for a before/after comparison in the same run.
 
-    .venv/bin/python scripts/bench_dem.py [OUTDIR] [--steps 300] [--warm 200] [--scenes 20k,64k] [--ranks 1,2]
+    .venv/bin/python scripts/bench_dem.py [OUTDIR] [--steps 300] [--warm 200] [--scenes 20k_dense,64k]
+        [--ranks 1,2] [--repeat 3] [--repeat-64k 2]
 """
 import argparse
 import os
@@ -38,9 +43,11 @@ from wetbridge.forces import rupture_distance
 from wetbridge.scaling import film_to_liquid
 from wetbridge.io import write_csv, write_text
 
-#: scene -> (particles per side, lattice spacing / d_p): "20k"/"64k" at the solids fraction of
-#: Table 6.2 (phi_p = 0.05: spacing 2.19 d_p), "20k_dense" a fully bridged packing (phi_p = 0.45)
-SCENES = {"20k": ((28, 28, 26), 2.19), "64k": ((40, 40, 40), 2.19), "20k_dense": ((28, 28, 26), 1.05)}
+#: scene -> (particles per side, lattice spacing / d_p): "*_dense" bridged packings (phi_p = 0.45,
+#: spacing 1.05 d_p), "20k"/"64k" at the solids fraction of Table 6.2 (phi_p = 0.05: spacing 2.19 d_p)
+SCENES = {"20k_dense": ((28, 28, 26), 1.05), "64k_dense": ((40, 40, 40), 1.05),
+          "20k": ((28, 28, 26), 2.19), "64k": ((40, 40, 40), 2.19)}
+DEFAULT_SCENES = "20k_dense,64k_dense,20k,64k"   # bridged beds first, the dilute ones as a second block
 VARIANTS = ["plain", "easo", "A", "B", "C", "C_noforce"]
 BEFORE = ["A_before", "C_before"]
 H0 = 0.05
@@ -78,6 +85,8 @@ def case(root: Path, scene, variant, steps, warm, factor=None, wet_factor=None):
             f"fix e5 all property/global fluidViscosity scalar {mu!r}",
             "fix e6 all property/global contactAngle peratomtype 0.0"])
         (d / "contact.in").write_text(props + "\n" + contact)
+    if model != "dry":   # bridges per particle: mean of the per-atom bridge count, at thermo steps only
+        text += "compute wbn all reduce ave f_wb[3]\nthermo_style custom step atoms ke f_wb[1] f_wb[2] f_wb[3] c_wbn\n"
     inp.write_text(text + f"run {warm}\n")
     (d / "timed.in").write_text(f"run {steps}\n")
     return inp
@@ -97,10 +106,11 @@ def timed_cpu(stdout: str):
     return tuple(float(v) for v in m[-1])
 
 
-def bridges(log: str):
+def thermo_last(log: str, column: str):
+    """The value of a thermo column at the last thermo line of the log (NaN if absent)."""
     lines = log.splitlines()
     heads = [i for i, l in enumerate(lines) if l.split()[:2] == ["Step", "Atoms"]]
-    if not heads or "wb[3]" not in lines[heads[-1]]:
+    if not heads or column not in lines[heads[-1]].split():
         return float("nan")
     cols = lines[heads[-1]].split()
     last = None
@@ -108,7 +118,17 @@ def bridges(log: str):
         if len(l.split()) != len(cols):
             break
         last = l.split()
-    return float(last[cols.index("wb[3]")])
+    return float(last[cols.index(column)])
+
+
+def bridges(log: str):
+    """Bridges (global count, f_wb[3]) after the timed steps."""
+    return thermo_last(log, "wb[3]")   # LIGGGHTS heads f_wb[3] as wb[3]
+
+
+def bridges_per_particle(log: str):
+    """Mean of the fix's per-atom bridge count (f_wb[3] per atom, via compute reduce ave) after the timed steps."""
+    return thermo_last(log, "wbn")
 
 
 def main():
@@ -116,10 +136,11 @@ def main():
     ap.add_argument("outdir", nargs="?", default="results/dem/bench")
     ap.add_argument("--steps", type=int, default=300)
     ap.add_argument("--warm", type=int, default=200)
-    ap.add_argument("--scenes", default="20k,64k,20k_dense")
+    ap.add_argument("--scenes", default=DEFAULT_SCENES)
     ap.add_argument("--ranks", default="1,2")
     ap.add_argument("--variants", default=",".join(VARIANTS))
-    ap.add_argument("--repeat", type=int, default=2, help="best of N runs (the machine is shared)")
+    ap.add_argument("--repeat", type=int, default=3, help="best of N runs (the machine is shared)")
+    ap.add_argument("--repeat-64k", type=int, default=None, help="best of N for the 64k scenes (default: --repeat)")
     ap.add_argument("--cutoff", choices=["common", "wide", "own"], default="common",
                     help="common: one neighbour contact factor for wet/bridge and easo (see the docstring)")
     ap.add_argument("--before", default=None, help="folder with another libwetbridge_liggghts.so: adds A_before, C_before")
@@ -133,7 +154,8 @@ def main():
         for ranks in [int(r) for r in a.ranks.split(",")]:
             cases = {v: case(root / "cases", scene, v, a.steps, a.warm, factor, wet_factor) for v in variants}
             best = {}
-            for rep in range(a.repeat):          # interleaved repetitions, keep the fastest
+            nrep = a.repeat_64k if (a.repeat_64k and scene.startswith("64k")) else a.repeat
+            for rep in range(nrep):              # interleaved repetitions, keep the fastest
                 for variant, inp in cases.items():
                     load = os.getloadavg()[0]
                     t0 = time.perf_counter()
@@ -158,7 +180,8 @@ def main():
                         best[variant] = dict(scene=scene, variant=variant, ranks=p, atoms=n, steps=s_, cpu_s=cpu,
                                              cpu_sum_s=cpu_sum, loop_s=t, steps_per_s=s_ / cpu,
                                              particle_steps_per_s=n * s_ / cpu, particle_steps_per_wall_s=n * s_ / t,
-                                             bridges=bridges(log), wall_s=wall, load_before=load)
+                                             bridges=bridges(log), bridges_per_particle=bridges_per_particle(log),
+                                             repeats=nrep, wall_s=wall, load_before=load)
                     print(scene, ranks, rep, variant, f"{n * s_ / cpu:.3g} particle-steps/CPU s",
                           f"(loop {n * s_ / t:.3g}/s, load {load:.1f})", flush=True)
             rows.extend(best.values())
@@ -167,7 +190,12 @@ def main():
     df["vs_easo"] = [r.particle_steps_per_s / base.get((r.scene, r.ranks), float("nan")) for r in df.itertuples()]
     write_csv(root / "bench.csv", df)
     cols = [v for v in VARIANTS + BEFORE if v in set(df.variant)]
-    table = df.pivot_table(index=["scene", "ranks"], columns="variant", values="particle_steps_per_s")[cols]
+    order = [(sc, int(r)) for sc in a.scenes.split(",") for r in a.ranks.split(",")]   # bridged beds first
+
+    def pivot(values, fmt):
+        t = df.pivot_table(index=["scene", "ranks"], columns="variant", values=values)
+        return t.reindex([o for o in order if o in t.index])[cols].map(fmt).to_markdown()
+
     skin = "skin 0.1 d_p"
     if a.cutoff == "wide":
         cut = (f"pair gran's list (R_i + R_j) F + skin, {skin}: F = {factor:.4f} for every wet/bridge variant and easo "
@@ -178,17 +206,24 @@ def main():
                f"ghosts to 2 R F + skin, bridge partners by tag (*_before: list widened to F)")
     else:
         cut = f"{skin}: easo maxSeparationDistanceRatio 1.1 (list F = 1.21), wet/bridge default, plain F = 1"
-    md = [f"particle-steps per CPU second (largest over the ranks), best of {a.repeat} interleaved runs, "
-          f"{a.steps} timed steps after {a.warm} warm-up steps, dt 1e-6 s",
+    reps = f"best of {a.repeat}" + (f" (64k scenes: best of {a.repeat_64k})" if a.repeat_64k and a.repeat_64k != a.repeat else "")
+    wet = [v for v in cols if v not in ("plain", "easo")]
+    bpp = df[df.variant.isin(wet)].pivot_table(index="scene", columns="variant", values="bridges_per_particle", aggfunc="mean")
+    bpp = bpp.reindex([sc for sc in a.scenes.split(",") if sc in bpp.index])[[v for v in wet if v in bpp.columns]]
+    md = [f"particle-steps per CPU second (largest over the ranks), {reps} interleaved runs, "
+          f"{a.steps} timed steps after {a.warm} warm-up steps, dt 1e-6 s; same lattice, dt, steps, skin and "
+          "contact model for every variant of a scene",
           f"shared machine: 1-min load average before the runs {min(loads):.1f} to {max(loads):.1f} "
           f"(median {sorted(loads)[len(loads) // 2]:.1f}; per run in bench.csv, with LIGGGHTS's wall loop time)",
           "", cut,
           "(*_before: the same cases with the library given by --before)" if a.before else "", "",
-          table.map(lambda x: f"{x:.3g}").to_markdown(), "",
+          "bridges per particle after the timed steps (mean of the fix's per-atom bridge count f_wb[3]; "
+          "mean over the rank counts): what each scene tests", "",
+          bpp.map(lambda x: f"{x:.2f}").to_markdown(), "",
+          pivot("particle_steps_per_s", lambda x: f"{x:.3g}"), "",
           "ratio to easo (target for wet/bridge: >= 1.2):", ""]
     if "easo" in set(df.variant):
-        md.append(df.pivot_table(index=["scene", "ranks"], columns="variant", values="vs_easo")[
-            cols].map(lambda x: f"{x:.2f}").to_markdown())
+        md.append(pivot("vs_easo", lambda x: f"{x:.2f}"))
     write_text(root / "bench.md", "\n".join(md) + "\n")
     print("\n".join(md))
 
