@@ -125,8 +125,25 @@ def test_check_cases_names_unknown_cases_and_inconsistent_levels():
     p = " | ".join(cv.check_cases({"levels": ["c1", "c2", "c3"], "dt_variants": ["c4", "c5"], "times": [1.0, 30.0]}, scenes))
     assert "'c3' differs from 'c1' in ['h1']" in p
     assert "'c5' has dx_over_h 0.3, not that of a level" in p
-    assert "t+ [30.0] beyond t_end 20.0 of case 'c1'" in p
+    assert "t+ 30 is reached (t_end) by 0 grid level(s) []" in p
+    assert "t+ [30.0] beyond t_end 20.0 of dt variant 'c4'" in p
     assert "dt_variants: 'c4'" not in p  # c4 is a valid dt variant (dx of c2, another dt)
+    # a fine level that stops early is allowed when three others reach the time
+    scenes2 = {s.name: s.to_dict() for s in expand_cases({
+        "defaults": {"h1": 0.07, "h2": 0.1, "S": 0.0, "t_end": 50.0},
+        "cases": [{"name": f"d{i}", "dx_over_h": dx} for i, dx in enumerate((0.33, 0.25, 0.2))]
+                 + [{"name": "d3", "dx_over_h": 0.12, "t_end": 10.0}]})}
+    assert cv.check_cases({"levels": ["d0", "d1", "d2", "d3"], "times": [1.0, 10.0, 50.0]}, scenes2) == []
+    p = cv.check_cases({"levels": ["d0", "d1", "d3"], "times": [1.0, 50.0]}, scenes2)
+    assert p == ["convergence.times: t+ 50 is reached (t_end) by 2 grid level(s) ['d0', 'd1']; Richardson extrapolation needs 3"]
+    # the graded cost run must sit at the thesis setup's dx/h on a graded mesh
+    scenes2["T"] = {**scenes2["d0"], "name": "T", "dx_over_h": 0.1, "mesh_grading": "uniform"}
+    scenes2["G"] = {**scenes2["d0"], "name": "G", "dx_over_h": 0.12}
+    p = cv.check_cases({"levels": ["d0", "d1", "d2"], "times": [1.0], "thesis": {"case": "T", "graded_case": "G"}}, scenes2)
+    assert p == ["convergence.thesis.graded_case: 'G' has dx_over_h 0.12, the thesis setup 'T' 0.1; it is our mesh at the "
+                 "thesis's film resolution"]
+    assert cv.check_config({"enabled": True, "levels": ["a", "b", "c"], "thesis": {"graded_case": "G"}}) == [
+        "convergence.thesis.graded_case: 'G' needs thesis.case set to another (the thesis setup's) short run"]
 
 
 # --------------------------------------------------------------------------- the rule, real formats
@@ -200,11 +217,12 @@ def test_rule_runs_on_files_in_the_real_formats(tmp_path):
                 "defaults": {"h1": 0.07, "h2": 0.1, "S": 0.0, "mesh_type": "bodyfitted", "t_end": 20.0, "dt": 0.005},
                 "cases": [{"name": "L1", "dx_over_h": 0.33}, {"name": "L2", "dx_over_h": 0.25}, {"name": "L3", "dx_over_h": 0.2},
                           {"name": "T1", "dx_over_h": 0.25, "dt": 0.01},
-                          {"name": "thesis", "dx_over_h": 0.1, "mesh_grading": "uniform", "t_end": 0.2}]},
+                          {"name": "thesis", "dx_over_h": 0.1, "mesh_grading": "uniform", "t_end": 0.2},
+                          {"name": "G", "dx_over_h": 0.1, "t_end": 0.2}]},
         "closures": {"enabled": True, "a": {"mode": "fixed", "value": 0.025}, "cases": ["L1", "L2", "L3", "T1"],
                      "collapse": {k: {"n": "published", "powers": [0]} for k in ("stage1", "stage1_geometric", "phi_m")}},
         "convergence": {"enabled": True, "levels": ["L1", "L2", "L3"], "dt_variants": ["T1"], "tolerance": 0.05,
-                        "thesis": {"case": "thesis", "t_end": 100.0, "skip_steps": 5}},
+                        "thesis": {"case": "thesis", "t_end": 100.0, "skip_steps": 5, "graded_case": "G"}},
     }
     cfg_path = tmp_path / "study.yaml"
     cfg_path.write_text(yaml.safe_dump(study))
@@ -213,8 +231,8 @@ def test_rule_runs_on_files_in_the_real_formats(tmp_path):
     y0 = {"V_b": 0.048, "L_p1": 0.943, "L_p2": 1.386}
     m = model_series(t, 0.0, y0, 0.025, 0.49, 0.38)
     shift = {"L1": c * 0.33**p_true, "L2": c * 0.25**p_true, "L3": c * 0.2**p_true, "T1": c * 0.25**p_true * 1.01}
-    cells = {"L1": 6696, "L2": 11000, "L3": 18032, "T1": 11000, "thesis": 262000}
-    per_step = {"L1": 0.06, "L2": 0.1, "L3": 0.17, "T1": 0.1, "thesis": 2.5}
+    cells = {"L1": 6696, "L2": 11000, "L3": 18032, "T1": 11000, "thesis": 262000, "G": 70000}
+    per_step = {"L1": 0.06, "L2": 0.1, "L3": 0.17, "T1": 0.1, "thesis": 2.5, "G": 0.5}
     T0 = 1.7e9
     for name, sc in scenes.items():
         work, out = tmp_path / "res/dns/work" / name, tmp_path / "res/dns" / name
@@ -271,5 +289,12 @@ def test_rule_runs_on_files_in_the_real_formats(tmp_path):
     assert th["cpu_per_step_s"] == pytest.approx(2.5, abs=1e-3) and th["steps"] == 20000
     assert th["cpu_s_extrapolated"] == pytest.approx(2.5 * 20000, rel=1e-3)
     assert th["measured_steps"] == 40 - 1 - 5
+    assert th["cpu_s_per_t_plus"] == pytest.approx(2.5 / 0.005, rel=1e-3)
+    # the levels (finest dx/h 0.2) cannot reach the modelled error at dx/h 0.1: ours is G, the
+    # graded mesh at dx/h 0.1, costed per step from its short run, at the levels' dt 0.005
+    assert th["speedup_equal_error_flag"].startswith("per-step cost measured")
+    assert th["our_cpu_s_per_t_plus"] == pytest.approx(0.5 / 0.005, rel=1e-3)
+    assert th["speedup_equal_error"] == pytest.approx(2.5 / 0.5, rel=1e-3)
+    assert th["our_cells"] == 70000
     assert (tmp_path / "res/convergence/pareto.png").stat().st_size > 1000
     assert not [q for q in (tmp_path / "res/convergence").iterdir() if q.name.startswith(".")]

@@ -25,9 +25,11 @@ is at most ``tolerance``. The thesis's setup (uniform mesh, dx/h 0.1, dt+ 5e-3, 
 costed from a short run (CPU s per step after ``skip_steps`` start-up steps, times the steps of
 its t_end) and given the error of the model E(h) = |C| h^p at its dx/h (the graded mesh at the
 same film resolution; ``grading_check`` compares graded and uniform V_b(t) over a short window).
-Speed-up at equal error = thesis cost / cost of the cheapest measured setting whose error is at
-most the thesis setup's; if none reaches it, our cost at the thesis's dx/h is extrapolated with a
-power law cost(h) = A h^-q fitted to the grid levels (flagged).
+Speed-up at equal error = the thesis setup's CPU s per simulated t+ / that of the cheapest measured
+setting whose error is at most the thesis setup's; if none reaches it, ours is our graded mesh at
+the thesis's dx/h at the levels' dt, its CPU s per step measured on a short run
+(``thesis.graded_case``) or, without one, extrapolated with a power law cost(h) = A h^-q fitted to
+the grid levels (flagged).
 """
 from __future__ import annotations
 
@@ -55,7 +57,7 @@ DEFAULTS = {
     "order_range": [0.5, 4.0],
     "cost_t_end": None,
     "fallback_order": 1.0,
-    "thesis": {"case": None, "t_end": 100.0, "skip_steps": 5},
+    "thesis": {"case": None, "t_end": 100.0, "skip_steps": 5, "graded_case": None},
     "grading_check": {"graded": None, "uniform": None},
 }
 
@@ -99,6 +101,9 @@ def check_config(section: dict) -> list[str]:
     th = s["thesis"].get("case")
     if th is not None and th in set(levels) | set(dts):
         p.append(f"convergence.thesis.case: {th!r} is also a grid level or dt variant; the thesis setup is a separate (short) run")
+    gc = s["thesis"].get("graded_case")
+    if gc is not None and (th is None or gc == th):
+        p.append(f"convergence.thesis.graded_case: {gc!r} needs thesis.case set to another (the thesis setup's) short run")
     g = s["grading_check"]
     if (g.get("graded") is None) != (g.get("uniform") is None):
         p.append("convergence.grading_check: give both graded and uniform (case names), or neither")
@@ -108,13 +113,15 @@ def check_config(section: dict) -> list[str]:
 def check_cases(section: dict, scenes: dict) -> list[str]:
     """Checks against the DNS scenes (name -> dict of scene keys, e.g. ``Scene.to_dict()``):
     every named case exists; the grid levels differ in dx_over_h only and share dt; each dt
-    variant has the dx_over_h of a level and another dt; the times lie within the levels' t_end."""
+    variant has the dx_over_h of a level and another dt; every time lies within the t_end of three
+    levels and of every dt variant."""
     s = settings_with_defaults(section)
     p = []
     known = sorted(scenes)
     named = [("levels", n) for n in s["levels"]] + [("dt_variants", n) for n in s["dt_variants"]]
-    if s["thesis"].get("case"):
-        named.append(("thesis.case", s["thesis"]["case"]))
+    for k in ("case", "graded_case"):
+        if s["thesis"].get(k):
+            named.append((f"thesis.{k}", s["thesis"][k]))
     for k in ("graded", "uniform"):
         if s["grading_check"].get(k):
             named.append((f"grading_check.{k}", s["grading_check"][k]))
@@ -124,6 +131,13 @@ def check_cases(section: dict, scenes: dict) -> list[str]:
     if p:
         return p
     ignore = {"name", "dx_over_h", "dt", "t_end", "write_interval", "sample_interval"}
+    th, gc = s["thesis"].get("case"), s["thesis"].get("graded_case")
+    if th and gc:
+        if scenes[gc]["dx_over_h"] != scenes[th]["dx_over_h"]:
+            p.append(f"convergence.thesis.graded_case: {gc!r} has dx_over_h {scenes[gc]['dx_over_h']}, the thesis setup {th!r} "
+                     f"{scenes[th]['dx_over_h']}; it is our mesh at the thesis's film resolution")
+        if scenes[gc].get("mesh_grading", "graded") != "graded":
+            p.append(f"convergence.thesis.graded_case: {gc!r} has mesh_grading {scenes[gc].get('mesh_grading')!r}; allowed: graded")
     levels = [scenes[n] for n in s["levels"]]
     if levels:
         ref = levels[0]
@@ -146,10 +160,17 @@ def check_cases(section: dict, scenes: dict) -> list[str]:
             if diff:
                 p.append(f"convergence.dt_variants: {n!r} differs from the levels in {diff}")
         if "V_b" in s["quantities"]:
-            for n in s["levels"] + s["dt_variants"]:
+            # a level may stop before a time (a fine level costed over a shorter window) as long as
+            # three levels reach it; a dt variant compares at every time
+            for t in s["times"]:
+                reach = [n for n in s["levels"] if scenes[n]["t_end"] + 1e-9 >= t]
+                if len(reach) < 3:
+                    p.append(f"convergence.times: t+ {t:g} is reached (t_end) by {len(reach)} grid level(s) {reach}; "
+                             "Richardson extrapolation needs 3")
+            for n in s["dt_variants"]:
                 late = [t for t in s["times"] if t > scenes[n]["t_end"] + 1e-9]
                 if late:
-                    p.append(f"convergence.times: t+ {late} beyond t_end {scenes[n]['t_end']} of case {n!r}")
+                    p.append(f"convergence.times: t+ {late} beyond t_end {scenes[n]['t_end']} of dt variant {n!r}")
     return p
 
 
@@ -488,24 +509,33 @@ def analyse(cases: dict, fits: pd.DataFrame, settings: dict) -> dict:
 
 
 def thesis_setup(case: dict, rich: dict, s: dict, levels: list, cases: dict, pareto: pd.DataFrame, best) -> dict:
-    """Cost (extrapolated from a short run) and error (model at its dx/h) of the thesis's setup,
-    and the speed-ups: at equal error and at the tolerance."""
+    """Cost (from a short run) and error (model at its dx/h) of the thesis's setup, and the
+    speed-ups at equal error and at the tolerance.
+
+    Costs compare per simulated t+ (CPU s / t+), i.e. over the same window: the thesis setup ran to
+    t+ ``thesis.t_end``, our settings to their own t_end. ``speedup_equal_error`` = thesis CPU s per
+    t+ / ours, for the cheapest measured setting whose largest error is at most the thesis setup's
+    modelled error. If none reaches it, ours is our graded mesh at the thesis's dx/h: its CPU s per
+    step measured on the short run ``thesis.graded_case`` (else extrapolated from the levels with a
+    power law, flagged) at the levels' dt."""
     sc, st = case["scene"], case["step"]
     t_end = float(s["thesis"]["t_end"])
     dt = float(sc["dt"])
     n_steps = int(round(t_end / dt))
     cost = st["cpu_per_step_s"] * n_steps
+    thesis_per_t = cost / t_end
     dx = float(sc["dx_over_h"])
     errs = {q: r.error_model(dx) for q, r in rich.items()}
     finite = [v for v in errs.values() if math.isfinite(v)]
     err = max(finite) if finite and len(finite) == len(errs) else float("nan")
     out = {"case": sc["name"], "dx_over_h": dx, "dt": dt, "mesh_grading": sc.get("mesh_grading"), "t_end": t_end,
            "cells": case["cost"].get("cells"), "steps": n_steps, "cpu_per_step_s": st["cpu_per_step_s"],
-           "measured_steps": st["measured_steps"], "cpu_s_extrapolated": cost,
+           "measured_steps": st["measured_steps"], "cpu_s_extrapolated": cost, "cpu_s_per_t_plus": thesis_per_t,
            "cost_how": f"CPU s per step {st['cpu_per_step_s']:.4g} (ExecutionTime over {st['measured_steps']} measured steps after "
                        f"{s['thesis']['skip_steps']} start-up steps of a {st['steps_run']}-step run) x {n_steps} steps (t+ {t_end:g} / dt+ {dt:g})",
            "errors_model": errs, "max_rel_error_model": err,
-           "error_how": f"E(h) = |C| h^p / |f0| of the grid levels' Richardson fit, at h = dx/h1 = {dx:g} (graded mesh at the same film resolution)"}
+           "error_how": f"E(h) = |C| h^p / |f0| of the grid levels' Richardson fit, at h = dx/h1 = {dx:g} (graded mesh at the same film "
+                        "resolution; its temporal error at dt+ " f"{dt:g} is not included)"}
     flagged = sorted(q for q, r in rich.items() if r.flag != "ok")
     if flagged:
         out["error_model_flagged"] = (f"the Richardson fit of {flagged} has no usable observed order (fallback p): the thesis setup's "
@@ -513,39 +543,48 @@ def thesis_setup(case: dict, rich: dict, s: dict, levels: list, cases: dict, par
     ok = pareto[np.isfinite(pareto["max_rel_error"]) & (pareto["max_rel_error"] <= err)] if math.isfinite(err) else pareto.iloc[0:0]
     if not ok.empty:
         j = ok["cpu_s"].idxmin()
-        out["speedup_equal_error"] = cost / float(pareto.loc[j, "cpu_s"])
+        ours_per_t = float(pareto.loc[j, "cpu_s"]) / float(pareto.loc[j, "t_costed"])
+        out["speedup_equal_error"] = thesis_per_t / ours_per_t
         out["equal_error_setting"] = pareto.loc[j, "case"]
-        out["speedup_equal_error_how"] = (f"thesis cost / cost of {pareto.loc[j, 'case']} (cheapest measured setting with max error "
-                                          f"{pareto.loc[j, 'max_rel_error']:.3g} <= the thesis setup's {err:.3g})")
+        out["our_cpu_s_per_t_plus"] = ours_per_t
+        out["speedup_equal_error_how"] = (f"thesis CPU s per t+ {thesis_per_t:.4g} / that of {pareto.loc[j, 'case']} {ours_per_t:.4g} "
+                                          f"(cheapest measured setting with max error {pareto.loc[j, 'max_rel_error']:.3g} <= the "
+                                          f"thesis setup's {err:.3g})")
         out["speedup_equal_error_flag"] = "measured"
+        out["speedup_own_windows"] = cost / float(pareto.loc[j, "cpu_s"])
+        out["speedup_own_windows_how"] = (f"thesis CPU s to t+ {t_end:g} / {pareto.loc[j, 'case']}'s to t+ "
+                                          f"{float(pareto.loc[j, 't_costed']):.3g}")
     else:
         lv = pareto[pareto["role"] == "level"]
-        # per step (levels costed over a shorter window count too), times the steps of the common window
-        our_steps = float(lv["steps"].max())
-        A, q = cost_model(lv["dx_over_h"], lv["cpu_s"] / lv["steps"])
-        A *= our_steps
-        ours = A * dx ** -q
-        out["speedup_equal_error"] = cost / ours
-        out["equal_error_setting"] = f"graded at dx/h1 {dx:g}, dt+ {float(lv['dt'].iloc[0]):g}, to t+ {float(lv['t_costed'].max()):.3g} (extrapolated)"
-        out["speedup_equal_error_how"] = (f"no measured setting reaches the thesis setup's error {err:.3g}: our cost at dx/h1 {dx:g} "
-                                          f"extrapolated with cost = {A:.4g} (dx/h1)^-{q:.3g} (CPU s per step fitted to the grid levels, "
-                                          f"x {our_steps:.0f} steps) = {ours:.4g} CPU s")
-        out["speedup_equal_error_flag"] = "extrapolated"
-        out["our_cost_extrapolated_s"] = ours
-        out["cost_model"] = {"A": A, "q": q}
-        Ac, qc = cost_model(lv["dx_over_h"], lv["cells"].astype(float))
-        out["our_cells_extrapolated"] = Ac * dx ** -qc
-        out["factors"] = {"per_step": st["cpu_per_step_s"] / (ours / our_steps), "steps": n_steps / our_steps,
-                          "how": f"speed-up = (thesis CPU s per step / ours at dx/h1 {dx:g}, i.e. uniform vs graded mesh) x "
-                                 f"(thesis steps {n_steps} / our steps {our_steps:.0f})"}
+        dt_ours = float(lv["dt"].iloc[0])
+        gc = s["thesis"].get("graded_case")
+        if gc:
+            per_step = float(cases[gc]["step"]["cpu_per_step_s"])
+            out["our_cells"] = cases[gc]["cost"].get("cells")
+            how = (f"{gc}: our graded mesh at dx/h1 {dx:g}, CPU s per step {per_step:.4g} measured on a short run "
+                   f"({cases[gc]['step']['measured_steps']} steps)")
+            out["speedup_equal_error_flag"] = "per-step cost measured; error from the Richardson model"
+        else:
+            A, q = cost_model(lv["dx_over_h"], lv["cpu_s"] / lv["steps"])
+            per_step = A * dx ** -q
+            out["cost_model"] = {"A": A, "q": q}
+            Ac, qc = cost_model(lv["dx_over_h"], lv["cells"].astype(float))
+            out["our_cells"] = Ac * dx ** -qc
+            how = f"CPU s per step at dx/h1 {dx:g} extrapolated from the levels with {A:.4g} (dx/h1)^-{q:.3g} = {per_step:.4g}"
+            out["speedup_equal_error_flag"] = "extrapolated"
+        ours_per_t = per_step / dt_ours
+        out["our_cpu_s_per_t_plus"] = ours_per_t
+        out["speedup_equal_error"] = thesis_per_t / ours_per_t
+        out["equal_error_setting"] = f"graded at dx/h1 {dx:g}, dt+ {dt_ours:g} (the levels' dt)"
+        out["speedup_equal_error_how"] = (f"no measured setting reaches the thesis setup's error {err:.3g}; {how}, at the levels' "
+                                          f"dt+ {dt_ours:g}: {ours_per_t:.4g} CPU s per t+ against the thesis's {thesis_per_t:.4g}")
+        out["factors"] = {"per_step": st["cpu_per_step_s"] / per_step, "steps": dt_ours / dt,
+                          "how": f"speed-up = (thesis CPU s per step / ours at dx/h1 {dx:g}: uniform vs graded mesh) x "
+                                 f"(our dt+ {dt_ours:g} / the thesis's {dt:g})"}
     if best is not None:
-        out["speedup_at_tolerance"] = cost / float(pareto.loc[best, "cpu_s"])
-        out["speedup_at_tolerance_how"] = f"thesis cost / cost of the recommended {pareto.loc[best, 'case']}"
-    # the same window: per t+ of simulated time (our runs stop at their t_end)
-    lv_t = float(pareto["t_costed"].max())
-    out["speedup_same_window_note"] = (f"our runs stop at t+ {lv_t:g}, the thesis setup runs to t+ {t_end:g}; per simulated t+ the speed-up "
-                                       f"is the above divided by {t_end / lv_t:g}")
-    out["speedup_equal_error_per_simulated_t"] = out["speedup_equal_error"] * lv_t / t_end
+        ours_per_t = float(pareto.loc[best, "cpu_s"]) / float(pareto.loc[best, "t_costed"])
+        out["speedup_at_tolerance"] = thesis_per_t / ours_per_t
+        out["speedup_at_tolerance_how"] = f"thesis CPU s per t+ / that of the recommended {pareto.loc[best, 'case']}"
     return out
 
 
@@ -569,30 +608,36 @@ def grading_difference(graded: pd.DataFrame, uniform: pd.DataFrame, gname: str, 
 
 # --------------------------------------------------------------------------- figure and files
 def plot_pareto(pareto: pd.DataFrame, rec: dict, path) -> None:
+    """Largest error against cost per simulated t+ (CPU s / t+: the same basis for settings that
+    ran to different t_end and for the thesis setup)."""
     from .io import pyplot, save_figure
 
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.4, 4.6))
-    fin = pareto[np.isfinite(pareto["max_rel_error"])]
+    fin = pareto[np.isfinite(pareto["max_rel_error"])].copy()
+    fin["per_t"] = fin["cpu_s"] / fin["t_costed"]
     for role, mk in (("level", "o"), ("dt_variant", "s")):
         sub = fin[fin["role"] == role]
-        ax.loglog(sub["cpu_s"], sub["max_rel_error"], mk, mfc="none", color="k", label=f"{role.replace('_', ' ')} (dx/h1, dt+)")
+        ax.loglog(sub["per_t"], sub["max_rel_error"], mk, mfc="none", color="k", label=f"{role.replace('_', ' ')} (dx/h1, dt+)")
     for _, r in fin.iterrows():
-        ax.annotate(f"{r['dx_over_h']:g}, {r['dt']:g}", (r["cpu_s"], r["max_rel_error"]), textcoords="offset points",
+        ax.annotate(f"{r['dx_over_h']:g}, {r['dt']:g}", (r["per_t"], r["max_rel_error"]), textcoords="offset points",
                     xytext=(4, 4), fontsize=7)
-    par = fin[fin["pareto"]].sort_values("cpu_s")
-    ax.loglog(par["cpu_s"], par["max_rel_error"], "-", color="tab:blue", lw=0.8, label="non-dominated")
+    par = fin[fin["pareto"]].sort_values("per_t")
+    ax.loglog(par["per_t"], par["max_rel_error"], "-", color="tab:blue", lw=0.8, label="non-dominated")
     ax.axhline(rec["tolerance"], color="tab:red", ls="--", lw=0.8, label=f"tolerance {rec['tolerance']:g}")
     if rec.get("setting"):
         b = rec["setting"]
-        ax.loglog([b["cpu_s"]], [rec["max_rel_error"]], "*", color="tab:red", ms=13, label=f"recommended: {b['case']}")
+        ax.loglog([b["cpu_s"] / b["t_costed"]], [rec["max_rel_error"]], "*", color="tab:red", ms=13, label=f"recommended: {b['case']}")
     th = rec.get("thesis")
     if th and math.isfinite(th.get("max_rel_error_model", float("nan"))):
-        ax.loglog([th["cpu_s_extrapolated"]], [th["max_rel_error_model"]], "D", color="tab:green",
-                  label=f"thesis setup (cost extrapolated, error model)")
-        ax.set_title(f"speed-up at equal error x{th['speedup_equal_error']:.3g} ({th['speedup_equal_error_flag']})"
+        ax.loglog([th["cpu_s_per_t_plus"]], [th["max_rel_error_model"]], "D", color="tab:green",
+                  label="thesis setup (cost per step measured, error model)")
+        if "our_cpu_s_per_t_plus" in th and th.get("speedup_equal_error_flag") != "measured":
+            ax.loglog([th["our_cpu_s_per_t_plus"]], [th["max_rel_error_model"]], "D", mfc="none", color="tab:green",
+                      label=f"ours at the thesis's dx/h1 ({th['speedup_equal_error_flag'].split(';')[0]})")
+        ax.set_title(f"speed-up at equal error x{th['speedup_equal_error']:.3g}"
                      + ("; error model from a fallback order" if th.get("error_model_flagged") else ""), fontsize=9)
-    ax.set_xlabel("cost [CPU s, interFoam ExecutionTime]")
+    ax.set_xlabel("cost per simulated t+ [CPU s, interFoam ExecutionTime]")
     ax.set_ylabel("max relative error over the quantities")
     ax.legend(fontsize=7)
     ax.grid(True, which="both", lw=0.3)
@@ -609,7 +654,8 @@ def load_cases(settings: dict, dns_dir, work_dir) -> dict:
     and <results>/dns/work/<case>/{log.interFoam, init.json, run_status.json}."""
     s = settings_with_defaults(settings)
     names = list(s["levels"]) + list(s["dt_variants"])
-    extra = [s["thesis"].get("case"), s["grading_check"].get("graded"), s["grading_check"].get("uniform")]
+    extra = [s["thesis"].get("case"), s["thesis"].get("graded_case"), s["grading_check"].get("graded"),
+             s["grading_check"].get("uniform")]
     out = {}
     for n in names + [x for x in extra if x]:
         if n in out:
@@ -623,7 +669,7 @@ def load_cases(settings: dict, dns_dir, work_dir) -> dict:
         if "t_plus" not in frame or "V_b_plus" not in frame:
             raise ConvergenceError(f"{csv_p}: needs the columns t_plus and V_b_plus, has {list(frame.columns)}")
         item = {"scene": json.loads(meta_p.read_text()), "frame": frame, "cost": run_cost(Path(work_dir) / n, s["cost_t_end"])}
-        if n == s["thesis"].get("case"):
+        if n in (s["thesis"].get("case"), s["thesis"].get("graded_case")):
             item["step"] = step_cost(Path(work_dir) / n, int(s["thesis"]["skip_steps"]))
         out[n] = item
     return out

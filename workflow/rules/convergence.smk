@@ -22,7 +22,8 @@ if S_CONVERGENCE["enabled"]:
     if _problems:
         raise WorkflowError("invalid configuration:\n  - " + "\n  - ".join(_problems))
     _conv_cases = list(dict.fromkeys(_conv["levels"] + _conv["dt_variants"] + [
-        n for n in (_conv["thesis"]["case"], _conv["grading_check"]["graded"], _conv["grading_check"]["uniform"]) if n]))
+        n for n in (_conv["thesis"]["case"], _conv["thesis"]["graded_case"], _conv["grading_check"]["graded"],
+                    _conv["grading_check"]["uniform"]) if n]))
     ALL.extend(f"{CONV_DIR}/{f}" for f in output_files())
 
     rule convergence_study:

@@ -50,6 +50,7 @@ properties:
       case: {type: [string, "null"], pattern: "^[A-Za-z0-9_.+-]+$", default: null}
       t_end: {type: number, exclusiveMinimum: 0, maximum: 100000, default: 100.0, description: "t+ the thesis ran to (its cost = steps of this t_end x CPU s per step)"}
       skip_steps: {type: integer, minimum: 0, maximum: 10000, default: 5, description: "start-up steps left out of the CPU s per step"}
+      graded_case: {type: [string, "null"], pattern: "^[A-Za-z0-9_.+-]+$", default: null, description: "a short run of our graded mesh at the thesis's dx/h: its CPU s per step costs ours at equal resolution when no measured setting reaches the thesis setup's error"}
   grading_check:
     type: object
     additionalProperties: false
