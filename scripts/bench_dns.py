@@ -13,21 +13,14 @@ first step, i.e. without the start-up); the run's wall time.
 import argparse
 import dataclasses
 import json
-import re
 import tempfile
 
 from wetbridge.dns.mesh import layout, mesh_cell_count, uniform_cell_count
-from wetbridge.dns.run import run_scene
+from wetbridge.dns.run import run_scene, solver_steps
 from wetbridge.dns.scene import Scene
 from wetbridge.io import write_json
 
 SCENE = dict(h1=0.1, h2=0.1, S=0.01)
-
-
-def solver_times(log: str):
-    """(steps, ExecutionTime [s] after each step) from an interFoam log."""
-    exe = [float(v) for v in re.findall(r"^ExecutionTime = ([\d.eE+-]+) s", log, flags=re.M)]
-    return len(re.findall(r"^Time = ", log, flags=re.M)), exe
 
 
 if __name__ == "__main__":
@@ -43,8 +36,9 @@ if __name__ == "__main__":
             for mt in a.mesh_type:
                 s = Scene(name=f"bench_{mt}_dxh{dxh:g}", dx_over_h=dxh, t_end=a.t_end, mesh_type=mt, **SCENE)
                 case, init, st = run_scene(s, tmp, poll=0.5, check_every=1e9)
-                steps, exe = solver_times((case / "log.interFoam").read_text())
-                cpu = exe[-1] if exe else float("nan")
+                seg = solver_steps((case / "log.interFoam").read_text())[-1]   # one segment: a fresh run
+                steps, exe = len(seg), [e for _, e, _ in seg]
+                cpu = exe[-1]
                 per_step = (exe[-1] - exe[0]) / (len(exe) - 1) if len(exe) > 1 else float("nan")
                 cells = init["cells"]
                 rows.append({

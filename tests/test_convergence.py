@@ -198,6 +198,11 @@ def test_log_parsing_sums_restarted_segments_and_measures_the_step_cost(tmp_path
     assert s["cpu_per_step_s"] == pytest.approx(0.25, abs=1e-3) and s["measured_steps"] == 14
     with pytest.raises(cv.ConvergenceError, match="skip_steps"):
         cv.step_cost(tmp_path, skip_steps=19)
+    # the one reader of interFoam's CPU time, shared with the stability stage and bench_dns
+    from wetbridge.dns.run import cpu_seconds
+    text = (tmp_path / "log.interFoam").read_text()
+    assert cpu_seconds(text) == pytest.approx(c["cpu_s"], abs=1e-12)
+    assert cpu_seconds("no steps here") != cpu_seconds("no steps here")   # nan
 
 
 def _write(path, text, mtime):

@@ -35,12 +35,13 @@ from __future__ import annotations
 
 import json
 import math
-import re
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+
+from .dns.run import solver_steps
 
 #: quantities this stage knows; V_b is evaluated at each of ``times``
 QUANTITIES = ("V_b", "phi_m1", "phi_m2", "V_b0")
@@ -254,24 +255,6 @@ def richardson(h, f, order_range=(0.5, 4.0), fallback_order: float = 1.0, rtol_c
 
 
 # --------------------------------------------------------------------------- inputs
-def log_steps(text: str) -> list[list[tuple[float, float, float]]]:
-    """Per run segment of an interFoam log (restarts append a new banner), the list of
-    (simulation time, ExecutionTime, ClockTime) after each time step."""
-    segments = re.split(r"^(?=/\*-+\*\\\s*$)", text, flags=re.M) if "/*-" in text else [text]
-    out = []
-    for seg in segments:
-        steps, t = [], None
-        for m in re.finditer(r"^Time = ([-+\d.eE]+)\s*$|^ExecutionTime = ([-+\d.eE]+) s\s+ClockTime = ([-+\d.eE]+) s", seg, re.M):
-            if m.group(1) is not None:
-                t = float(m.group(1))
-            elif t is not None:
-                steps.append((t, float(m.group(2)), float(m.group(3))))
-                t = None
-        if steps:
-            out.append(steps)
-    return out
-
-
 def run_cost(case_work: str | Path, t_plus_until: float | None = None) -> dict:
     """CPU seconds (ExecutionTime, summed over run segments), steps, cells and wall time of a case.
 
@@ -281,7 +264,7 @@ def run_cost(case_work: str | Path, t_plus_until: float | None = None) -> dict:
     log = d / "log.interFoam"
     if not log.exists():
         raise ConvergenceError(f"{log}: no interFoam log (the run did not start)")
-    segs = log_steps(log.read_text(errors="replace"))
+    segs = solver_steps(log.read_text(errors="replace"))
     t_ref = 1.0
     if (d / "case.json").exists():
         t_ref = float(json.loads((d / "case.json").read_text()).get("solver", {}).get("t_ref", 1.0))
@@ -309,7 +292,7 @@ def step_cost(case_work: str | Path, skip_steps: int = 5) -> dict:
     log = Path(case_work) / "log.interFoam"
     if not log.exists():
         raise ConvergenceError(f"{log}: no interFoam log (the run did not start)")
-    segs = log_steps(log.read_text(errors="replace"))
+    segs = solver_steps(log.read_text(errors="replace"))
     if not segs or len(segs[-1]) < skip_steps + 2:
         n = len(segs[-1]) if segs else 0
         raise ConvergenceError(f"{log}: {n} time steps; the cost per step needs more than skip_steps + 1 = {skip_steps + 1}")

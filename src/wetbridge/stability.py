@@ -41,7 +41,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .dns.run import parse_log, read_dat
+from .dns.run import cpu_seconds, parse_log, read_dat
 
 STATUSES = ("stable", "unstable", "diverged", "failed")
 DEFAULTS = {"u_stable_max": 1.0, "liquid_drift_max": 1.0e-3, "alpha_tol": 1.0e-3, "reference_dt": 0.005}
@@ -151,8 +151,7 @@ def case_record(case_dir: str | Path, thr: dict | None = None, results_dir: str 
     if amin:
         rec["alpha_min"] = float(np.min(amin)) if not np.isnan(amin).any() else np.nan
         rec["alpha_max"] = float(np.max(amax)) if not np.isnan(amax).any() else np.nan
-    cpu = re.findall(r"^ExecutionTime = (\S+) s", text, flags=re.M)
-    rec["cpu_s"] = float(cpu[-1]) if cpu else np.nan
+    rec["cpu_s"] = cpu_seconds(text)   # summed over the segments of a resumed run
     tu, umax = _series(case_dir, "wbUmax", "fieldMinMax.dat", column=4)
     over = np.nonzero(~(umax <= thr["u_stable_max"]))[0]
     if st.get("status") != "ok":

@@ -492,6 +492,35 @@ _LOG_LINE = re.compile(r"^(?:(Courant Number mean: (\S+) max: (\S+))|(Interface 
                        r"|(deltaT = (\S+))|(Time = (\S+)))\s*$", re.M)
 
 
+def solver_steps(text: str) -> list[list[tuple[float, float, float]]]:
+    """Per run segment of an interFoam log (a resumed run appends a new banner), the list of
+    (simulation time, ExecutionTime, ClockTime) after each time step. ExecutionTime is the
+    solver's CPU time, ClockTime its wall time, both counted from the segment's start."""
+    segments = re.split(r"^(?=/\*-+\*\\\s*$)", text, flags=re.M) if "/*-" in text else [text]
+    out = []
+    for seg in segments:
+        steps, t = [], None
+        for m in _STEP_TIMES.finditer(seg):
+            if m.group(1) is not None:
+                t = float(m.group(1))
+            elif t is not None:
+                steps.append((t, float(m.group(2)), float(m.group(3))))
+                t = None
+        if steps:
+            out.append(steps)
+    return out
+
+
+def cpu_seconds(text: str) -> float:
+    """Solver CPU seconds of an interFoam log: the last ExecutionTime of each run segment, summed
+    (nan if no step finished)."""
+    segs = solver_steps(text)
+    return float(sum(s[-1][1] for s in segs)) if segs else float("nan")
+
+
+_STEP_TIMES = re.compile(r"^Time = ([-+\d.eE]+)\s*$|^ExecutionTime = ([-+\d.eE]+) s\s+ClockTime = ([-+\d.eE]+) s", re.M)
+
+
 def parse_log(text: str, deltaT0: float | None = None):
     """Per time step of an interFoam log: a DataFrame with columns ``time``, ``deltaT``,
     ``co_max``, ``alpha_co_max`` (the Courant numbers printed before the step, i.e. of the
