@@ -14,7 +14,7 @@ import yaml
 from conftest import REPO
 from wetbridge import convergence as cv
 from wetbridge.config import ConfigError, validate
-from wetbridge.dns.scene import expand_cases
+from wetbridge.dns.scene import SceneError, expand_cases
 from wetbridge.fitting import model_series
 
 
@@ -286,10 +286,17 @@ def test_rule_runs_on_files_in_the_real_formats(tmp_path):
     assert par.loc["L3", "cells"] == 18032
     rec = json.loads((tmp_path / "res/convergence/recommended.json").read_text())
     within = par[par["max_rel_error"] <= 0.05]
+    # the file the DNS stage reads with dns.resolution.from
+    section = {"defaults": {"h1": 0.07, "h2": 0.1, "S": 0.0}, "cases": [{"name": "x"}],
+               "resolution": {"from": str(tmp_path / "res/convergence/recommended.json")}}
     if within.empty:
         assert rec["setting"] is None
+        with pytest.raises(SceneError, match="recommends no setting"):
+            expand_cases(section)
     else:
         assert rec["setting"]["case"] == within["cpu_s"].idxmin()
+        (x,) = expand_cases(section)
+        assert (x.dx_over_h, x.dt) == (par.loc[rec["setting"]["case"], "dx_over_h"], par.loc[rec["setting"]["case"], "dt"])
     th = rec["thesis"]
     assert th["cpu_per_step_s"] == pytest.approx(2.5, abs=1e-3) and th["steps"] == 20000
     assert th["cpu_s_extrapolated"] == pytest.approx(2.5 * 20000, rel=1e-3)

@@ -387,3 +387,29 @@ def test_fine_bodyfitted_contact_cusp_wall_cells_start_wet(tmp_path):
     alpha, _ = liquid_fraction(s, ring_geometry(s), quads, wall_cells=walls)
     assert alpha[walls].min() > 0.5
     assert abs(rep["init_error_rel"]) < 1e-3
+
+
+def test_resolution_from_a_recommended_json_sets_the_defaults_dx_and_dt(tmp_path):
+    """dns.resolution.from: the convergence stage's recommended setting replaces the defaults'
+    dx_over_h and dt; a row that sets its own keeps it; no setting / a bad file is a clear error."""
+    import json
+
+    rec = tmp_path / "recommended.json"
+    rec.write_text(json.dumps({"tolerance": 0.02, "status": "ok", "setting": {"case": "dx0.2", "dx_over_h": 0.2, "dt": 0.01}}))
+    section = {"enabled": True, "resolution": {"from": str(rec)},
+               "defaults": {"h1": 0.07, "h2": 0.1, "S": 0.0, "dx_over_h": 0.33, "dt": 0.005},
+               "cases": [{"name": "a"}, {"name": "b", "dx_over_h": 0.25}]}
+    a, b = expand_cases(section)
+    assert (a.dx_over_h, a.dt) == (0.2, 0.01)
+    assert (b.dx_over_h, b.dt) == (0.25, 0.01)
+    cfg = validate({"dns": section, "analysis": {"enabled": False}})
+    assert cfg["dns"]["resolution"]["from"] == str(rec)
+    rec.write_text(json.dumps({"status": "no setting reaches the tolerance 0.02; finest: dx0.15", "setting": None}))
+    with pytest.raises(ConfigError) as e:
+        validate({"dns": section, "analysis": {"enabled": False}})
+    assert "resolution.from" in str(e.value) and "recommends no setting (no setting reaches the tolerance 0.02" in str(e.value)
+    rec.write_text(json.dumps({"setting": {"dx_over_h": 0.9, "dt": 0.01}}))
+    with pytest.raises(SceneError, match=r"setting.dx_over_h = 0.9; allowed: a number in \(0.02, 0.5\]"):
+        expand_cases(section)
+    with pytest.raises(SceneError, match="no such file"):
+        expand_cases({**section, "resolution": {"from": str(tmp_path / "missing.json")}})

@@ -57,6 +57,13 @@ properties:
     items:
       type: object
       description: "a grid: each key a scene key with a list of values (Cartesian product); optional name prefix"
+  resolution:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: "where the defaults' dx_over_h and dt come from: a recommended.json of the convergence stage (its cheapest setting within its tolerance); rows that set dx_over_h or dt keep theirs"
+    properties:
+      from: {type: [string, "null"], default: null, description: "path (relative: working directory, then the repository)"}
   verification:
     type: object
     additionalProperties: false

@@ -240,15 +240,52 @@ def case_name(values: dict, varied: list[str]) -> str:
     return "".join(c if (c.isalnum() or c in "-_.") else "-" for c in name)
 
 
+def recommended_resolution(path) -> dict:
+    """{dx_over_h, dt} of the setting a convergence study recommends (its ``recommended.json``,
+    wetbridge.convergence: the cheapest setting whose largest relative error is within the
+    study's tolerance); {} for ``path`` None. A relative path is looked up in the working
+    directory, then in the repository."""
+    if path is None:
+        return {}
+    from pathlib import Path
+
+    from ..templating import REPO
+
+    p = Path(path)
+    if not p.is_absolute() and not p.exists():
+        p = REPO / p
+    if not p.exists():
+        raise SceneError(f"resolution.from: {path}: no such file (the convergence stage writes "
+                         "<results>/convergence/recommended.json)")
+    try:
+        rec = json.loads(p.read_text())
+    except ValueError as exc:
+        raise SceneError(f"resolution.from: {path}: not JSON ({exc})") from None
+    setting = rec.get("setting") if isinstance(rec, dict) else None
+    if not setting:
+        status = rec.get("status", "no setting") if isinstance(rec, dict) else "not a recommended.json"
+        raise SceneError(f"resolution.from: {path} recommends no setting ({status}); set dx_over_h and dt in "
+                         "dns.defaults, or recommend one with a larger convergence.tolerance")
+    out = {}
+    for k, lo, hi in (("dx_over_h", 0.02, 0.5), ("dt", 0.0, 1.0)):
+        v = setting.get(k)
+        if not isinstance(v, (int, float)) or not lo < float(v) <= hi:
+            raise SceneError(f"resolution.from: {path}: setting.{k} = {v!r}; allowed: a number in ({lo:g}, {hi:g}]")
+        out[k] = float(v)
+    return out
+
+
 def expand_cases(section: dict) -> list[Scene]:
     """The scenes of the config section ``dns``: ``cases`` (a table) plus ``sweeps`` (grids).
 
     Each entry overrides ``defaults``; a grid is the Cartesian product of its lists. Names
     come from the entry (``name``) or from the keys it varies; a repeated name is an error.
+    With ``resolution: {from: <recommended.json>}`` the defaults' dx_over_h and dt are the
+    convergence study's recommended setting (:func:`recommended_resolution`).
     """
     import itertools
 
-    defaults = dict(section.get("defaults", {}))
+    defaults = {**dict(section.get("defaults", {})), **recommended_resolution((section.get("resolution") or {}).get("from"))}
     out: list[Scene] = []
 
     def merged(values):
