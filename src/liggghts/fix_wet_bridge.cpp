@@ -63,6 +63,11 @@
      partner's process does its side. All pair kernels are evaluated in tag order from
      step-start data, so both copies stay bit-identical however the pair is split.
      Records travel with their atom (pack_exchange) and are written to restart files (pack_restart).
+     Per step and ghost the fix communicates the step-start liquid and bridge count (model C also
+     the share liquid/count each bridge sees); no per-bridge state is communicated per step.
+   * Cost (model C): the share is divided once per atom, not per bridge; the forces (log + 2 exp of
+     the Mikami force, Pitois) are evaluated in batches of independent pairs (flush_forces), with the
+     same kernels and the same order of additions, i.e. bitwise the inline result.
    * Output: per-atom array f_ID[1] surface liquid, f_ID[2] bridge liquid (half of each of
      its bridges), f_ID[3] number of bridges; global vector f_ID[1..6]: total surface
      liquid, total bridge liquid, bridges, formed, ruptured, lost (pair left the list).
@@ -104,8 +109,8 @@ FixWetBridge::FixWetBridge(LAMMPS *lmp, int narg, char **arg)
       liquid(NULL), model(MODEL_A), maxb(8), sigma(0.0), mu(0.0), theta(0.0),
       roughness(0.05), cutoff_factor(-1.0), form_gap(0.0), capillary(true), viscous(true),
       film_all(-1.0), nbridge(NULL), rec(NULL), recblk(NULL), btag(NULL), out(NULL), dliquid(NULL),
-      touched(NULL), ghost_n(NULL), nmax(0), ncomm_max(0), list(NULL), pairs_ncalls(-1),
-      nformed(0), nruptured(0), nlost(0), last_vector_step(-1) {
+      touched(NULL), ghost_n(NULL), share(NULL), nmax(0), ncomm_max(0), list(NULL), pairs_ncalls(-1),
+      nfbuf(0), nformed(0), nruptured(0), nlost(0), last_vector_step(-1) {
   clo = wb::published_mono();
   if (!atom->radius_flag) error->all(FLERR, "fix wet/bridge requires atom_style granular (radius)");
   int capset = -1, visset = -1;
@@ -183,7 +188,7 @@ FixWetBridge::FixWetBridge(LAMMPS *lmp, int narg, char **arg)
   peratom_flag = 1; size_peratom_cols = 3; peratom_freq = 1;
   vector_flag = 1; size_vector = 6; global_freq = 1; extvector = 0;
   restart_peratom = 1; create_attribute = 1;
-  comm_forward = 2;
+  comm_forward = model == MODEL_C ? 3 : 2;   // liquid, bridge count (, model C: share)
 
   scan_all = true;
   grow_arrays(atom->nmax);
@@ -196,7 +201,7 @@ FixWetBridge::~FixWetBridge() {
   atom->delete_callback(id, 0);
   atom->delete_callback(id, 1);
   memory->destroy(liquid); memory->destroy(nbridge); free(recblk); memory->sfree(rec); memory->destroy(btag);
-  memory->destroy(out); memory->destroy(dliquid); memory->destroy(ghost_n);
+  memory->destroy(out); memory->destroy(dliquid); memory->destroy(ghost_n); memory->destroy(share);
   memory->sfree(touched);
 }
 
@@ -360,10 +365,11 @@ void FixWetBridge::post_force(int) {
     for (int i = 0; i < nlocal; ++i) {
       if (liquid[i] < 0.0) init_liquid(i);
       out[i][0] = liquid[i] > 0.0 ? liquid[i] : 0.0;
+      share[i] = ghost_n[i] > 0.0 ? liquid[i] / ghost_n[i] : 0.0;
     }
     scan_all = false;
   }
-  comm->forward_comm_fix(this);  // liquid and bridge count at step start, for ghosts
+  comm->forward_comm_fix(this);  // liquid, bridge count (model C: share) at step start, for ghosts
 
   const double dt = update->dt;
   const bool forces = capillary || viscous;
@@ -421,7 +427,7 @@ void FixWetBridge::post_force(int) {
         if (two && std::isnan(rj[R_LS])) {      // the same numbers (same inputs in tag order)
           rj[R_LS] = ri[R_LS]; rj[R_E] = ri[R_E]; rj[R_G] = ri[R_G]; rj[R_EM1] = ri[R_EM1];
         }
-        const double si = liquid[i] / ghost_n[i], sj = liquid[j] / ghost_n[j];
+        const double si = share[i], sj = share[j];   // = liquid / ghost_n at step start
         double di, dj;
         if (ifirst) wb::filling_transfer(si, sj, V, clo.a, clo.a, phis, phio, ri[R_LS], ri[R_E], ri[R_EM1], ri[R_G], di, dj);
         else wb::filling_transfer(sj, si, V, clo.a, clo.a, phio, phis, ri[R_LS], ri[R_E], ri[R_EM1], ri[R_G], dj, di);
@@ -476,14 +482,20 @@ void FixWetBridge::post_force(int) {
       if (ifirst || two) ++nformed;
     }
     if (forces) {
-      double Fn = 0.0;                                  // > 0 pushes i away from j
-      if (capillary)   // model C: V changes every step, one fused evaluation; A, B: cached coefficients
-        Fn -= model == MODEL_C ? wb::mikami_force(V, D, Reff, sigma, theta) : wb::mikami_gap(ci[R_A], ci[R_P], ci[R_Q], D, Reff);
+      double vn = 0.0;                                  // normal approach speed (> 0 approaching)
       if (viscous) {
         const double *vi = v0 + 3 * i, *vj = v0 + 3 * j;
-        const double vn = -((vi[0] - vj[0]) * dx + (vi[1] - vj[1]) * dy + (vi[2] - vj[2]) * dz) / r;
-        Fn += wb::pitois_force(V, D, Reff, mu, vn, roughness * 2.0 * Reff);
+        vn = -((vi[0] - vj[0]) * dx + (vi[1] - vj[1]) * dy + (vi[2] - vj[2]) * dz) / r;
       }
+      if (model == MODEL_C) {   // V changes every step: the force in the batch (see flush_forces)
+        ForceJob &b = fbuf[nfbuf];
+        b.i = i; b.j = two ? j : -1; b.dx = dx; b.dy = dy; b.dz = dz; b.r = r; b.V = V; b.D = D; b.Reff = Reff; b.vn = vn;
+        if (++nfbuf == FBATCH) flush_forces(f0);
+        return;
+      }
+      double Fn = 0.0;                                  // > 0 pushes i away from j
+      if (capillary) Fn -= wb::mikami_gap(ci[R_A], ci[R_P], ci[R_Q], D, Reff);   // A, B: cached coefficients
+      if (viscous) Fn += wb::pitois_force(V, D, Reff, mu, vn, roughness * 2.0 * Reff);
       const double sc = Fn / r;
       double *fi = f0 + 3 * i;
       fi[0] += sc * dx; fi[1] += sc * dy; fi[2] += sc * dz;
@@ -545,13 +557,34 @@ void FixWetBridge::post_force(int) {
     o0[3 * i + 2] = nbridge[i];
     if (dliquid[i] != 0.0 || nbridge[i] != ghost_n[i]) changed.push_back(i);
   }
+  flush_forces(f0);
   // liquid and bridge counts change only now: every pair above read the step-start values
   for (const int i : changed) {
     liquid[i] += dliquid[i];
     dliquid[i] = 0.0;
     o0[3 * i] = liquid[i] > 0.0 ? liquid[i] : 0.0;
     ghost_n[i] = nbridge[i];
+    share[i] = nbridge[i] > 0 ? liquid[i] / ghost_n[i] : 0.0;
   }
+}
+
+/* Model C's bridge forces, FBATCH pairs at a time, in the order post_force queued them: the same
+   kernels (Mikami 6.14 in one fused evaluation, Pitois 6.15-6.16) and the same additions to f in
+   the same order as inline, so the result is bitwise that of the inline evaluation. The pairs of a
+   batch are independent: their log/exp chains overlap in the CPU (inline, each pair's chain
+   follows its filling step and waits for it). */
+void FixWetBridge::flush_forces(double *f0) {
+  for (int b = 0; b < nfbuf; ++b) {
+    const ForceJob &p = fbuf[b];
+    double Fn = 0.0;                                    // > 0 pushes i away from j
+    if (capillary) Fn -= wb::mikami_force(p.V, p.D, p.Reff, sigma, theta);
+    if (viscous) Fn += wb::pitois_force(p.V, p.D, p.Reff, mu, p.vn, roughness * 2.0 * p.Reff);
+    const double sc = Fn / p.r;
+    double *fi = f0 + 3 * p.i;
+    fi[0] += sc * p.dx; fi[1] += sc * p.dy; fi[2] += sc * p.dz;
+    if (p.j >= 0) { double *fj = f0 + 3 * p.j; fj[0] -= sc * p.dx; fj[1] -= sc * p.dy; fj[2] -= sc * p.dz; }
+  }
+  nfbuf = 0;
 }
 
 /* The pairs of the neighbour list that post_force has to look at until the next build: those
@@ -698,8 +731,9 @@ void FixWetBridge::grow_arrays(int nmax_new) {
   memory->grow(out, nmax_new, 3, "wet/bridge:out");
   memory->grow(dliquid, nmax_new, "wet/bridge:dliquid");
   memory->grow(ghost_n, nmax_new, "wet/bridge:ghost_n");
+  memory->grow(share, nmax_new, "wet/bridge:share");
   touched = (char *)memory->srealloc(touched, (size_t)nmax_new * cap, "wet/bridge:touched");
-  for (int i = nmax; i < nmax_new; ++i) { nbridge[i] = 0; liquid[i] = -1.0; ghost_n[i] = 0.0; }
+  for (int i = nmax; i < nmax_new; ++i) { nbridge[i] = 0; liquid[i] = -1.0; ghost_n[i] = 0.0; share[i] = 0.0; }
   nmax = nmax_new;
   array_atom = out;
 }
@@ -716,6 +750,7 @@ void FixWetBridge::copy_arrays(int i, int j, int) {
 /* the step-start state of post_force for an atom whose arrays were just written */
 void FixWetBridge::reset_step_state(int i) {
   ghost_n[i] = nbridge[i];
+  share[i] = nbridge[i] > 0 ? liquid[i] / ghost_n[i] : 0.0;
   dliquid[i] = 0.0;
   memset(touched + (size_t)i * (maxb + 2), 0, maxb + 2);
 }
@@ -787,8 +822,9 @@ int FixWetBridge::pack_comm(int n, int *lst, double *buf, int, int *) {
     const int j = lst[q];
     buf[m++] = liquid[j];
     buf[m++] = ghost_n[j];
+    if (model == MODEL_C) buf[m++] = share[j];
   }
-  return 2;   // LIGGGHTS 3.8: values per atom
+  return comm_forward;   // LIGGGHTS 3.8: values per atom
 }
 
 void FixWetBridge::unpack_comm(int n, int first, double *buf) {
@@ -796,9 +832,10 @@ void FixWetBridge::unpack_comm(int n, int first, double *buf) {
   for (int i = first; i < first + n; ++i) {
     liquid[i] = buf[m++];
     ghost_n[i] = buf[m++];
+    if (model == MODEL_C) share[i] = buf[m++];
   }
 }
 
 double FixWetBridge::memory_usage() {
-  return (double)nmax * (sizeof(double) * (4 + (maxb + 2) * nb + 3) + sizeof(int) + maxb + 2);
+  return (double)nmax * (sizeof(double) * (5 + (maxb + 2) * nb + 3) + sizeof(int) + maxb + 2);
 }

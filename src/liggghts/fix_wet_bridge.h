@@ -70,6 +70,7 @@ class FixWetBridge : public Fix {
   double *dliquid;            // per-step accumulator (owned atoms)
   char *touched;              // [nmax*maxb]
   double *ghost_n;            // bridges of each atom (owned+ghost) at step start, as double
+  double *share;              // model C: liquid / bridges at step start (each bridge's L_p), owned+ghost
   int nmax, ncomm_max;
   class NeighList *list;
   std::vector<int> pairs;     // (i, j) of the list entries that can matter until the next build
@@ -81,6 +82,12 @@ class FixWetBridge : public Fix {
   bool scan_all;              // new atoms or liquid written from outside: one pass over all atoms
   std::vector<int> changed;   // atoms whose liquid or bridge count changed in this step
   void reset_step_state(int i);
+  // model C's force evaluations, queued by post_force's pair loop and done in batches
+  struct ForceJob { int i, j; double dx, dy, dz, r, V, D, Reff, vn; };   // j < 0: i's side only
+  enum { FBATCH = 64 };
+  ForceJob fbuf[FBATCH];
+  int nfbuf;
+  void flush_forces(double *f0);
   bool narrow;                // list not widened; bridge partners by tag among the ghosts
   double reach_factor;        // (2R + 1.1 D_rup)/(2R) of the largest bridge (default_cutoff_factor)
   void init_ghost_cutoff();
