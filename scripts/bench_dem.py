@@ -14,7 +14,11 @@ cohesion with the same liquid; each with 1 and 2 MPI ranks. Each run: WARM steps
 form), then STEPS timed steps (timed.in, run by the driver with WETBRIDGE_TIMED_INPUT). The
 machine is shared with other jobs, so the cost is the CPU time of the timed steps (largest over
 the ranks; the driver measures it): particle-steps per CPU second. LIGGGHTS's loop time (wall)
-is kept in bench.csv. The variants are interleaved and each keeps its best of N runs.
+is kept in bench.csv. The variants are interleaved and each keeps its best of N runs. MPI ranks
+yield the core while they wait for a message (OMPI_MCA_mpi_yield_when_idle=1, every variant): with
+the cores shared, a rank that busy-polls while its partner is descheduled would count the other
+jobs' time as its own CPU time (measured on 20k_dense model C, 2 ranks, load ~6: 8.3 and 8.7 CPU s
+busy-polling, 6.4 and 5.6 s yielding).
 
 Bridge reach (default ``--cutoff common``): one contact distance factor F, the one fix wet/bridge
 needs for model C (largest bridge: the (6.11) fixed point of two equal films, D.3, D_rup (6.13)
@@ -145,6 +149,7 @@ def main():
                     help="common: one neighbour contact factor for wet/bridge and easo (see the docstring)")
     ap.add_argument("--before", default=None, help="folder with another libwetbridge_liggghts.so: adds A_before, C_before")
     a = ap.parse_args()
+    os.environ.setdefault("OMPI_MCA_mpi_yield_when_idle", "1")   # see the docstring
     root = Path(a.outdir)
     factor = common_factor() if a.cutoff in ("common", "wide") else None
     wet_factor = factor if a.cutoff == "wide" else None
@@ -214,7 +219,8 @@ def main():
           f"{a.steps} timed steps after {a.warm} warm-up steps, dt 1e-6 s; same lattice, dt, steps, skin and "
           "contact model for every variant of a scene",
           f"shared machine: 1-min load average before the runs {min(loads):.1f} to {max(loads):.1f} "
-          f"(median {sorted(loads)[len(loads) // 2]:.1f}; per run in bench.csv, with LIGGGHTS's wall loop time)",
+          f"(median {sorted(loads)[len(loads) // 2]:.1f}; per run in bench.csv, with LIGGGHTS's wall loop time); "
+          f"MPI ranks yield while waiting (OMPI_MCA_mpi_yield_when_idle={os.environ['OMPI_MCA_mpi_yield_when_idle']})",
           "", cut,
           "(*_before: the same cases with the library given by --before)" if a.before else "", "",
           "bridges per particle after the timed steps (mean of the fix's per-atom bridge count f_wb[3]; "
