@@ -134,6 +134,27 @@ def test_killed_run_resumes_from_last_written_time(tmp_path):
     assert st3["status"] == "ok" and st3["resumed_from_t_plus"] == pytest.approx(2.0)
 
 
+def test_rerendered_case_starts_afresh_and_a_foreign_field_is_an_error_not_a_divergence(tmp_path):
+    """A case re-rendered with another mesh (its scene changed) must not resume from the old
+    run's last time directory: render and initialise clear it. A field file that does not fit
+    the mesh is reported as an interFoam error, not as a divergence."""
+    s, case = prepare(tmp_path, "c", **{**TINY, "t_end": 0.1, "write_interval": 0.05})
+    assert run_case(case, poll=0.2)["status"] == "ok"
+    old = sorted(p.name for p in case.iterdir() if p.name not in ("0",) and p.name[0].isdigit())
+    assert old, "the first run wrote time directories"
+    stale = tmp_path / "stale"
+    shutil.copytree(case / old[-1], stale)
+    s2, case2 = prepare(tmp_path, "c", **{**TINY, "dx_over_h": 0.4, "t_end": 0.1})   # same dir, finer mesh
+    assert not [p for p in case2.iterdir() if p.name[0].isdigit() and p.name != "0"]
+    assert not (case2 / "log.interFoam").exists() and not (case2 / "postProcessing").exists()
+    st = run_case(case2, poll=0.2)
+    assert st["status"] == "ok" and st["resumed_from_t_plus"] is None
+    shutil.copytree(stale, case2 / "0.5")          # an old-mesh field where a restart would read it
+    st = run_case(case2, poll=0.2)
+    assert st["status"] == "failed" and st["reason"].startswith("interFoam error at t+ = 0")
+    assert "is not equal to the given value" in st["reason"] and "diverged" not in st["reason"]
+
+
 def test_rupture_stops_a_case_built_to_rupture(tmp_path):
     """Thin films (h+ = 0.04, two cells): the film at the neck ruptures within t+ ~ 2 and the
     monitor stops the run there (the thesis's grid-dependent early rupture, Fig. 4.19)."""

@@ -473,9 +473,37 @@ def sampling_text(scene: Scene) -> str:
         raise RuntimeError(f"wetbridge.dns.sampling.function_objects failed for {scene.name}: {exc}") from exc
 
 
-def render_case(scene: Scene, case_dir: str | Path, extra: dict | None = None) -> Path:
-    """Write the case dictionaries (not the mesh, not 0/alpha.water) and case.json."""
+def clear_run_output(case_dir: str | Path, initial: bool = False) -> list[str]:
+    """Remove what a run of an earlier scene or mesh left in ``case_dir``: time directories
+    (other than 0), processor*, postProcessing, log.*, run_status.json; with ``initial`` also
+    0/, init.json and constant/polyMesh. Without this a re-rendered case would resume from the
+    old run's last time directory (dns.run resumes from the latest one). Returns the names removed."""
     case_dir = Path(case_dir)
+    if not case_dir.is_dir():
+        return []
+    gone = []
+    for p in sorted(case_dir.iterdir()):
+        name = p.name
+        try:
+            numeric = float(name) >= 0 and name != "0"
+        except ValueError:
+            numeric = False
+        stale = (numeric or name.startswith("processor") or name == "postProcessing" or name.startswith("log.")
+                 or name == "run_status.json" or (initial and name in ("0", "init.json")))
+        if stale:
+            shutil.rmtree(p) if p.is_dir() else p.unlink()
+            gone.append(name)
+    if initial and (case_dir / "constant" / "polyMesh").is_dir():
+        shutil.rmtree(case_dir / "constant" / "polyMesh")
+        gone.append("constant/polyMesh")
+    return gone
+
+
+def render_case(scene: Scene, case_dir: str | Path, extra: dict | None = None) -> Path:
+    """Write the case dictionaries (not the mesh, not 0/alpha.water) and case.json, after
+    removing any earlier run's fields and mesh from ``case_dir`` (:func:`clear_run_output`)."""
+    case_dir = Path(case_dir)
+    clear_run_output(case_dir, initial=True)
     case_dir.mkdir(parents=True, exist_ok=True)
     functions = sampling_text(scene) + "\n" + monitor_function_objects(scene)
     render_tree(OPENFOAM_TEMPLATES / "case", case_dir, solver_values(scene, functions))
@@ -554,6 +582,7 @@ def initialise_case(scene: Scene, case_dir: str | Path, mesh_dir: str | Path, n_
     (the cost of the discretisation) and with the cell-centre stair step that setFields gives.
     """
     case_dir, mesh_dir = Path(case_dir), Path(mesh_dir)
+    clear_run_output(case_dir)   # a new mesh or field: an earlier run's time directories do not apply
     copy_mesh(mesh_dir, case_dir)
     ring = ring_geometry(scene)
     quads = read_back_faces(case_dir)

@@ -422,6 +422,11 @@ def run_case(case_dir: str | Path, wall_alpha_dry: float = 0.05, growth_tol: flo
     elif rc is not None and rc < 0 and "sigFpe::sigHandler" not in tail:
         status.update(status="failed", reason=f"interFoam stopped by signal {-rc} at t+ = {status['t_reached_plus']:.4g} "
                       "(killed from outside: not a divergence; run again to resume)")
+    elif rc != 0 and "FOAM FATAL" in tail and "sigFpe::sigHandler" not in tail:
+        # an input/setup error (e.g. a field file of another mesh), not a blow-up of the solution
+        fatal = tail[tail.rindex("FOAM FATAL"):].splitlines()
+        msg = " ".join(x.strip() for x in fatal[1:4] if x.strip())[:300]
+        status.update(status="failed", reason=f"interFoam error at t+ = {status['t_reached_plus']:.4g}: {msg}")
     elif rc != 0 or "sigFpe::sigHandler" in tail or re.search(r"^Courant Number mean: nan", tail, flags=re.M | re.I):
         why = "floating point exception" if "sigFpe::sigHandler" in tail else f"exit code {rc}"
         cou = re.findall(r"^Courant Number mean: \S+ max: (\S+)", tail, flags=re.M)
