@@ -208,7 +208,7 @@ def main():
     elif a.cutoff == "common":
         cut = (f"bridge reach F = {factor:.4f} for every variant with liquid, {skin}: easo's list (R_i + R_j) F + skin "
                f"(maxSeparationDistanceRatio {factor / 1.1:.4f}); wet/bridge: pair gran's list F = 1 as plain, "
-               f"ghosts to 2 R F + skin, bridge partners by tag (*_before: list widened to F)")
+               f"ghosts to 2 R F + skin, bridge partners by tag")
     else:
         cut = f"{skin}: easo maxSeparationDistanceRatio 1.1 (list F = 1.21), wet/bridge default, plain F = 1"
     reps = f"best of {a.repeat}" + (f" (64k scenes: best of {a.repeat_64k})" if a.repeat_64k and a.repeat_64k != a.repeat else "")
