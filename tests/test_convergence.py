@@ -286,6 +286,10 @@ def test_rule_runs_on_files_in_the_real_formats(tmp_path):
     assert par.loc["L3", "cells"] == 18032
     rec = json.loads((tmp_path / "res/convergence/recommended.json").read_text())
     within = par[par["max_rel_error"] <= 0.05]
+    for tol, choice in rec["by_tolerance"].items():   # the cheapest setting at each listed tolerance
+        ok = par[par["max_rel_error"] <= float(tol)]
+        assert (choice is None) == ok.empty and (choice is None or choice["case"] == ok["cpu_s"].idxmin())
+    assert set(rec["by_tolerance"]) == {"0.01", "0.02", "0.05", "0.1"}
     # the file the DNS stage reads with dns.resolution.from
     section = {"defaults": {"h1": 0.07, "h2": 0.1, "S": 0.0}, "cases": [{"name": "x"}],
                "resolution": {"from": str(tmp_path / "res/convergence/recommended.json")}}

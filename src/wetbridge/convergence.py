@@ -21,7 +21,8 @@ runs that went further are costed over the same window), beside its cells and wa
 
 The Pareto table lists every setting with its cost and its largest error over the quantities;
 non-dominated settings are flagged; the recommended setting is the cheapest whose largest error
-is at most ``tolerance``. The thesis's setup (uniform mesh, dx/h 0.1, dt+ 5e-3, t+ 100) is
+is at most ``tolerance`` (recommended.json also lists the cheapest at 1, 2, 5 and 10%:
+``by_tolerance``). ``dns.resolution.from`` reads that file as the DNS stage's default dx/h, dt. The thesis's setup (uniform mesh, dx/h 0.1, dt+ 5e-3, t+ 100) is
 costed from a short run (CPU s per step after ``skip_steps`` start-up steps, times the steps of
 its t_end) and given the error of the model E(h) = |C| h^p at its dx/h (the graded mesh at the
 same film resolution; ``grading_check`` compares graded and uniform V_b(t) over a short window).
@@ -469,6 +470,13 @@ def analyse(cases: dict, fits: pd.DataFrame, settings: dict) -> dict:
                 rec["dt_study"][f"dx_over_h {dx:g}"]["temporal_error_at_levels_dt"] = {
                     q: (abs(vals[base[0]][q] - r.f0) / abs(r.f0) if math.isfinite(r.f0) and r.f0 else float("nan"))
                     for q, r in d.items()}
+    # the same choice at other tolerances (what a looser or stricter study would recommend)
+    rec["by_tolerance"] = {}
+    for tol in sorted({0.01, 0.02, 0.05, 0.1, float(s["tolerance"])}):
+        j = recommend(pareto, tol)
+        rec["by_tolerance"][f"{tol:g}"] = None if j is None else {
+            "case": pareto.loc[j, "case"], "dx_over_h": pareto.loc[j, "dx_over_h"], "dt": pareto.loc[j, "dt"],
+            "cpu_s": pareto.loc[j, "cpu_s"], "t_costed": pareto.loc[j, "t_costed"], "max_rel_error": pareto.loc[j, "max_rel_error"]}
     if best is None:
         rec["setting"] = None
         rec["status"] = f"no setting reaches the tolerance {s['tolerance']:g}; finest: {levels[-1]}"
@@ -700,7 +708,8 @@ def summary_text(res: dict) -> str:
     conv = res["convergence"][["case", "quantity", "value", "extrapolated", "rel_error", "order", "order_flag"]]
     par = res["pareto"].drop(columns=[c for c in res["pareto"] if c.startswith("err_")])
     rec = finite_or_none(res["recommended"])
-    brief = {k: rec.get(k) for k in ("status", "setting", "max_rel_error", "tolerance", "richardson_flags", "grading_check")}
+    brief = {k: rec.get(k) for k in ("status", "setting", "max_rel_error", "tolerance", "by_tolerance", "richardson_flags",
+                                      "grading_check")}
     if rec.get("thesis"):
         brief["thesis"] = {k: v for k, v in rec["thesis"].items() if k != "errors_model"}
     return "\n\n".join([conv.to_string(index=False), par.to_string(index=False), json.dumps(brief, indent=1)])
