@@ -155,6 +155,29 @@ def test_rerendered_case_starts_afresh_and_a_foreign_field_is_an_error_not_a_div
     assert "is not equal to the given value" in st["reason"] and "diverged" not in st["reason"]
 
 
+def test_extending_t_end_continues_the_run_from_its_last_time(tmp_path):
+    """Only t_end changed (dns.case.setup_key equal): render and initialise keep the time
+    directories, the run resumes at the old end and the extracted series covers both parts."""
+    s, case = prepare(tmp_path, "c", **{**TINY, "t_end": 0.1, "write_interval": 0.1})
+    assert run_case(case, poll=0.2)["status"] == "ok"
+    first = extract(case)[0]
+    n1 = len(first)
+    for out in ("case.json", "init.json", "run_status.json"):   # Snakemake deletes a job's outputs first
+        (case / out).unlink()
+    s2, case2 = prepare(tmp_path, "c", **{**TINY, "t_end": 0.2, "write_interval": 0.1})
+    assert (case2 / "0.1").is_dir() and (case2 / "log.interFoam").exists()
+    st = run_case(case2, poll=0.2)
+    assert st["status"] == "ok" and st["resumed_from_t_plus"] == pytest.approx(0.1)
+    assert st["t_reached_plus"] == pytest.approx(0.2)
+    frame = extract(case2)[0]
+    t = frame["t_plus"].to_numpy()
+    assert t[0] == pytest.approx(first["t_plus"].iloc[0]) and t[-1] == pytest.approx(0.2) and (t[1:] > t[:-1]).all()
+    assert len(frame) == 2 * n1               # (0, 0.1] and (0.1, 0.2] at the same sampling interval
+    assert frame["V_b_plus"].iloc[:n1].to_numpy() == pytest.approx(first["V_b_plus"].to_numpy(), rel=1e-12)
+    drift = frame["liquid_total_plus"].max() / frame["liquid_total_plus"].min() - 1
+    assert drift < 1e-4
+
+
 def test_rupture_stops_a_case_built_to_rupture(tmp_path):
     """Thin films (h+ = 0.04, two cells): the film at the neck ruptures within t+ ~ 2 and the
     monitor stops the run there (the thesis's grid-dependent early rupture, Fig. 4.19)."""

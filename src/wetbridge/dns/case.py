@@ -489,7 +489,7 @@ def clear_run_output(case_dir: str | Path, initial: bool = False) -> list[str]:
         except ValueError:
             numeric = False
         stale = (numeric or name.startswith("processor") or name == "postProcessing" or name.startswith("log.")
-                 or name == "run_status.json" or (initial and name in ("0", "init.json")))
+                 or name in ("run_status.json", SETUP_RECORD) or (initial and name in ("0", "init.json")))
         if stale:
             shutil.rmtree(p) if p.is_dir() else p.unlink()
             gone.append(name)
@@ -499,11 +499,40 @@ def clear_run_output(case_dir: str | Path, initial: bool = False) -> list[str]:
     return gone
 
 
+#: scene keys that only lengthen or shorten a run: a case re-rendered with another t_end keeps
+#: its time directories, and dns.run resumes from the last one (``startFrom latestTime``)
+RUN_LENGTH_KEYS = ("t_end",)
+
+
+def setup_key(scene: Scene) -> str:
+    """Hash of everything in ``scene`` but :data:`RUN_LENGTH_KEYS`: equal keys mean an earlier
+    run of the case is a valid start of this one."""
+    import hashlib
+
+    d = {k: v for k, v in scene.to_dict().items() if k not in RUN_LENGTH_KEYS}
+    return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+#: where initialise_case records the setup it prepared ({"setup_key", "cells"}). Not a Snakemake
+#: output: Snakemake deletes a job's outputs (case.json, init.json) before it runs the job
+SETUP_RECORD = "setup.json"
+
+
+def _recorded_setup(case_dir: Path) -> dict:
+    try:
+        rec = json.loads((case_dir / SETUP_RECORD).read_text())
+        return rec if isinstance(rec, dict) else {}
+    except (OSError, ValueError):
+        return {}
+
+
 def render_case(scene: Scene, case_dir: str | Path, extra: dict | None = None) -> Path:
-    """Write the case dictionaries (not the mesh, not 0/alpha.water) and case.json, after
-    removing any earlier run's fields and mesh from ``case_dir`` (:func:`clear_run_output`)."""
+    """Write the case dictionaries (not the mesh, not 0/alpha.water) and case.json. An earlier
+    run's fields and mesh are removed (:func:`clear_run_output`) unless that run had the same
+    setup (:func:`setup_key`: only t_end differs), which the run then continues."""
     case_dir = Path(case_dir)
-    clear_run_output(case_dir, initial=True)
+    if _recorded_setup(case_dir).get("setup_key") != setup_key(scene):
+        clear_run_output(case_dir, initial=True)
     case_dir.mkdir(parents=True, exist_ok=True)
     functions = sampling_text(scene) + "\n" + monitor_function_objects(scene)
     render_tree(OPENFOAM_TEMPLATES / "case", case_dir, solver_values(scene, functions))
@@ -536,6 +565,7 @@ def write_case_json(scene: Scene, case_dir: Path, extra: dict | None = None) -> 
     # SI scenes run their dimensionless twin (dynamic similarity, Scene docstring): the scales
     # that turn t+, V_b+, h+ ... into seconds, cubic metres, metres
     d["si_scales"] = scene.si_scales()
+    d["setup_key"] = setup_key(scene)
     if extra:
         d.update(extra)
     write_json(case_dir / "case.json", d)
@@ -582,13 +612,17 @@ def initialise_case(scene: Scene, case_dir: str | Path, mesh_dir: str | Path, n_
     (the cost of the discretisation) and with the cell-centre stair step that setFields gives.
     """
     case_dir, mesh_dir = Path(case_dir), Path(mesh_dir)
-    clear_run_output(case_dir)   # a new mesh or field: an earlier run's time directories do not apply
+    old = _recorded_setup(case_dir)
     copy_mesh(mesh_dir, case_dir)
     ring = ring_geometry(scene)
     quads = read_back_faces(case_dir)
     walls = wall_cell_mask(case_dir, len(quads)) if scene.mesh_type == "bodyfitted" else None
     alpha, area_r = liquid_fraction(scene, ring, quads, n_sub=n_sub, wall_cells=walls)
     stair = cell_centre_fraction(scene, ring, quads)
+    # an earlier run continues only if it had this setup on a mesh of this size (t_end extended);
+    # otherwise (new mesh or field) its time directories do not apply
+    if old.get("setup_key") != setup_key(scene) or old.get("cells") != len(alpha):
+        clear_run_output(case_dir)
     write_alpha(case_dir, alpha, scene)
     factor = 2.0 if scene.symmetric else 1.0
     V_cells = 2 * math.pi * factor * float(alpha @ area_r)
@@ -599,9 +633,10 @@ def initialise_case(scene: Scene, case_dir: str | Path, mesh_dir: str | Path, n_
         "liquid_initial": V_cells, "liquid_stair_step": V_stair,
         "init_error_rel": V_cells / ana["total"] - 1.0,
         "stair_step_error_rel": V_stair / ana["total"] - 1.0,
-        "n_sub": n_sub,
+        "n_sub": n_sub, "setup_key": setup_key(scene),
     }
     write_json(case_dir / "init.json", report)
+    write_json(case_dir / SETUP_RECORD, {"setup_key": setup_key(scene), "cells": int(len(alpha))})
     return report
 
 
