@@ -1,15 +1,18 @@
 # The three fitted monodisperse scenes of Figs. 4.10, 4.11 and 4.13 (R = 1), for the closing note
 # of the closures issue: fitted phi_m1, phi_m2 and V_b0+ = V_b+(t+ = 1) beside the thesis's values
 # (Fig. 4.10: 0.49/0.38; Fig. 4.11: 0.45/0.43; Fig. 4.13: 0.42/0.39; a = 0.025).
-# Budget-limited: the thesis ran to t+ = 100 at dx/h1 = 0.10-0.12; this study runs body-fitted
-# meshes at dx/h1 = 0.33 (cell size over the thinner film h1) to t+ = 20.
-# Measured (2026-12-15, shared 2-core machine): 343/187/229 s interFoam CPU, 18.5 min wall for the
-# study; phi_m1/phi_m2 = 0.750/0.609, 0.814/0.699, 0.661/0.594 (R^2 0.81-0.87), V_b0+ 0.274, 0.356,
-# 0.229. These are coarse-grid numbers: the convergence study (convergence.yaml, the Fig. 4.10
-# scene) shows the fitted phi_m1 falling by 14-16% per refinement level from dx/h1 0.33 to 0.2,
-# so they are upper estimates, not converged values. (The Cartesian stair-step mesh gave
-# 0.577/0.508, 0.642/0.620, 0.563/0.515 in an earlier run; its film pressure is 9-11% low.)
-# Fluid: Re = 1, rho_l/rho_g = 100, mu_l/mu_g = 50, dt+ = 5e-3 as in thesis-ch4.yaml (Table 4.1).
+# Budget-limited: the thesis ran to t+ = 100 at dx/h1 = 0.10-0.12 and dt+ 5e-3; this study runs
+# body-fitted meshes at dx/h1 = 0.25 (cell size over the thinner film h1) to t+ = 50 at dt+ 1e-2,
+# the setting whose error against the grid-extrapolated values the convergence study
+# (convergence.yaml, the Fig. 4.10 scene, case dx0.25) measures.
+# Measured (2026-12-15, shared 2-core machine): 594/281/367 s interFoam CPU for Figs. 4.10/4.11/4.13,
+# 46 min wall for the study; with a = 0.025 fixed (the thesis's protocol) phi_m1/phi_m2 =
+# 0.610/0.510, 0.665/0.613, 0.548/0.513 (R^2 0.91-0.93), V_b0+ 0.279, 0.361, 0.214; fig4_10 equals
+# the convergence study's dx0.25 to all digits. That study puts the dx/h1 0.25 error of phi_m1 at
+# 8.5% and of phi_m2 at 3.2% (Richardson values for Fig. 4.10: 0.562/0.494). With a free (over
+# the same 1 <= t+ <= 50) the fits give a = 0.049/0.044/0.048 and 0.506/0.394, 0.550/0.503,
+# 0.429/0.395 (R^2 0.98), but a and phi_m then drift with the fit window (README, convergence).
+# Fluid: Re = 1, rho_l/rho_g = 100, mu_l/mu_g = 50 as in thesis-ch4.yaml (Table 4.1).
 # Run: snakemake --cores 2 --profile workflow/profiles/local --configfile workflow/studies/thesis-figs.yaml
 study:
   name: thesis-figs
@@ -21,7 +24,7 @@ analysis:
 dns:
   enabled: true
   defaults: {R1: 1.0, R2: 1.0, Re: 1.0, rho_ratio: 100.0, mu_ratio: 50.0, initial_shape: cylinder,
-             mesh_type: bodyfitted, dx_over_h: 0.33, t_end: 20.0, dt: 0.005}
+             mesh_type: bodyfitted, dx_over_h: 0.25, t_end: 50.0, dt: 1.0e-2}
   cases:
     - {name: fig4_10, h1: 0.07, h2: 0.10, S: 0.0}     # thesis phi_m1 0.49, phi_m2 0.38
     - {name: fig4_11, h1: 0.09, h2: 0.10, S: 0.0}     # thesis 0.45 / 0.43
@@ -29,7 +32,7 @@ dns:
   verification: {dx_over_h: []}   # no single-sphere check here (config.yaml's would be merged in)
   run:
     wall_alpha_dry: 0.05     # stop on film rupture (as the default study)
-    wall_limit: 3600         # s per run: the loaded machine gives ~60 s wall per t+ at this grid
+    wall_limit: 1.0e+4       # s per run: ~700 CPU s per case at this grid (convergence study)
 
 closures:
   enabled: true
