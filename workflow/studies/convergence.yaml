@@ -16,6 +16,16 @@
 # first 5 left out) and multiplied by its 20,000 steps; our graded mesh at the same dx/h1 is costed
 # the same way (graded_dx0.1). uniform_dx0.33 against dx0.33 checks that grading does not change
 # V_b(t) at the same film resolution (grading_check).
+# Measured (2026-12-15; CPU s to t+ 50: dx0.25 615, dx0.2 1015, dx0.15 1880, dt 2e-2 357, dt 4e-2
+# 154; dx0.33 ruptured its film at t+ 19.2, dx0.12 cost 146 to t+ 2): observed orders 3.1 (V_b at
+# t+ 1, from 0.2/0.15/0.12), 1.5 (t+ 10), 2.2 (phi_m2); V_b(t+ 50), phi_m1 and V_b0+ fall back to
+# p = 1 (orders 5-7 or non-monotone). Largest error per setting: dx0.25 8.5%, dx0.2 7.3%, dx0.15
+# 3.6% (V_b0+; phi_m1 3.0%, phi_m2 1.0%); no setting is within 2% (recommended.json: setting null;
+# by_tolerance: 5% -> dx0.15, 10% -> dx0.25 at dt+ 4e-2). Temporal error at dt+ 1e-2 (dt study
+# 1e-2/2e-2/4e-2 at dx/h1 0.25): 1.6% on V_b(t+ 1), <= 0.9% on the other quantities. Thesis setup:
+# 8.60 CPU s per step (259,450 cells) vs our graded mesh at dx/h1 0.1 1.49 (70,678 cells): x5.8 per
+# step, x2 from dt+ 1e-2 -> x11.6 per simulated t+ at the same film resolution (its modelled error
+# 2.4% rests partly on the p = 1 fallback).
 # Run: snakemake --cores 2 --profile workflow/profiles/local --configfile workflow/studies/convergence.yaml
 study:
   name: convergence
