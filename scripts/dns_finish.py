@@ -35,7 +35,9 @@ if __name__ == "__main__":
     case_dir, outdir = Path(sys.argv[1]), Path(sys.argv[2])
     status = json.loads((case_dir / "run_status.json").read_text())
     if status.get("status") == "ok":
-        r = subprocess.run([sys.executable, "scripts/dns_extract.py", str(case_dir), str(outdir), "--copy-case-json",
+        # next to this script, not relative to the working directory (snakemake -d <dir> runs elsewhere)
+        extract = Path(__file__).resolve().parent / "dns_extract.py"
+        r = subprocess.run([sys.executable, str(extract), str(case_dir), str(outdir), "--copy-case-json",
                             "--summary", str(outdir / "summary.json")], capture_output=True, text=True)
         sys.stdout.write(r.stdout)
         sys.stderr.write(r.stderr)
