@@ -565,7 +565,6 @@ def write_case_json(scene: Scene, case_dir: Path, extra: dict | None = None) -> 
     # SI scenes run their dimensionless twin (dynamic similarity, Scene docstring): the scales
     # that turn t+, V_b+, h+ ... into seconds, cubic metres, metres
     d["si_scales"] = scene.si_scales()
-    d["setup_key"] = setup_key(scene)
     if extra:
         d.update(extra)
     write_json(case_dir / "case.json", d)
@@ -612,7 +611,7 @@ def initialise_case(scene: Scene, case_dir: str | Path, mesh_dir: str | Path, n_
     (the cost of the discretisation) and with the cell-centre stair step that setFields gives.
     """
     case_dir, mesh_dir = Path(case_dir), Path(mesh_dir)
-    old = _recorded_setup(case_dir)
+    old, key = _recorded_setup(case_dir), setup_key(scene)
     copy_mesh(mesh_dir, case_dir)
     ring = ring_geometry(scene)
     quads = read_back_faces(case_dir)
@@ -621,7 +620,7 @@ def initialise_case(scene: Scene, case_dir: str | Path, mesh_dir: str | Path, n_
     stair = cell_centre_fraction(scene, ring, quads)
     # an earlier run continues only if it had this setup on a mesh of this size (t_end extended);
     # otherwise (new mesh or field) its time directories do not apply
-    if old.get("setup_key") != setup_key(scene) or old.get("cells") != len(alpha):
+    if old.get("setup_key") != key or old.get("cells") != len(alpha):
         clear_run_output(case_dir)
     write_alpha(case_dir, alpha, scene)
     factor = 2.0 if scene.symmetric else 1.0
@@ -633,10 +632,10 @@ def initialise_case(scene: Scene, case_dir: str | Path, mesh_dir: str | Path, n_
         "liquid_initial": V_cells, "liquid_stair_step": V_stair,
         "init_error_rel": V_cells / ana["total"] - 1.0,
         "stair_step_error_rel": V_stair / ana["total"] - 1.0,
-        "n_sub": n_sub, "setup_key": setup_key(scene),
+        "n_sub": n_sub,
     }
     write_json(case_dir / "init.json", report)
-    write_json(case_dir / SETUP_RECORD, {"setup_key": setup_key(scene), "cells": int(len(alpha))})
+    write_json(case_dir / SETUP_RECORD, {"setup_key": key, "cells": int(len(alpha))})
     return report
 
 
