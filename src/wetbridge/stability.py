@@ -35,13 +35,12 @@ from __future__ import annotations
 
 import json
 import math
-import re
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from .dns.run import cpu_seconds, parse_log, read_dat
+from .dns.run import alpha_extremes, cpu_seconds, parse_log, read_dat
 
 STATUSES = ("stable", "unstable", "diverged", "failed")
 DEFAULTS = {"u_stable_max": 1.0, "liquid_drift_max": 1.0e-3, "alpha_tol": 1.0e-3, "reference_dt": 0.005}
@@ -146,11 +145,9 @@ def case_record(case_dir: str | Path, thr: dict | None = None, results_dir: str 
         rec["dt_max_plus"] = float(log["deltaT"].max() / t_ref)
         if any(np.isnan(log[c].to_numpy(float)).any() for c in ("co_max", "alpha_co_max")):
             reason = reason or "NaN Courant number in the log"
-    amin = [float(v) for v in re.findall(r"Min\(alpha\.water\) = (\S+)", text)]
-    amax = [float(v) for v in re.findall(r"Max\(alpha\.water\) = (\S+)", text)]
-    if amin:
-        rec["alpha_min"] = float(np.min(amin)) if not np.isnan(amin).any() else np.nan
-        rec["alpha_max"] = float(np.max(amax)) if not np.isnan(amax).any() else np.nan
+    bounds = alpha_extremes(text)   # the monitor's reader (NaN stays NaN)
+    if bounds:
+        rec["alpha_min"], rec["alpha_max"] = bounds[1], bounds[2]
     rec["cpu_s"] = cpu_seconds(text)   # summed over the segments of a resumed run
     tu, umax = _series(case_dir, "wbUmax", "fieldMinMax.dat", column=4)
     over = np.nonzero(~(umax <= thr["u_stable_max"]))[0]
@@ -171,7 +168,7 @@ def case_record(case_dir: str | Path, thr: dict | None = None, results_dir: str 
     if len(liq) and not (drift <= thr["liquid_drift_max"]):
         problems.append(f"liquid drift {drift:.3g} > liquid_drift_max {thr['liquid_drift_max']:g}")
     tol = thr["alpha_tol"]
-    if amin and not (rec["alpha_min"] >= -tol and rec["alpha_max"] <= 1.0 + tol):
+    if bounds and not (rec["alpha_min"] >= -tol and rec["alpha_max"] <= 1.0 + tol):
         problems.append(f"alpha.water in [{rec['alpha_min']:.3g}, {rec['alpha_max']:.3g}], beyond tolerance {tol:g}")
     if problems:
         rec["status"] = "unstable"

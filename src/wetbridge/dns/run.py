@@ -194,18 +194,12 @@ def wall_alpha_min(case_dir: Path) -> dict:
 _ALPHA_BOUNDS = re.compile(r"^(?:Time = (\S+)|.*Min\(alpha\.water\) = (\S+)\s+Max\(alpha\.water\) = (\S+))", re.M)
 
 
-def _alpha_bounds(logfile: Path, pos: int) -> tuple[int, tuple[float, float, float] | None]:
-    """Extreme Min/Max(alpha.water) the solver logged after byte ``pos`` (complete lines only):
-    (new position, (time, min, max) of the worst step or None). NaN counts as out of bounds."""
-    try:
-        with open(logfile, "rb") as fh:
-            fh.seek(pos)
-            chunk = fh.read()
-    except FileNotFoundError:
-        return pos, None
-    end = chunk.rfind(b"\n") + 1
+def alpha_extremes(text: str) -> tuple[float, float, float] | None:
+    """(time, min, max) of the Min/Max(alpha.water) lines interFoam logs in ``text``: the lowest
+    min and highest max over the steps (NaN, once logged, stays: it counts as out of bounds),
+    with the time of the last step that set one; None if there is no such line."""
     worst, t = None, float("nan")
-    for m in _ALPHA_BOUNDS.finditer(chunk[:end].decode(errors="replace")):
+    for m in _ALPHA_BOUNDS.finditer(text):
         if m.group(1):
             try:
                 t = float(m.group(1))
@@ -218,7 +212,20 @@ def _alpha_bounds(logfile: Path, pos: int) -> tuple[int, tuple[float, float, flo
         elif math.isnan(lo) or math.isnan(hi) or lo < worst[1] or hi > worst[2]:
             worst = (t, lo if (math.isnan(lo) or lo < worst[1]) else worst[1],
                      hi if (math.isnan(hi) or hi > worst[2]) else worst[2])
-    return pos + end, worst
+    return worst
+
+
+def _alpha_bounds(logfile: Path, pos: int) -> tuple[int, tuple[float, float, float] | None]:
+    """:func:`alpha_extremes` of what the solver logged after byte ``pos`` (complete lines only),
+    and the new position."""
+    try:
+        with open(logfile, "rb") as fh:
+            fh.seek(pos)
+            chunk = fh.read()
+    except FileNotFoundError:
+        return pos, None
+    end = chunk.rfind(b"\n") + 1
+    return pos + end, alpha_extremes(chunk[:end].decode(errors="replace"))
 
 
 def _early_dry_wall(case_dir: Path, t_max: float, dry: float):
