@@ -439,6 +439,7 @@ def analyse(cases: dict, fits: pd.DataFrame, settings: dict) -> dict:
         row = {"case": n, "role": "level" if n in levels else "dt_variant", "dx_over_h": float(sc["dx_over_h"]),
                "dt": float(sc["dt"]), "mesh_grading": sc.get("mesh_grading", "graded"), "t_costed": c["t_reached"],
                "cells": c.get("cells"), "steps": c["steps"], "cpu_s": c["cpu_s"], "clock_s": c["clock_s"],
+               "cpu_s_per_t_plus": c["cpu_s"] / c["t_reached"],
                "max_rel_error": worst, "worst_quantity": wq}
         row.update({f"err_{q}": float(sub[q]) for q in qnames})
         ch = conv[conv["case"] == n]["rel_change_to_finer"].to_numpy(float)
@@ -483,7 +484,8 @@ def analyse(cases: dict, fits: pd.DataFrame, settings: dict) -> dict:
     else:
         b = pareto.loc[best]
         rec["setting"] = {"case": b["case"], "dx_over_h": b["dx_over_h"], "dt": b["dt"], "mesh_grading": b["mesh_grading"],
-                          "cells": b["cells"], "cpu_s": b["cpu_s"], "t_costed": b["t_costed"]}
+                          "cells": b["cells"], "cpu_s": b["cpu_s"], "t_costed": b["t_costed"],
+                          "cpu_s_per_t_plus": b["cpu_s_per_t_plus"]}
         rec["errors"] = {q: b[f"err_{q}"] for q in qnames}
         rec["max_rel_error"] = b["max_rel_error"]
         rec["status"] = "ok"
@@ -534,7 +536,7 @@ def thesis_setup(case: dict, rich: dict, s: dict, levels: list, cases: dict, par
     ok = pareto[np.isfinite(pareto["max_rel_error"]) & (pareto["max_rel_error"] <= err)] if math.isfinite(err) else pareto.iloc[0:0]
     if not ok.empty:
         j = ok["cpu_s"].idxmin()
-        ours_per_t = float(pareto.loc[j, "cpu_s"]) / float(pareto.loc[j, "t_costed"])
+        ours_per_t = float(pareto.loc[j, "cpu_s_per_t_plus"])
         out["speedup_equal_error"] = thesis_per_t / ours_per_t
         out["equal_error_setting"] = pareto.loc[j, "case"]
         out["our_cpu_s_per_t_plus"] = ours_per_t
@@ -573,7 +575,7 @@ def thesis_setup(case: dict, rich: dict, s: dict, levels: list, cases: dict, par
                           "how": f"speed-up = (thesis CPU s per step / ours at dx/h1 {dx:g}: uniform vs graded mesh) x "
                                  f"(our dt+ {dt_ours:g} / the thesis's {dt:g})"}
     if best is not None:
-        ours_per_t = float(pareto.loc[best, "cpu_s"]) / float(pareto.loc[best, "t_costed"])
+        ours_per_t = float(pareto.loc[best, "cpu_s_per_t_plus"])
         out["speedup_at_tolerance"] = thesis_per_t / ours_per_t
         out["speedup_at_tolerance_how"] = f"thesis CPU s per t+ / that of the recommended {pareto.loc[best, 'case']}"
     return out
@@ -605,20 +607,19 @@ def plot_pareto(pareto: pd.DataFrame, rec: dict, path) -> None:
 
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.4, 4.6))
-    fin = pareto[np.isfinite(pareto["max_rel_error"])].copy()
-    fin["per_t"] = fin["cpu_s"] / fin["t_costed"]
+    fin = pareto[np.isfinite(pareto["max_rel_error"])]
     for role, mk in (("level", "o"), ("dt_variant", "s")):
         sub = fin[fin["role"] == role]
-        ax.loglog(sub["per_t"], sub["max_rel_error"], mk, mfc="none", color="k", label=f"{role.replace('_', ' ')} (dx/h1, dt+)")
+        ax.loglog(sub["cpu_s_per_t_plus"], sub["max_rel_error"], mk, mfc="none", color="k", label=f"{role.replace('_', ' ')} (dx/h1, dt+)")
     for _, r in fin.iterrows():
-        ax.annotate(f"{r['dx_over_h']:g}, {r['dt']:g}", (r["per_t"], r["max_rel_error"]), textcoords="offset points",
+        ax.annotate(f"{r['dx_over_h']:g}, {r['dt']:g}", (r["cpu_s_per_t_plus"], r["max_rel_error"]), textcoords="offset points",
                     xytext=(4, 4), fontsize=7)
-    par = fin[fin["pareto"]].sort_values("per_t")
-    ax.loglog(par["per_t"], par["max_rel_error"], "-", color="tab:blue", lw=0.8, label="non-dominated")
+    par = fin[fin["pareto"]].sort_values("cpu_s_per_t_plus")
+    ax.loglog(par["cpu_s_per_t_plus"], par["max_rel_error"], "-", color="tab:blue", lw=0.8, label="non-dominated")
     ax.axhline(rec["tolerance"], color="tab:red", ls="--", lw=0.8, label=f"tolerance {rec['tolerance']:g}")
     if rec.get("setting"):
         b = rec["setting"]
-        ax.loglog([b["cpu_s"] / b["t_costed"]], [rec["max_rel_error"]], "*", color="tab:red", ms=13, label=f"recommended: {b['case']}")
+        ax.loglog([b["cpu_s_per_t_plus"]], [rec["max_rel_error"]], "*", color="tab:red", ms=13, label=f"recommended: {b['case']}")
     th = rec.get("thesis")
     if th and math.isfinite(th.get("max_rel_error_model", float("nan"))):
         ax.loglog([th["cpu_s_per_t_plus"]], [th["max_rel_error_model"]], "D", color="tab:green",
