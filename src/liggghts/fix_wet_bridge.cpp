@@ -58,10 +58,15 @@
      atom in memory order: a pair of two owned atoms under the smaller index, done once for
      both; a ghost partner under the owned atom (its side only). Each step visits only the
      atoms with such entries or bridges. Every atom keeps its own copy of each of its bridges
-     (partner tag, V_b; models A, B a force cache; model C phi_self, phi_other and the step
-     constants); with a ghost partner only the own copy, liquid and force change here, the
-     partner's process does its side. All pair kernels are evaluated in tag order from
+     in its records (partner tag, V_b; models A, B a force cache; model C phi_self, phi_other and
+     the step constants); with a ghost partner only the own copy, liquid and force change here,
+     the partner's process does its side. All pair kernels are evaluated in tag order from
      step-start data, so both copies stay bit-identical however the pair is split.
+     Between two neighbour builds the bridges live in the entries instead (one state per entry,
+     in entry order: a pair of two owned atoms holds its one bridge once), and what a pair reads
+     of its partner (radius, tag, step-start liquid, bridge count, share) sits in one cache line
+     per atom (Hot); the records are written back from the entries (sync_records) before the
+     atoms move (pre_exchange) and before anything else reads them (restart, totals, copies).
      Records travel with their atom (pack_exchange) and are written to restart files (pack_restart).
      Per step and ghost the fix communicates the step-start liquid and bridge count (model C also
      the share liquid/count each bridge sees); no per-bridge state is communicated per step.
@@ -108,8 +113,8 @@ FixWetBridge::FixWetBridge(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg),
       liquid(NULL), model(MODEL_A), maxb(8), sigma(0.0), mu(0.0), theta(0.0),
       roughness(0.05), cutoff_factor(-1.0), form_gap(0.0), capillary(true), viscous(true),
-      film_all(-1.0), nbridge(NULL), rec(NULL), recblk(NULL), btag(NULL), out(NULL), dliquid(NULL),
-      touched(NULL), ghost_n(NULL), share(NULL), nmax(0), ncomm_max(0), list(NULL), pairs_ncalls(-1),
+      film_all(-1.0), nbridge(NULL), rec(NULL), recblk(NULL), btag(NULL), out(NULL),
+      touched(NULL), hot(NULL), nmax(0), ncomm_max(0), list(NULL), es(NULL), es_cap(0), stale(false), pairs_ncalls(-1),
       nfbuf(0), nformed(0), nruptured(0), nlost(0), last_vector_step(-1) {
   clo = wb::published_mono();
   if (!atom->radius_flag) error->all(FLERR, "fix wet/bridge requires atom_style granular (radius)");
@@ -201,11 +206,11 @@ FixWetBridge::~FixWetBridge() {
   atom->delete_callback(id, 0);
   atom->delete_callback(id, 1);
   memory->destroy(liquid); memory->destroy(nbridge); free(recblk); memory->sfree(rec); memory->destroy(btag);
-  memory->destroy(out); memory->destroy(dliquid); memory->destroy(ghost_n); memory->destroy(share);
+  memory->destroy(out); free(hot); free(es);
   memory->sfree(touched);
 }
 
-int FixWetBridge::setmask() { return POST_FORCE; }
+int FixWetBridge::setmask() { return PRE_EXCHANGE | POST_FORCE; }
 
 double FixWetBridge::default_cutoff_factor() const {
   // largest initial film among the types; bound the bridge volume by the model
@@ -262,15 +267,17 @@ int FixWetBridge::find(int i, int tagj) const {
   return -1;
 }
 
-void FixWetBridge::add_bridge(int i, int tagj, double V, double phis, double phio) {
+/* one bridge state s (entry layout, seen from atom i) appended to i's records; swap: s is the
+   partner's view (model C: phi_self and phi_other exchanged; the step constants are in tag order
+   and the force caches symmetric, both copies hold them as they are) */
+void FixWetBridge::append_record(int i, const double *s, int tagj, bool swap) {
   const int k = nbridge[i];
   if (k >= maxb + 2) error->one(FLERR, "fix wet/bridge: bridge capacity (max_bridges + 2) exceeded on one particle; raise max_bridges");
   double *r = rec[i] + k * nb;
-  r[R_TAG] = tagj; r[R_V] = V;
-  if (model == MODEL_C) { r[R_PHIS] = phis; r[R_PHIO] = phio; r[R_LS] = NAN; }   // step constants to compute
-  else r[R_D3] = -1.0;            // force cache invalid
+  for (int q = 0; q < nb; ++q) r[q] = s[q];
+  r[R_TAG] = tagj;
+  if (swap && model == MODEL_C) { r[R_PHIS] = s[R_PHIO]; r[R_PHIO] = s[R_PHIS]; }
   btag[i][k] = tagj;
-  touched[i * (maxb + 2) + k] = 1;
   nbridge[i] = k + 1;
 }
 
@@ -300,187 +307,172 @@ void FixWetBridge::reset_dt() {
   if (model != MODEL_C) return;
   for (int i = 0; i < atom->nlocal; ++i)
     for (int k = 0; k < nbridge[i]; ++k) rec[i][k * nb + R_LS] = NAN;
+  for (size_t q = 0; q < pnbr.size(); ++q) es[q * ES + R_LS] = NAN;
+}
+
+/* step-start state of every owned atom: liquid, bridge count, share (model C: the liquid each of
+   its bridges sees), zero accumulators, radius, tag, group; the surface-liquid output */
+void FixWetBridge::refresh_hot_owned() {
+  const int nlocal = atom->nlocal;
+  for (int i = 0; i < nlocal; ++i) {
+    if (liquid[i] < 0.0) init_liquid(i);
+    Hot &h = hot[i];
+    h.R = atom->radius[i]; h.tag = atom->tag[i]; h.in = (atom->mask[i] & groupbit) != 0;
+    h.L0 = liquid[i]; h.n0 = nbridge[i]; h.share = nbridge[i] > 0 ? liquid[i] / h.n0 : 0.0;
+    h.dl = 0.0; h.bl = 0.0;
+    out[i][0] = liquid[i] > 0.0 ? liquid[i] : 0.0;
+  }
 }
 
 void FixWetBridge::setup(int) {
-  // forces of the existing bridges only: no time has passed, nothing forms or ruptures
+  // forces of the existing bridges only: no time has passed, nothing forms or ruptures. The
+  // records are current (setup_pre_exchange wrote them back before the atoms moved)
   const int nlocal = atom->nlocal;
-  for (int i = 0; i < nlocal; ++i) if (liquid[i] < 0.0) init_liquid(i);
-  build_pairs();                   // partners of each atom, bridge partners included
+  refresh_hot_owned();
+  build_pairs();                   // entries from the records, bridge partners included
+  for (int i = 0; i < nlocal; ++i)  // bridges lost at this build: their liquid back at once
+    if (hot[i].dl != 0.0) { liquid[i] += hot[i].dl; hot[i].dl = 0.0; }
+  refresh_hot_owned();
+  comm->forward_comm_fix(this);
   if (capillary || viscous) {
     double **x = atom->x, **v = atom->v, **f = atom->f;
-    double *radius = atom->radius;
-    int *tag = atom->tag, *mask = atom->mask;
     for (int i = 0; i < nlocal; ++i) {
-      if (!(mask[i] & groupbit)) continue;
+      if (!hot[i].in) continue;
       for (int q = pstart[i]; q < pstart[i + 1]; ++q) {
+        const double *s = es + (size_t)q * ES;
+        if (s[R_TAG] == 0.0) continue;
         const bool two = pnbr[q] < 0;            // local pair: both sides from here
         const int j = two ? -pnbr[q] - 1 : pnbr[q];
-        const int k = find(i, tag[j]);
-        if (k < 0) continue;
-        const double V = rec[i][k * nb + R_V];
+        if (!hot[j].in) continue;
+        const double V = s[R_V];
+        const double Ri = hot[i].R, Rj = hot[j].R;
         const double dx = x[i][0] - x[j][0], dy = x[i][1] - x[j][1], dz = x[i][2] - x[j][2];
         const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
-        const double D = r - radius[i] - radius[j];
-        const double Reff = 2.0 * radius[i] * radius[j] / (radius[i] + radius[j]);
+        const double D = r - Ri - Rj;
+        const double Reff = 2.0 * Ri * Rj / (Ri + Rj);
         double Fn = 0.0;
         if (capillary) Fn -= wb::mikami_force(V, D, Reff, sigma, theta);
         if (viscous) {
           const double vn = -((v[i][0] - v[j][0]) * dx + (v[i][1] - v[j][1]) * dy + (v[i][2] - v[j][2]) * dz) / r;
           Fn += wb::pitois_force(V, D, Reff, mu, vn, roughness * 2.0 * Reff);
         }
-        const double s = Fn / r;
-        f[i][0] += s * dx; f[i][1] += s * dy; f[i][2] += s * dz;
-        if (two && (mask[j] & groupbit)) { f[j][0] -= s * dx; f[j][1] -= s * dy; f[j][2] -= s * dz; }
+        const double sc = Fn / r;
+        f[i][0] += sc * dx; f[i][1] += sc * dy; f[i][2] += sc * dz;
+        if (two) { f[j][0] -= sc * dx; f[j][1] -= sc * dy; f[j][2] -= sc * dz; }
       }
     }
   }
   update_output();
-  // step-start state of post_force
-  for (int i = 0; i < nlocal; ++i) reset_step_state(i);
   scan_all = false;
 }
 
 void FixWetBridge::post_force(int) {
-  const int nlocal = atom->nlocal;
   double **x = atom->x, **v = atom->v, **f = atom->f;
-  double *radius = atom->radius;
-  int *tag = atom->tag, *mask = atom->mask;
   const int cap = maxb + 2;
-  // row pointers are not loaded in the pair loop (each would be one more cache miss): the
-  // per-atom arrays are contiguous blocks (recblk; LAMMPS memory->create for the others)
-  const size_t per = (size_t)cap * nb;
-  double *const R0 = recblk;
-  int *const T0 = btag[0];
   double *const x0 = x[0], *const v0 = v[0], *const f0 = f[0], *const o0 = out[0];
-  auto slot = [&](const int i, const int tagj) {
-    const int *t = T0 + (size_t)i * cap;
-    for (int k = 0, n = nbridge[i]; k < n; ++k) if (t[k] == tagj) return k;
-    return -1;
-  };
-  // at step start (kept by the previous step, setup, copy/exchange): for every owned atom
-  // ghost_n = nbridge, dliquid = 0, touched = 0, out[0] = max(liquid, 0). A pass over all atoms
-  // only after new atoms (set_arrays) or a write access to the liquid (liquid_for_write)
-  if (scan_all) {
-    for (int i = 0; i < nlocal; ++i) {
-      if (liquid[i] < 0.0) init_liquid(i);
-      out[i][0] = liquid[i] > 0.0 ? liquid[i] : 0.0;
-      share[i] = ghost_n[i] > 0.0 ? liquid[i] / ghost_n[i] : 0.0;
-    }
-    scan_all = false;
-  }
-  comm->forward_comm_fix(this);  // liquid, bridge count (model C: share) at step start, for ghosts
+  Hot *const H = hot;
+  // step-start state of the owned atoms (hot): kept by the previous step's updates; written
+  // afresh after a neighbour build (atoms moved between processes and were sorted), new atoms
+  // (set_arrays) or a write access to the liquid (liquid_for_write)
+  const bool rebuild = pairs_ncalls != neighbor->ncalls;
+  if (scan_all || rebuild) refresh_hot_owned();
+  scan_all = false;
+  comm->forward_comm_fix(this);  // liquid, bridge count, share at step start, for ghosts
+  if (rebuild) build_pairs();     // the entries and their bridges from the records
+  stale = true;
 
   const double dt = update->dt;
   const bool forces = capillary || viscous;
   const double k3 = (1.0 + 0.5 * theta) * (1.0 + 0.5 * theta) * (1.0 + 0.5 * theta);   // D_rup^3 / V (6.13)
-  // One pair (i, j), i owned. two: j is owned too and the pair is done once, here, for both
-  // atoms; otherwise (j a ghost, or a bridge partner found by tag) only i's side: i updates its
-  // own copy of the bridge, its liquid (dliquid) and force, and j's process does j's side.
-  // Every value is computed from step-start data (liquid, bridge counts, positions, velocities)
-  // with the kernels evaluated in tag order, so both copies of a bridge stay bit-identical
-  // however the pair is split between processes. Bridge slots: cached per pair entry (ki, kj),
-  // checked against the partner tag, searched only when the cache is stale.
-  auto pair = [&](const int i, const int j, const bool two, const int q, const double dx, const double dy,
+  // One entry (i, j), i owned, with its bridge state s (partner tag 0: no bridge). two: j is owned
+  // too and the pair is done once, here, for both atoms (its one bridge); otherwise (j a ghost, or
+  // a bridge partner found by tag) only i's side: i updates its own copy of the bridge, its liquid
+  // (dl) and force, and j's process does j's side. Every value is computed from step-start data
+  // (liquid, bridge counts, positions, velocities) with the kernels evaluated in tag order, so
+  // both copies of a bridge stay bit-identical however the pair is split between processes.
+  auto pair = [&](const int i, const int j, const bool two, double *s, const double dx, const double dy,
                   const double dz, const double rsq) {
-    const double Ri = radius[i], Rj = radius[j];
+    Hot &hi = H[i], &hj = H[j];
+    const double Ri = hi.R, Rj = hj.R;
     const double radsum = Ri + Rj;
     const double touch = radsum + form_gap;
-    const bool apart = rsq >= touch * touch;
-    const int tagi = tag[i], tagj = tag[j];
-    int ki = pki[q];
-    if (ki >= 0 && (ki >= nbridge[i] || T0[(size_t)i * cap + ki] != tagj)) pki[q] = ki = slot(i, tagj);
-    if (ki < 0 && apart) return;                                 // no bridge, not touching
-    int kj = -1;
-    if (two) {
-      kj = pkj[q];
-      if (kj < 0 || kj >= nbridge[j] || T0[(size_t)j * cap + kj] != tagi) pkj[q] = kj = slot(j, tagi);
-      if ((ki < 0) != (kj < 0)) error->one(FLERR, "fix wet/bridge: the two copies of a bridge disagree (internal error)");
-    }
+    const bool has = s[R_TAG] != 0.0;
+    if (!has && rsq >= touch * touch) return;                    // no bridge, not touching
     const double r = std::sqrt(rsq);
     const double D = r - radsum;
+    const int tagi = hi.tag, tagj = hj.tag;
     const bool ifirst = tagi < tagj;
     const double Reff = 2.0 * Ri * Rj / radsum;
     double V;
-    const double *ci;
-    if (ki >= 0) {
-      double *ri = R0 + i * per + ki * nb, *rj = two ? R0 + j * per + kj * nb : NULL;
-      ci = ri;
-      V = ri[R_V];
-      if (model != MODEL_C && ri[R_D3] < 0.0) { refresh(ri, V, Reff); if (two) refresh(rj, V, Reff); }
-      if (D > 0.0 && D * D * D > (model == MODEL_C ? k3 * V : ri[R_D3])) {   // rupture (6.13): halves back
-        dliquid[i] += 0.5 * V;
-        remove_bridge(i, ki);
-        pki[q] = -1;
-        if (two) { dliquid[j] += 0.5 * V; remove_bridge(j, kj); pkj[q] = -1; }
+    if (has) {
+      V = s[R_V];
+      if (model != MODEL_C && s[R_D3] < 0.0) refresh(s, V, Reff);
+      if (D > 0.0 && D * D * D > (model == MODEL_C ? k3 * V : s[R_D3])) {   // rupture (6.13): halves back
+        hi.dl += 0.5 * V;
+        --nbridge[i];
+        s[R_TAG] = 0.0;
+        if (two) { hj.dl += 0.5 * V; --nbridge[j]; }
         if (ifirst || two) ++nruptured;
         return;
       }
       if (model == MODEL_C) {
-        const double phis = ri[R_PHIS], phio = ri[R_PHIO];
-        if (std::isnan(ri[R_LS])) {             // step constants of (6.11) for this dt
+        const double phis = s[R_PHIS], phio = s[R_PHIO];
+        if (std::isnan(s[R_LS])) {             // step constants of (6.11) for this dt, in tag order
           const double dtp = dt * sigma / (Reff * mu);
-          if (ifirst) wb::filling_coefficients(clo.a, clo.a, phis, phio, dtp, ri[R_LS], ri[R_E], ri[R_G]);
-          else wb::filling_coefficients(clo.a, clo.a, phio, phis, dtp, ri[R_LS], ri[R_E], ri[R_G]);
-          ri[R_EM1] = std::expm1(ri[R_LS] * dtp);
+          if (ifirst) wb::filling_coefficients(clo.a, clo.a, phis, phio, dtp, s[R_LS], s[R_E], s[R_G]);
+          else wb::filling_coefficients(clo.a, clo.a, phio, phis, dtp, s[R_LS], s[R_E], s[R_G]);
+          s[R_EM1] = std::expm1(s[R_LS] * dtp);
         }
-        if (two && std::isnan(rj[R_LS])) {      // the same numbers (same inputs in tag order)
-          rj[R_LS] = ri[R_LS]; rj[R_E] = ri[R_E]; rj[R_G] = ri[R_G]; rj[R_EM1] = ri[R_EM1];
-        }
-        const double si = share[i], sj = share[j];   // = liquid / ghost_n at step start
+        const double si = hi.share, sj = hj.share;   // = liquid / bridges at step start
         double di, dj;
-        if (ifirst) wb::filling_transfer(si, sj, V, clo.a, clo.a, phis, phio, ri[R_LS], ri[R_E], ri[R_EM1], ri[R_G], di, dj);
-        else wb::filling_transfer(sj, si, V, clo.a, clo.a, phio, phis, ri[R_LS], ri[R_E], ri[R_EM1], ri[R_G], dj, di);
-        dliquid[i] += di;
+        if (ifirst) wb::filling_transfer(si, sj, V, clo.a, clo.a, phis, phio, s[R_LS], s[R_E], s[R_EM1], s[R_G], di, dj);
+        else wb::filling_transfer(sj, si, V, clo.a, clo.a, phio, phis, s[R_LS], s[R_E], s[R_EM1], s[R_G], dj, di);
+        hi.dl += di;
         V = ifirst ? V - (di + dj) : V - (dj + di);
-        ri[R_V] = V;
-        if (two) { dliquid[j] += dj; rj[R_V] = V; }
+        s[R_V] = V;
+        if (two) hj.dl += dj;
       }
-      touched[(size_t)i * cap + ki] = 1;
-      if (two) touched[(size_t)j * cap + kj] = 1;
     } else {
       // formation at contact; decisions use step-start data known to both processes
-      if (ghost_n[i] >= maxb || ghost_n[j] >= maxb) return;
-      const int p = ifirst ? i : j, o = ifirst ? j : i;
-      const double Lp = liquid[p], Lo = liquid[o], Rp = radius[p], Ro = radius[o];
+      if (hi.n0 >= maxb || hj.n0 >= maxb) return;
+      const Hot &hp = ifirst ? hi : hj, &ho = ifirst ? hj : hi;
+      const double Lp = hp.L0, Lo = ho.L0, Rp = hp.R, Ro = ho.R;
       double cp = 0.0, co = 0.0, phip = 0.0, phio = 0.0;
       if (model == MODEL_A) {
         wb::shi_mccarthy(Lp, Lo, Rp, Ro, cp, co);
       } else {
-        const double hp = wb::film_height(Lp, Rp), ho = wb::film_height(Lo, Ro);
+        const double hgp = wb::film_height(Lp, Rp), hgo = wb::film_height(Lo, Ro);
         const double Rlen = std::max(Rp, Ro), Rr = std::min(Rp, Ro) / Rlen;
         const double Reffpo = 2.0 * Rp * Ro / (Rp + Ro);
         const double Sp = 0.0;   // S = 0 at formation (see the header comment)
-        const double V0 = wb::stage1_volume(clo, 0.5 * (hp + ho) / Rlen, Sp, Rr) * Reffpo * Reffpo * Reffpo;
-        cp = std::min(0.5 * V0, Lp / (ghost_n[p] + 1.0));
-        co = std::min(0.5 * V0, Lo / (ghost_n[o] + 1.0));
+        const double V0 = wb::stage1_volume(clo, 0.5 * (hgp + hgo) / Rlen, Sp, Rr) * Reffpo * Reffpo * Reffpo;
+        cp = std::min(0.5 * V0, Lp / (hp.n0 + 1.0));
+        co = std::min(0.5 * V0, Lo / (ho.n0 + 1.0));
         if (model == MODEL_C) {
           bool pfirst;   // is p "particle 1" of the closure?
           if (clo.poly && Rp != Ro) pfirst = Rp < Ro;
-          else pfirst = hp <= ho;
+          else pfirst = hgp <= hgo;
           double phi1, phi2;
-          if (pfirst) { wb::mobilities(clo, hp / Rlen, ho / Rlen, Sp, Rr, phi1, phi2); phip = phi1; phio = phi2; }
-          else { wb::mobilities(clo, ho / Rlen, hp / Rlen, Sp, Rr, phi1, phi2); phio = phi1; phip = phi2; }
+          if (pfirst) { wb::mobilities(clo, hgp / Rlen, hgo / Rlen, Sp, Rr, phi1, phi2); phip = phi1; phio = phi2; }
+          else { wb::mobilities(clo, hgo / Rlen, hgp / Rlen, Sp, Rr, phi1, phi2); phio = phi1; phip = phi2; }
         }
       }
       if (cp < 0.0) cp = 0.0;
       if (co < 0.0) co = 0.0;
       V = cp + co;
       if (!(V > 0.0)) return;
-      dliquid[i] -= ifirst ? cp : co;
-      add_bridge(i, tagj, V, ifirst ? phip : phio, ifirst ? phio : phip);
-      pki[q] = nbridge[i] - 1;
-      double *ri = R0 + i * per + (nbridge[i] - 1) * nb;
-      if (model != MODEL_C) refresh(ri, V, Reff);
-      if (two) {
-        dliquid[j] -= ifirst ? co : cp;
-        add_bridge(j, tagi, V, ifirst ? phio : phip, ifirst ? phip : phio);
-        pkj[q] = nbridge[j] - 1;
-        if (model != MODEL_C) refresh(R0 + j * per + (nbridge[j] - 1) * nb, V, Reff);
-      }
-      ci = ri;
+      if (nbridge[i] >= cap || (two && nbridge[j] >= cap))
+        error->one(FLERR, "fix wet/bridge: bridge capacity (max_bridges + 2) exceeded on one particle; raise max_bridges");
+      s[R_TAG] = tagj; s[R_V] = V;
+      if (model == MODEL_C) { s[R_PHIS] = ifirst ? phip : phio; s[R_PHIO] = ifirst ? phio : phip; s[R_LS] = NAN; }
+      else refresh(s, V, Reff);
+      hi.dl -= ifirst ? cp : co;
+      ++nbridge[i];
+      if (two) { hj.dl -= ifirst ? co : cp; ++nbridge[j]; }
       if (ifirst || two) ++nformed;
     }
+    hi.bl += V;
+    if (two) hj.bl += V;
     if (forces) {
       double vn = 0.0;                                  // normal approach speed (> 0 approaching)
       if (viscous) {
@@ -494,7 +486,7 @@ void FixWetBridge::post_force(int) {
         return;
       }
       double Fn = 0.0;                                  // > 0 pushes i away from j
-      if (capillary) Fn -= wb::mikami_gap(ci[R_A], ci[R_P], ci[R_Q], D, Reff);   // A, B: cached coefficients
+      if (capillary) Fn -= wb::mikami_gap(s[R_A], s[R_P], s[R_Q], D, Reff);   // A, B: cached coefficients
       if (viscous) Fn += wb::pitois_force(V, D, Reff, mu, vn, roughness * 2.0 * Reff);
       const double sc = Fn / r;
       double *fi = f0 + 3 * i;
@@ -507,64 +499,45 @@ void FixWetBridge::post_force(int) {
   // ghosts or found by tag (one side), and owned partners of larger index (both sides); an atom
   // is finished after its own entries, and the pairs it shares with atoms of smaller index were
   // done in their (earlier) iterations
-  if (pairs_ncalls != neighbor->ncalls) build_pairs();
   const int *ps = pstart.data(), *pj = pnbr.data(), *ac = act.data();
   const int nact = (int)act.size();
-  const int PD = 4;                     // prefetch distance (atoms) for the bridge records
   const int PQ = 8;                     // prefetch distance (entries) for the partners' data
   const int nent = (int)pnbr.size();
   changed.clear();
   for (int a = 0; a < nact; ++a) {
-    if (a + PD < nact && nbridge[ac[a + PD]] > 0) {
-      const char *p = (const char *)(R0 + ac[a + PD] * per);
-      const int bytes = nbridge[ac[a + PD]] * nb * (int)sizeof(double);
-      for (int o = 0; o < bytes; o += 64) __builtin_prefetch(p + o, 1, 3);
-    }
     const int i = ac[a];
     const double xi = x0[3 * i], yi = x0[3 * i + 1], zi = x0[3 * i + 2];
     for (int q = ps[i]; q < ps[i + 1]; ++q) {
       if (q + PQ < nent) {              // the partner's data for an entry PQ ahead (any atom's)
         const int e = pj[q + PQ], jf = e < 0 ? -e - 1 : e;
+        __builtin_prefetch(H + jf, 1, 3);
         __builtin_prefetch(x0 + 3 * jf, 0, 3);
         if (viscous) __builtin_prefetch(v0 + 3 * jf, 0, 3);
-        if (e < 0) {
-          __builtin_prefetch(T0 + (size_t)jf * cap, 0, 3);
-          if (pkj[q + PQ] >= 0) {       // the record's first and last line
-            const double *rf = R0 + jf * per + pkj[q + PQ] * nb;
-            __builtin_prefetch(rf, 1, 3);
-            __builtin_prefetch(rf + nb - 1, 1, 3);
-          }
-        }
+        if (e < 0 && forces) __builtin_prefetch(f0 + 3 * jf, 1, 3);
       }
       const bool two = pj[q] < 0;
       const int j = two ? -pj[q] - 1 : pj[q];
-      if (!(mask[j] & groupbit)) continue;
+      if (!H[j].in) continue;
       const double dx = xi - x0[3 * j], dy = yi - x0[3 * j + 1], dz = zi - x0[3 * j + 2];
-      pair(i, j, two, q, dx, dy, dz, dx * dx + dy * dy + dz * dz);
+      pair(i, j, two, es + (size_t)q * ES, dx, dy, dz, dx * dx + dy * dy + dz * dz);
     }
-    // all pairs of i are done: bridges whose pair left the neighbour list rupture (lost, liquid
-    // conserved); outputs; touched back to 0
-    char *t = touched + (size_t)i * cap;
-    for (int k = nbridge[i] - 1; k >= 0; --k) {
-      if (t[k]) continue;
-      dliquid[i] += 0.5 * R0[i * per + k * nb + R_V];
-      remove_bridge(i, k);
-      nlost += 1;
-    }
-    double b = 0.0;
-    for (int k = 0; k < nbridge[i]; ++k) { t[k] = 0; b += R0[i * per + k * nb + R_V]; }
-    o0[3 * i + 1] = 0.5 * b;
+    // all pairs of i are done: outputs; atoms whose liquid or bridge count changed
+    Hot &hi = H[i];
+    o0[3 * i + 1] = 0.5 * hi.bl;
+    hi.bl = 0.0;
     o0[3 * i + 2] = nbridge[i];
-    if (dliquid[i] != 0.0 || nbridge[i] != ghost_n[i]) changed.push_back(i);
+    if (hi.dl != 0.0 || nbridge[i] != hi.n0) changed.push_back(i);
   }
   flush_forces(f0);
   // liquid and bridge counts change only now: every pair above read the step-start values
   for (const int i : changed) {
-    liquid[i] += dliquid[i];
-    dliquid[i] = 0.0;
+    Hot &h = H[i];
+    liquid[i] += h.dl;
+    h.dl = 0.0;
     o0[3 * i] = liquid[i] > 0.0 ? liquid[i] : 0.0;
-    ghost_n[i] = nbridge[i];
-    share[i] = nbridge[i] > 0 ? liquid[i] / ghost_n[i] : 0.0;
+    h.L0 = liquid[i];
+    h.n0 = nbridge[i];
+    h.share = nbridge[i] > 0 ? liquid[i] / h.n0 : 0.0;
   }
 }
 
@@ -587,23 +560,28 @@ void FixWetBridge::flush_forces(double *f0) {
   nfbuf = 0;
 }
 
-/* The pairs of the neighbour list that post_force has to look at until the next build: those
-   closer than R_i + R_j + form_gap + skin, or carrying a bridge. With a build whenever an atom
-   moved by more than skin/2 (neigh_modify delay 0 every 1 check yes), no other pair can come
-   into contact before the next build, and bridges form only at contact; otherwise all pairs.
-   Entries per owned atom (CSR pstart/pnbr): a ghost partner j as j (i's side only), an owned
-   partner of larger index as -j-1 (both sides, done once), narrow mode's bridge partners found
-   by tag as j (i's side only: each atom finds its own). act: the atoms with entries in either
-   direction or bridges, in memory order. */
+/* The entries post_force looks at until the next build, with their bridges: the pairs of the
+   neighbour list closer than R_i + R_j + form_gap + skin, or carrying a bridge. With a build
+   whenever an atom moved by more than skin/2 (neigh_modify delay 0 every 1 check yes), no other
+   pair can come into contact before the next build, and bridges form only at contact; otherwise
+   all pairs. Entries per owned atom (CSR pstart/pnbr): a ghost partner j as j (i's side only),
+   an owned partner of larger index as -j-1 (both sides, done once), narrow mode's bridge partners
+   found by tag as j (i's side only: each atom finds its own). Each entry's bridge state (es) is
+   copied from the records (i's copy); a bridge of the records without an entry is lost: its half
+   goes back to the atom (dl, applied with this step's changes). act: the atoms with entries in
+   either direction or bridges, in memory order. Needs the owned atoms' hot state (refresh_hot_owned). */
 void FixWetBridge::build_pairs() {
   pairs_ncalls = neighbor->ncalls;
   pairs.clear();
   const bool safe = neighbor->dist_check && neighbor->every == 1 && neighbor->delay == 0;
   const double skin = neighbor->skin;
-  const int nlocal = atom->nlocal;
+  const int nlocal = atom->nlocal, nall = nlocal + atom->nghost;
   double **x = atom->x;
   double *radius = atom->radius;
   int *tag = atom->tag, *mask = atom->mask;
+  for (int i = nlocal; i < nall; ++i) {
+    hot[i].R = radius[i]; hot[i].tag = tag[i]; hot[i].in = (mask[i] & groupbit) != 0;
+  }
   for (int ii = 0; ii < list->inum; ++ii) {
     const int i = list->ilist[ii];
     const int *jlist = list->firstneigh[i];
@@ -623,10 +601,10 @@ void FixWetBridge::build_pairs() {
     }
   }
   const int np = (int)pairs.size() / 2;
-  // list entries under the smaller index (both sides if both owned), with their bridge slots;
-  // the slots found are marked in touched (zero for every bridge at step start, reset below)
+  // list entries under the smaller index (both sides if both owned), with their bridges; the
+  // records found are marked in touched (zero for every record outside build_pairs)
   const int cap = maxb + 2;
-  std::vector<int> ls(nlocal + 1, 0), ln(np), lki(np, -1), lkj(np, -1);
+  std::vector<int> ls(nlocal + 1, 0), ln(np), lki(np, -1);
   std::vector<char> seen(nlocal, 0);
   for (int p = 0; p < np; ++p) {
     ++ls[pairs[2 * p] + 1];
@@ -639,45 +617,100 @@ void FixWetBridge::build_pairs() {
     for (int p = 0; p < np; ++p) {
       const int i = pairs[2 * p], j = pairs[2 * p + 1], q = fl[i]++;
       ln[q] = j < nlocal ? -j - 1 : j;
-      if (nbridge[i] > 0 && (lki[q] = find(i, tag[j])) >= 0) touched[(size_t)i * cap + lki[q]] = 1;
-      if (j < nlocal && nbridge[j] > 0 && (lkj[q] = find(j, tag[i])) >= 0) touched[(size_t)j * cap + lkj[q]] = 1;
+      int ki = -1, kj = -1;
+      if (nbridge[i] > 0 && (ki = find(i, tag[j])) >= 0) touched[(size_t)i * cap + ki] = 1;
+      if (j < nlocal && nbridge[j] > 0 && (kj = find(j, tag[i])) >= 0) touched[(size_t)j * cap + kj] = 1;
+      if (j < nlocal && (ki < 0) != (kj < 0))
+        error->one(FLERR, "fix wet/bridge: the two copies of a bridge disagree (internal error)");
+      lki[q] = ki;
     }
   }
   // narrow mode: bridges without a list entry (gap beyond the plain list): the partner found by
-  // tag, the image closest to i; one side each (each atom finds its own)
+  // tag, the image closest to i; one side each (each atom finds its own). Other unmatched
+  // records: lost (partner not on this process or beyond the list)
   std::vector<int> extra;      // (i, j, slot)
+  std::vector<char> lost(nlocal, 0);
   for (int i = 0; i < nlocal; ++i) {
     char *t = touched + (size_t)i * cap;
     for (int k = 0; k < nbridge[i]; ++k) {
-      if (t[k]) { t[k] = 0; continue; }
-      if (!narrow) continue;
-      int j = atom->map(btag[i][k]);
-      if (j < 0) continue;     // not on this process: the bridge is counted as lost (liquid kept)
-      j = domain->closest_image(i, j);
-      extra.push_back(i); extra.push_back(j); extra.push_back(k);
+      if (t[k]) continue;
+      int j = narrow ? atom->map(btag[i][k]) : -1;
+      if (j >= 0) {
+        j = domain->closest_image(i, j);
+        extra.push_back(i); extra.push_back(j); extra.push_back(k);
+        t[k] = 1;
+      }
     }
   }
   const int ne = (int)extra.size() / 3;
+  std::vector<int> eki;        // record slot of each entry (-1: none)
   if (ne == 0) {
-    pstart.swap(ls); pnbr.swap(ln); pki.swap(lki); pkj.swap(lkj);
+    pstart.swap(ls); pnbr.swap(ln); eki.swap(lki);
   } else {                     // merge: each atom's list entries, then its extras
     pstart.assign(nlocal + 1, 0);
     for (int i = 0; i < nlocal; ++i) pstart[i + 1] = ls[i + 1] - ls[i];
     for (int e = 0; e < ne; ++e) ++pstart[extra[3 * e] + 1];
     for (int i = 0; i < nlocal; ++i) pstart[i + 1] += pstart[i];
     const int n = pstart[nlocal];
-    pnbr.resize(n); pki.assign(n, -1); pkj.assign(n, -1);
+    pnbr.resize(n); eki.assign(n, -1);
     std::vector<int> fl(pstart.begin(), pstart.end() - 1);
     for (int i = 0; i < nlocal; ++i)
-      for (int q = ls[i]; q < ls[i + 1]; ++q) { const int d = fl[i]++; pnbr[d] = ln[q]; pki[d] = lki[q]; pkj[d] = lkj[q]; }
-    for (int e = 0; e < ne; ++e) { const int d = fl[extra[3 * e]]++; pnbr[d] = extra[3 * e + 1]; pki[d] = extra[3 * e + 2]; }
+      for (int q = ls[i]; q < ls[i + 1]; ++q) { const int d = fl[i]++; pnbr[d] = ln[q]; eki[d] = lki[q]; }
+    for (int e = 0; e < ne; ++e) { const int d = fl[extra[3 * e]]++; pnbr[d] = extra[3 * e + 1]; eki[d] = extra[3 * e + 2]; }
+  }
+  // the entries' bridge states (i's copy of the records)
+  const size_t n = pnbr.size();
+  if (n * ES > es_cap) {
+    free(es);
+    es_cap = std::max(n * ES * 5 / 4, (size_t)64 * ES);
+    void *p = NULL;
+    if (posix_memalign(&p, 64, es_cap * sizeof(double)) != 0) error->one(FLERR, "fix wet/bridge: out of memory for the entries");
+    es = (double *)p;
+  }
+  memset(es, 0, n * ES * sizeof(double));
+  for (int i = 0; i < nlocal; ++i)
+    for (int q = pstart[i]; q < pstart[i + 1]; ++q)
+      if (eki[q] >= 0) memcpy(es + (size_t)q * ES, rec[i] + eki[q] * nb, nb * sizeof(double));
+  // records without an entry: lost, their half back to the atom with this step's changes
+  for (int i = 0; i < nlocal; ++i) {
+    char *t = touched + (size_t)i * cap;
+    for (int k = nbridge[i] - 1; k >= 0; --k) {
+      if (t[k]) continue;
+      hot[i].dl += 0.5 * rec[i][k * nb + R_V];
+      remove_bridge(i, k);
+      nlost += 1;
+      lost[i] = 1;
+    }
+    memset(t, 0, cap);
   }
   act.clear();
   for (int i = 0; i < nlocal; ++i)
-    if ((mask[i] & groupbit) && (seen[i] || pstart[i + 1] > pstart[i] || nbridge[i] > 0)) act.push_back(i);
+    if ((mask[i] & groupbit) && (seen[i] || lost[i] || pstart[i + 1] > pstart[i] || nbridge[i] > 0)) act.push_back(i);
+  stale = false;               // records and entries agree
 }
 
+/* the entries' bridges written back to the records (both copies of a pair of two owned atoms),
+   before anything reads the records: exchange and sort of atoms, restart files, totals */
+void FixWetBridge::sync_records() {
+  if (!stale) return;
+  const int n = (int)pstart.size() - 1;   // owned atoms at the last build
+  std::vector<int> count(nbridge, nbridge + n);
+  for (int i = 0; i < n; ++i) nbridge[i] = 0;
+  int *tag = atom->tag;
+  for (int i = 0; i < n; ++i)
+    for (int q = pstart[i]; q < pstart[i + 1]; ++q) {
+      const double *s = es + (size_t)q * ES;
+      if (s[R_TAG] == 0.0) continue;
+      const bool two = pnbr[q] < 0;
+      append_record(i, s, (int)s[R_TAG], false);
+      if (two) append_record(-pnbr[q] - 1, s, tag[i], true);
+    }
+  for (int i = 0; i < n; ++i)
+    if (nbridge[i] != count[i]) error->one(FLERR, "fix wet/bridge: bridge count and entries disagree (internal error)");
+  stale = false;
+}
 void FixWetBridge::update_output() {
+  sync_records();
   for (int i = 0; i < atom->nlocal; ++i) {
     double b = 0.0;
     for (int k = 0; k < nbridge[i]; ++k) b += rec[i][k * nb + R_V];
@@ -688,6 +721,7 @@ void FixWetBridge::update_output() {
 }
 
 void FixWetBridge::totals(double *res) {
+  sync_records();
   double loc[6] = {0, 0, 0, (double)nformed, (double)nruptured, 0.5 * (double)nlost};  // lost: counted on both sides
   for (int i = 0; i < atom->nlocal; ++i) {
     if (liquid[i] > 0.0) loc[0] += liquid[i];
@@ -729,16 +763,21 @@ void FixWetBridge::grow_arrays(int nmax_new) {
   }
   memory->grow(btag, nmax_new, cap, "wet/bridge:btag");
   memory->grow(out, nmax_new, 3, "wet/bridge:out");
-  memory->grow(dliquid, nmax_new, "wet/bridge:dliquid");
-  memory->grow(ghost_n, nmax_new, "wet/bridge:ghost_n");
-  memory->grow(share, nmax_new, "wet/bridge:share");
+  {
+    void *p = NULL;
+    if (posix_memalign(&p, 64, (size_t)std::max(nmax_new, 1) * sizeof(Hot)) != 0)
+      error->one(FLERR, "fix wet/bridge: out of memory");
+    if (hot) { memcpy(p, hot, (size_t)nmax * sizeof(Hot)); free(hot); }
+    hot = (Hot *)p;
+  }
   touched = (char *)memory->srealloc(touched, (size_t)nmax_new * cap, "wet/bridge:touched");
-  for (int i = nmax; i < nmax_new; ++i) { nbridge[i] = 0; liquid[i] = -1.0; ghost_n[i] = 0.0; share[i] = 0.0; }
+  for (int i = nmax; i < nmax_new; ++i) { nbridge[i] = 0; liquid[i] = -1.0; memset(hot + i, 0, sizeof(Hot)); }
   nmax = nmax_new;
   array_atom = out;
 }
 
 void FixWetBridge::copy_arrays(int i, int j, int) {
+  sync_records();
   liquid[j] = liquid[i];
   nbridge[j] = nbridge[i];
   memcpy(rec[j], rec[i], sizeof(double) * nb * nbridge[i]);
@@ -747,11 +786,9 @@ void FixWetBridge::copy_arrays(int i, int j, int) {
   reset_step_state(j);
 }
 
-/* the step-start state of post_force for an atom whose arrays were just written */
+/* an atom whose arrays were just written: no record marked (its step-start state in hot is
+   written at the next neighbour build, which follows every exchange and sort) */
 void FixWetBridge::reset_step_state(int i) {
-  ghost_n[i] = nbridge[i];
-  share[i] = nbridge[i] > 0 ? liquid[i] / ghost_n[i] : 0.0;
-  dliquid[i] = 0.0;
   memset(touched + (size_t)i * (maxb + 2), 0, maxb + 2);
 }
 
@@ -764,6 +801,7 @@ void FixWetBridge::set_arrays(int i) {
 }
 
 int FixWetBridge::pack_exchange(int i, double *buf) {
+  sync_records();
   int m = 0;
   buf[m++] = liquid[i];
   buf[m++] = nbridge[i];
@@ -782,6 +820,7 @@ int FixWetBridge::unpack_exchange(int nlocal, double *buf) {
 }
 
 int FixWetBridge::pack_restart(int i, double *buf) {
+  sync_records();
   int m = 1;
   buf[m++] = liquid[i];
   buf[m++] = nbridge[i];
@@ -820,9 +859,9 @@ int FixWetBridge::pack_comm(int n, int *lst, double *buf, int, int *) {
   int m = 0;
   for (int q = 0; q < n; ++q) {
     const int j = lst[q];
-    buf[m++] = liquid[j];
-    buf[m++] = ghost_n[j];
-    if (model == MODEL_C) buf[m++] = share[j];
+    buf[m++] = hot[j].L0;
+    buf[m++] = hot[j].n0;
+    if (model == MODEL_C) buf[m++] = hot[j].share;
   }
   return comm_forward;   // LIGGGHTS 3.8: values per atom
 }
@@ -830,12 +869,13 @@ int FixWetBridge::pack_comm(int n, int *lst, double *buf, int, int *) {
 void FixWetBridge::unpack_comm(int n, int first, double *buf) {
   int m = 0;
   for (int i = first; i < first + n; ++i) {
-    liquid[i] = buf[m++];
-    ghost_n[i] = buf[m++];
-    if (model == MODEL_C) share[i] = buf[m++];
+    hot[i].L0 = buf[m++];
+    hot[i].n0 = buf[m++];
+    if (model == MODEL_C) hot[i].share = buf[m++];
   }
 }
 
 double FixWetBridge::memory_usage() {
-  return (double)nmax * (sizeof(double) * (5 + (maxb + 2) * nb + 3) + sizeof(int) + maxb + 2);
+  return (double)nmax * (sizeof(double) * (1 + (maxb + 2) * nb + 3) + sizeof(Hot) + sizeof(int) * (maxb + 3) + maxb + 2)
+         + (double)es_cap * sizeof(double) + (double)pnbr.size() * sizeof(int);
 }

@@ -17,6 +17,8 @@ class FixWetBridge : public Fix {
   void init();
   void init_list(int, class NeighList *);
   void setup(int);
+  void setup_pre_exchange() { sync_records(); }
+  void pre_exchange() { sync_records(); }
   void post_force(int);
   void end_of_step() {}
 
@@ -62,23 +64,33 @@ class FixWetBridge : public Fix {
   std::vector<double> film_type;   // h0+ per atom type (index type-1); -1: none
   double film_all;
 
-  int *nbridge;               // bridges per atom
-  double **rec;               // [cap*nb] per atom: its bridges (layout above), rows of recblk
+  int *nbridge;               // bridges per atom (kept current every step)
+  double **rec;               // [cap*nb] per atom: its bridges (layout above), rows of recblk; between
+                              // neighbour builds the bridges live in the entries (es), and rec is
+                              // written back from them (sync_records) before anything reads it
   double *recblk;             // the record block (2 MiB aligned)
   int **btag;                 // [cap] partner tags (contiguous copy of rec's tags, for find)
   double **out;               // per-atom output: surface liquid, bridge liquid (half of each V_b), bridges
-  double *dliquid;            // per-step accumulator (owned atoms)
-  char *touched;              // [nmax*maxb]
-  double *ghost_n;            // bridges of each atom (owned+ghost) at step start, as double
-  double *share;              // model C: liquid / bridges at step start (each bridge's L_p), owned+ghost
+  char *touched;              // [nmax*maxb] (build_pairs only)
+  // per atom (owned + ghost), one cache line: what a pair reads of its partner, and the
+  // accumulators of an owned atom. Step-start values L0, n0, share of ghosts by forward comm
+  struct Hot { double R, L0, n0, share, dl, bl; int tag, in; double pad; };
+  Hot *hot;
   int nmax, ncomm_max;
   class NeighList *list;
   std::vector<int> pairs;     // (i, j) of the list entries that can matter until the next build
-  std::vector<int> pstart, pnbr;   // partners of each owned atom (CSR) from pairs
+  std::vector<int> pstart, pnbr;   // entries of each owned atom (CSR) from pairs
+  // the state of each entry's bridge (ES doubles per entry, layout of rec; partner tag 0: none):
+  // a pair of two owned atoms holds its one bridge here; a one-sided entry its own copy
+  enum { ES = 8 };
+  double *es;
+  size_t es_cap;
+  bool stale;                 // the entries hold bridge states newer than rec
   bigint pairs_ncalls;        // neighbor->ncalls when pairs was built
   void build_pairs();
-  std::vector<int> act;       // owned atoms with partners or bridges, memory order (build_pairs)
-  std::vector<int> pki, pkj;  // per entry: bridge slot of i, of j (two-sided entries), -1: none
+  void sync_records();
+  void refresh_hot_owned();
+  std::vector<int> act;       // owned atoms with entries or bridges, memory order (build_pairs)
   bool scan_all;              // new atoms or liquid written from outside: one pass over all atoms
   std::vector<int> changed;   // atoms whose liquid or bridge count changed in this step
   void reset_step_state(int i);
@@ -95,7 +107,7 @@ class FixWetBridge : public Fix {
   bigint last_vector_step;
 
   int find(int i, int tagj) const;
-  void add_bridge(int i, int tagj, double V, double phis, double phio);
+  void append_record(int i, const double *s, int tagj, bool swap);
   void remove_bridge(int i, int k);
   void init_liquid(int i);
   void update_output();
