@@ -207,6 +207,38 @@ def test_mpi_one_and_two_ranks_agree(tmp_path):
     assert (a[:, 5] + a[:, 6]).sum() == pytest.approx((b[:, 5] + b[:, 6]).sum(), rel=1e-13)
 
 
+def _has_avx2():
+    try:
+        return " avx2" in open("/proc/cpuinfo").read()
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(not _has_avx2(), reason="the batched model C forces (simd yes) need AVX2")
+def test_simd_forces_equal_scalar_kernels(tmp_path):
+    """Model C's batched forces (glibc's vector exp/log, simd yes) against the scalar kernels that the
+    shared vectors tie to Python (simd no): the same bridges, positions and velocities to round-off
+    after 300 steps of a bed where ~5 bridges per particle form, fill and rupture."""
+    out = {}
+    for simd in ("yes", "no"):
+        case = tmp_path / simd
+        extra = ("dump fin all custom 300 final.dump id x y z vx vy vz f_wb[1] f_wb[2] f_wb[3]\n"
+                 'dump_modify fin sort id format "%d %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g"\n')
+        inp = _bed(case, "C", n=8, steps=300, extra=extra)
+        text = inp.read_text()
+        assert "wet/bridge model C" in text
+        inp.write_text(text.replace("wet/bridge model C", f"wet/bridge simd {simd} model C"))
+        runner.run_driver(inp.name, cwd=case)
+        out[simd] = _dump(case / "final.dump")[-512:]
+    a, b = out["yes"], out["no"]
+    assert np.array_equal(a[:, 9], b[:, 9]) and a[:, 9].sum() > 500
+    assert _close(a[:, 1:4], b[:, 1:4], rtol=1e-12)
+    vscale = np.abs(b[:, 4:7]).max()
+    assert np.abs(a[:, 4:7] - b[:, 4:7]).max() < 1e-9 * vscale
+    assert not np.array_equal(a[:, 4:7], b[:, 4:7])            # the two paths did run
+    assert _close(a[:, 7:9], b[:, 7:9], rtol=1e-9, atol=1e-25)
+
+
 def test_restart_keeps_bridges(tmp_path):
     dump = ("dump fin all custom 200 final.dump id x f_wb[1] f_wb[2] f_wb[3]\n"
             'dump_modify fin sort id format "%d %.17g %.17g %.17g %.17g"\n')

@@ -17,7 +17,8 @@ add_library(wetbridge_liggghts SHARED fix_wet_bridge.cpp wetbridge_api.cpp)
 # LAMMPS_SMALLBIG as in the Debian build; SUPERQUADRIC/NONSPHERICAL stay undefined
 target_compile_definitions(wetbridge_liggghts PUBLIC LAMMPS_SMALLBIG)
 target_include_directories(wetbridge_liggghts PUBLIC ${LIGGGHTS_INCLUDE})
-target_link_libraries(wetbridge_liggghts PUBLIC ${LIGGGHTS_LIB} MPI::MPI_CXX)
+# libmvec (glibc's vector math, part of libc6): model C's batched forces (simd yes)
+target_link_libraries(wetbridge_liggghts PUBLIC ${LIGGGHTS_LIB} MPI::MPI_CXX mvec)
 # -O3 -fno-math-errno: no errno stores, sqrt inlined; no -ffast-math or -march=native (results stay
 # IEEE-exact and bitwise reproducible over ranks, and the library runs on any x86-64 CPU)
 target_compile_options(wetbridge_liggghts PRIVATE -O3 -fno-math-errno -g -Wall -Wno-unused-parameter)

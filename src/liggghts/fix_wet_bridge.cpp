@@ -14,6 +14,8 @@
        viscous yes|no          switch the Pitois force (default yes if mu > 0)
        closure mono|poly a s1_m s1_n c0 c1 c2  coeff1 m1 n1 k1 dh1  coeff2 m2 n2 k2 dh2
                                constants of Closure.dem_constants() (default: published mono)
+       simd yes|no             model C forces 4 pairs at a time with glibc's vector exp/log (AVX2;
+                               default yes where the CPU has it); no: the scalar kernels, bitwise
        max_bridges n           bridges per particle (default 8); a particle forms no new bridge
                                when it has n at step start (hard capacity n + 2 per step)
        cutoff_factor f         widen pair gran's list by this contact distance factor (default:
@@ -86,6 +88,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <sys/mman.h>
+#include <immintrin.h>
 
 #include "atom.h"
 #include "comm.h"
@@ -115,7 +118,7 @@ FixWetBridge::FixWetBridge(LAMMPS *lmp, int narg, char **arg)
       roughness(0.05), cutoff_factor(-1.0), form_gap(0.0), capillary(true), viscous(true),
       film_all(-1.0), nbridge(NULL), rec(NULL), recblk(NULL), btag(NULL), out(NULL),
       touched(NULL), hot(NULL), nmax(0), ncomm_max(0), list(NULL), es(NULL), es_cap(0), stale(false), pairs_ncalls(-1),
-      nfbuf(0), nformed(0), nruptured(0), nlost(0), last_vector_step(-1) {
+      nfbuf(0), simd(true), nformed(0), nruptured(0), nlost(0), last_vector_step(-1) {
   clo = wb::published_mono();
   if (!atom->radius_flag) error->all(FLERR, "fix wet/bridge requires atom_style granular (radius)");
   int capset = -1, visset = -1;
@@ -145,6 +148,7 @@ FixWetBridge::FixWetBridge(LAMMPS *lmp, int narg, char **arg)
       iarg += 1 + atom->ntypes;
     } else if (strcmp(k, "capillary") == 0) { need(1); capset = yesno(arg[iarg + 1], error); iarg += 2;
     } else if (strcmp(k, "viscous") == 0) { need(1); visset = yesno(arg[iarg + 1], error); iarg += 2;
+    } else if (strcmp(k, "simd") == 0) { need(1); simd = yesno(arg[iarg + 1], error); iarg += 2;
     } else if (strcmp(k, "max_bridges") == 0) { need(1); maxb = atoi(arg[iarg + 1]); iarg += 2;
     } else if (strcmp(k, "form_gap") == 0) { need(1); form_gap = atof(arg[iarg + 1]); iarg += 2;
     } else if (strcmp(k, "cutoff_factor") == 0) { need(1); cutoff_factor = atof(arg[iarg + 1]); iarg += 2;
@@ -178,6 +182,8 @@ FixWetBridge::FixWetBridge(LAMMPS *lmp, int narg, char **arg)
   if (model == MODEL_C && (sigma <= 0.0 || mu <= 0.0 || clo.a <= 0.0))
     error->all(FLERR, "fix wet/bridge: model C needs surface_tension > 0, viscosity > 0 (t_ref = R mu/sigma) and closure a > 0");
   nb = model == MODEL_C ? NB_C : NB_AB;
+  __builtin_cpu_init();
+  simd = simd && __builtin_cpu_supports("avx2");
   capillary = (capset < 0 ? true : capset) && sigma > 0.0;
   viscous = (visset < 0 ? true : visset) && mu > 0.0;
   // reach of a bridge: the contact distance factor (2R + 1.1 D_rup)/(2R) of the largest bridge
@@ -480,8 +486,9 @@ void FixWetBridge::post_force(int) {
         vn = -((vi[0] - vj[0]) * dx + (vi[1] - vj[1]) * dy + (vi[2] - vj[2]) * dz) / r;
       }
       if (model == MODEL_C) {   // V changes every step: the force in the batch (see flush_forces)
-        ForceJob &b = fbuf[nfbuf];
-        b.i = i; b.j = two ? j : -1; b.dx = dx; b.dy = dy; b.dz = dz; b.r = r; b.V = V; b.D = D; b.Reff = Reff; b.vn = vn;
+        const int b = nfbuf;
+        fi_[b] = i; fj_[b] = two ? j : -1; fdx[b] = dx; fdy[b] = dy; fdz[b] = dz; fr[b] = r;
+        fV[b] = V; fD[b] = D; fR[b] = Reff; fvn[b] = vn;
         if (++nfbuf == FBATCH) flush_forces(f0);
         return;
       }
@@ -541,23 +548,74 @@ void FixWetBridge::post_force(int) {
   }
 }
 
-/* Model C's bridge forces, FBATCH pairs at a time, in the order post_force queued them: the same
-   kernels (Mikami 6.14 in one fused evaluation, Pitois 6.15-6.16) and the same additions to f in
-   the same order as inline, so the result is bitwise that of the inline evaluation. The pairs of a
-   batch are independent: their log/exp chains overlap in the CPU (inline, each pair's chain
-   follows its filling step and waits for it). */
+/* Model C's bridge forces, FBATCH pairs at a time, in the order post_force queued them, added to
+   f in that order. The pairs of a batch are independent: their log/exp chains overlap in the CPU
+   (inline, each pair's chain follows its filling step and waits for it). Scalar (simd no, or a CPU
+   without AVX2): the kernels of wet_bridge_kernels.h (Mikami 6.14 in one fused evaluation, Pitois
+   6.15-6.16), bitwise the inline result. simd yes (default): batch_forces_avx2. */
 void FixWetBridge::flush_forces(double *f0) {
+  if (nfbuf == 0) return;
+  if (simd) batch_forces_avx2(nfbuf);
+  else {
+    for (int b = 0; b < nfbuf; ++b) {
+      double Fn = 0.0;                                  // > 0 pushes i away from j
+      if (capillary) Fn -= wb::mikami_force(fV[b], fD[b], fR[b], sigma, theta);
+      if (viscous) Fn += wb::pitois_force(fV[b], fD[b], fR[b], mu, fvn[b], roughness * 2.0 * fR[b]);
+      fF[b] = Fn;
+    }
+  }
   for (int b = 0; b < nfbuf; ++b) {
-    const ForceJob &p = fbuf[b];
-    double Fn = 0.0;                                    // > 0 pushes i away from j
-    if (capillary) Fn -= wb::mikami_force(p.V, p.D, p.Reff, sigma, theta);
-    if (viscous) Fn += wb::pitois_force(p.V, p.D, p.Reff, mu, p.vn, roughness * 2.0 * p.Reff);
-    const double sc = Fn / p.r;
-    double *fi = f0 + 3 * p.i;
-    fi[0] += sc * p.dx; fi[1] += sc * p.dy; fi[2] += sc * p.dz;
-    if (p.j >= 0) { double *fj = f0 + 3 * p.j; fj[0] -= sc * p.dx; fj[1] -= sc * p.dy; fj[2] -= sc * p.dz; }
+    const double sc = fF[b] / fr[b];
+    double *fi = f0 + 3 * fi_[b];
+    fi[0] += sc * fdx[b]; fi[1] += sc * fdy[b]; fi[2] += sc * fdz[b];
+    if (fj_[b] >= 0) { double *fj = f0 + 3 * fj_[b]; fj[0] -= sc * fdx[b]; fj[1] -= sc * fdy[b]; fj[2] -= sc * fdz[b]; }
   }
   nfbuf = 0;
+}
+
+/* glibc's vector exp and log (libmvec, x86-64 vector ABI, AVX2: 4 doubles) */
+extern "C" __m256d _ZGVdN4v_exp(__m256d);
+extern "C" __m256d _ZGVdN4v_log(__m256d);
+
+/* fF[0..n) = Fn of the same expressions as mikami_force and pitois_force, term by term in the same
+   order, 4 pairs at a time (no FMA: every +, -, *, / and sqrt rounds as in the scalar kernels), with
+   libmvec's exp and log (within 4 ulp of the scalar ones; every lane is computed on its own, and a
+   batch is padded to whole vectors, so a pair's force does not depend on its place in a batch or on
+   the number of processes) */
+__attribute__((target("avx2"))) void FixWetBridge::batch_forces_avx2(int n) {
+  for (int b = n; b % 4; ++b) { fV[b] = 1.0; fD[b] = 0.0; fR[b] = 1.0; fvn[b] = 0.0; }   // padding lanes
+  const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0);
+  const __m256d th = _mm256_set1_pd(theta), sig = _mm256_set1_pd(sigma), pi = _mm256_set1_pd(wb::PI);
+  const __m256d rough2 = _mm256_set1_pd(roughness * 2.0), mu15 = _mm256_set1_pd(1.5 * wb::PI * mu);
+  for (int b = 0; b < n; b += 4) {
+    const __m256d V = _mm256_loadu_pd(fV + b), D = _mm256_loadu_pd(fD + b), R = _mm256_loadu_pd(fR + b);
+    const __m256d live = _mm256_cmp_pd(V, zero, _CMP_GT_OQ);   // V <= 0: no force
+    __m256d Fn = zero;
+    if (capillary) {
+      const __m256d Vp = _mm256_div_pd(V, _mm256_mul_pd(_mm256_mul_pd(R, R), R));
+      const __m256d lnV = _ZGVdN4v_log(_mm256_blendv_pd(one, Vp, live));
+      __m256d B = _mm256_mul_pd(_mm256_sub_pd(_mm256_mul_pd(_mm256_set1_pd(-0.34), lnV), _mm256_set1_pd(0.96)), th);
+      B = _mm256_mul_pd(B, th);
+      B = _mm256_add_pd(_mm256_sub_pd(B, _mm256_mul_pd(_mm256_set1_pd(0.019), lnV)), _mm256_set1_pd(0.48));
+      const __m256d C = _mm256_add_pd(_mm256_mul_pd(_mm256_set1_pd(0.0042), lnV), _mm256_set1_pd(0.078));
+      const __m256d A = _mm256_mul_pd(_mm256_set1_pd(-1.1), _ZGVdN4v_exp(_mm256_mul_pd(_mm256_set1_pd(-0.53), lnV)));
+      const __m256d eg = _mm256_add_pd(_mm256_mul_pd(A, _mm256_div_pd(D, R)), B);
+      const __m256d e = _mm256_blendv_pd(B, eg, _mm256_cmp_pd(D, zero, _CMP_GT_OQ));
+      const __m256d F = _mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(pi, R), sig), _mm256_add_pd(_ZGVdN4v_exp(e), C));
+      Fn = _mm256_sub_pd(Fn, _mm256_and_pd(F, live));
+    }
+    if (viscous) {
+      const __m256d heps = _mm256_mul_pd(rough2, R);
+      const __m256d Dc = _mm256_blendv_pd(heps, D, _mm256_cmp_pd(D, heps, _CMP_GT_OQ));
+      const __m256d t = _mm256_div_pd(_mm256_mul_pd(_mm256_set1_pd(2.0), V), _mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(pi, R), Dc), Dc));
+      const __m256d X = _mm256_sub_pd(one, _mm256_div_pd(one, _mm256_sqrt_pd(_mm256_add_pd(one, t))));
+      __m256d P = _mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(mu15, R), R), X);
+      P = _mm256_mul_pd(_mm256_mul_pd(P, X), _mm256_loadu_pd(fvn + b));
+      P = _mm256_div_pd(P, Dc);
+      Fn = _mm256_add_pd(Fn, _mm256_and_pd(P, live));
+    }
+    _mm256_storeu_pd(fF + b, Fn);
+  }
 }
 
 /* The entries post_force looks at until the next build, with their bridges: the pairs of the
@@ -604,8 +662,10 @@ void FixWetBridge::build_pairs() {
   // list entries under the smaller index (both sides if both owned), with their bridges; the
   // records found are marked in touched (zero for every record outside build_pairs)
   const int cap = maxb + 2;
-  std::vector<int> ls(nlocal + 1, 0), ln(np), lki(np, -1);
-  std::vector<char> seen(nlocal, 0);
+  std::vector<int> &ls = w_ls, &ln = w_ln, &lki = w_lki, &fl = w_fl, &extra = w_extra, &eki = w_eki;
+  std::vector<char> &seen = w_seen, &lost = w_lost;   // work arrays (members: no allocation per build)
+  ls.assign(nlocal + 1, 0); ln.resize(np); lki.assign(np, -1);
+  seen.assign(nlocal, 0);
   for (int p = 0; p < np; ++p) {
     ++ls[pairs[2 * p] + 1];
     seen[pairs[2 * p]] = 1;
@@ -613,7 +673,7 @@ void FixWetBridge::build_pairs() {
   }
   for (int i = 0; i < nlocal; ++i) ls[i + 1] += ls[i];
   {
-    std::vector<int> fl(ls.begin(), ls.end() - 1);
+    fl.assign(ls.begin(), ls.end() - 1);
     for (int p = 0; p < np; ++p) {
       const int i = pairs[2 * p], j = pairs[2 * p + 1], q = fl[i]++;
       ln[q] = j < nlocal ? -j - 1 : j;
@@ -628,8 +688,8 @@ void FixWetBridge::build_pairs() {
   // narrow mode: bridges without a list entry (gap beyond the plain list): the partner found by
   // tag, the image closest to i; one side each (each atom finds its own). Other unmatched
   // records: lost (partner not on this process or beyond the list)
-  std::vector<int> extra;      // (i, j, slot)
-  std::vector<char> lost(nlocal, 0);
+  extra.clear();               // (i, j, slot)
+  lost.assign(nlocal, 0);
   for (int i = 0; i < nlocal; ++i) {
     char *t = touched + (size_t)i * cap;
     for (int k = 0; k < nbridge[i]; ++k) {
@@ -643,7 +703,7 @@ void FixWetBridge::build_pairs() {
     }
   }
   const int ne = (int)extra.size() / 3;
-  std::vector<int> eki;        // record slot of each entry (-1: none)
+  // eki: record slot of each entry (-1: none)
   if (ne == 0) {
     pstart.swap(ls); pnbr.swap(ln); eki.swap(lki);
   } else {                     // merge: each atom's list entries, then its extras
@@ -653,7 +713,7 @@ void FixWetBridge::build_pairs() {
     for (int i = 0; i < nlocal; ++i) pstart[i + 1] += pstart[i];
     const int n = pstart[nlocal];
     pnbr.resize(n); eki.assign(n, -1);
-    std::vector<int> fl(pstart.begin(), pstart.end() - 1);
+    fl.assign(pstart.begin(), pstart.end() - 1);
     for (int i = 0; i < nlocal; ++i)
       for (int q = ls[i]; q < ls[i + 1]; ++q) { const int d = fl[i]++; pnbr[d] = ln[q]; eki[d] = lki[q]; }
     for (int e = 0; e < ne; ++e) { const int d = fl[extra[3 * e]]++; pnbr[d] = extra[3 * e + 1]; eki[d] = extra[3 * e + 2]; }
@@ -673,15 +733,15 @@ void FixWetBridge::build_pairs() {
       if (eki[q] >= 0) memcpy(es + (size_t)q * ES, rec[i] + eki[q] * nb, nb * sizeof(double));
   // records without an entry: lost, their half back to the atom with this step's changes
   for (int i = 0; i < nlocal; ++i) {
+    if (nbridge[i] == 0) continue;       // touched is zero beyond an atom's bridges
     char *t = touched + (size_t)i * cap;
     for (int k = nbridge[i] - 1; k >= 0; --k) {
-      if (t[k]) continue;
+      if (t[k]) { t[k] = 0; continue; }
       hot[i].dl += 0.5 * rec[i][k * nb + R_V];
-      remove_bridge(i, k);
+      remove_bridge(i, k);     // moves the last record (already reset) into k
       nlost += 1;
       lost[i] = 1;
     }
-    memset(t, 0, cap);
   }
   act.clear();
   for (int i = 0; i < nlocal; ++i)
@@ -694,7 +754,8 @@ void FixWetBridge::build_pairs() {
 void FixWetBridge::sync_records() {
   if (!stale) return;
   const int n = (int)pstart.size() - 1;   // owned atoms at the last build
-  std::vector<int> count(nbridge, nbridge + n);
+  std::vector<int> &count = w_count;
+  count.assign(nbridge, nbridge + n);
   for (int i = 0; i < n; ++i) nbridge[i] = 0;
   int *tag = atom->tag;
   for (int i = 0; i < n; ++i)

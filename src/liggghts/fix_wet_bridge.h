@@ -88,6 +88,8 @@ class FixWetBridge : public Fix {
   bool stale;                 // the entries hold bridge states newer than rec
   bigint pairs_ncalls;        // neighbor->ncalls when pairs was built
   void build_pairs();
+  std::vector<int> w_ls, w_ln, w_lki, w_fl, w_extra, w_eki, w_count;   // work arrays of build_pairs
+  std::vector<char> w_seen, w_lost;                                  // and sync_records
   void sync_records();
   void refresh_hot_owned();
   std::vector<int> act;       // owned atoms with entries or bridges, memory order (build_pairs)
@@ -95,11 +97,14 @@ class FixWetBridge : public Fix {
   std::vector<int> changed;   // atoms whose liquid or bridge count changed in this step
   void reset_step_state(int i);
   // model C's force evaluations, queued by post_force's pair loop and done in batches
-  struct ForceJob { int i, j; double dx, dy, dz, r, V, D, Reff, vn; };   // j < 0: i's side only
+  // (structure of arrays; fj < 0: i's side only)
   enum { FBATCH = 64 };
-  ForceJob fbuf[FBATCH];
+  int fi_[FBATCH], fj_[FBATCH];
+  double fdx[FBATCH], fdy[FBATCH], fdz[FBATCH], fr[FBATCH], fV[FBATCH], fD[FBATCH], fR[FBATCH], fvn[FBATCH], fF[FBATCH];
   int nfbuf;
+  bool simd;                  // model C forces 4 pairs at a time (AVX2, glibc libmvec's exp and log)
   void flush_forces(double *f0);
+  void batch_forces_avx2(int n);
   bool narrow;                // list not widened; bridge partners by tag among the ghosts
   double reach_factor;        // (2R + 1.1 D_rup)/(2R) of the largest bridge (default_cutoff_factor)
   void init_ghost_cutoff();
