@@ -9,9 +9,11 @@ a bed); the secondary block the dilute "20k" and "64k" (lattice 2.19 d_p, phi_p 
 fix). bench.md gives the bridges per particle of each scene (mean of the fix's per-atom output
 f_wb[3] after the timed steps).
 Variants: plain contact (pair gran hooke/stiffness only), wet/bridge model A, B, C, model C
-with forces switched off (bookkeeping cost), and LIGGGHTS's built-in easo/capillary/viscous
-cohesion with the same liquid; each with 1 and 2 MPI ranks. Each run: WARM steps (bridges
-form), then STEPS timed steps (timed.in, run by the driver with WETBRIDGE_TIMED_INPUT). The
+with its forces one pair at a time (C_scalar: simd no, the scalar kernels instead of 4 pairs per
+AVX2 vector), model C with forces switched off (bookkeeping cost), and LIGGGHTS's built-in
+easo/capillary/viscous cohesion with the same liquid; each with 1 and 2 MPI ranks. Each run: WARM
+steps (bridges form), then STEPS timed steps (timed.in, run by the driver with
+WETBRIDGE_TIMED_INPUT; the dilute scenes 4 x STEPS unless --dilute-steps). The
 machine is shared with other jobs, so the cost is the CPU time of the timed steps (largest over
 the ranks; the driver measures it): particle-steps per CPU second. LIGGGHTS's loop time (wall)
 is kept in bench.csv. The variants are interleaved and each keeps its best of N runs. MPI ranks
@@ -52,7 +54,7 @@ from wetbridge.io import write_csv, write_text
 SCENES = {"20k_dense": ((28, 28, 26), 1.05), "64k_dense": ((40, 40, 40), 1.05),
           "20k": ((28, 28, 26), 2.19), "64k": ((40, 40, 40), 2.19)}
 DEFAULT_SCENES = "20k_dense,64k_dense,20k,64k"   # bridged beds first, the dilute ones as a second block
-VARIANTS = ["plain", "easo", "A", "B", "C", "C_noforce"]
+VARIANTS = ["plain", "easo", "A", "B", "C", "C_scalar", "C_noforce"]
 BEFORE = ["A_before", "C_before"]
 H0 = 0.05
 
@@ -69,13 +71,16 @@ def case(root: Path, scene, variant, steps, warm, factor=None, wet_factor=None):
     sig, mu = inputs.liquid_from_groups(1.0, 1.0)
     h0 = H0
     base = variant.replace("_before", "")
-    model = {"plain": "dry", "easo": "dry", "A": "A", "B": "B", "C": "C", "C_noforce": "C"}[base]
+    model = {"plain": "dry", "easo": "dry", "A": "A", "B": "B", "C": "C", "C_scalar": "C", "C_noforce": "C"}[base]
     d = root / f"{scene}_{variant}"
     n_side, spacing = SCENES[scene]
     inp = scenes.bed_case(d, model=model, n_side=n_side, spacing_over_d=spacing, h0=h0, sigma=sig, mu=mu, v_rms=0.5, dt=1e-6,
                           thermo_every=steps, capillary=base != "C_noforce", viscous=base != "C_noforce",
                           cutoff_factor=wet_factor if model != "dry" else None)
     text = inp.read_text()
+    if base == "C_scalar":     # model C's forces one pair at a time (the scalar kernels)
+        assert "wet/bridge model C" in text
+        text = text.replace("wet/bridge model C", "wet/bridge simd no model C")
     if variant == "easo":
         liquid_percent = 100.0 * ((1 + h0) ** 3 - 1)           # surface liquid in % of solid volume (6.6)
         contact = (d / "contact.in").read_text().replace(
@@ -139,6 +144,8 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("outdir", nargs="?", default="results/dem/bench")
     ap.add_argument("--steps", type=int, default=300)
+    ap.add_argument("--dilute-steps", type=int, default=None,
+                    help="timed steps on the dilute scenes (default 4 x --steps: their runs are short, the noise large)")
     ap.add_argument("--warm", type=int, default=200)
     ap.add_argument("--scenes", default=DEFAULT_SCENES)
     ap.add_argument("--ranks", default="1,2")
@@ -157,7 +164,8 @@ def main():
     rows, loads = [], []
     for scene in a.scenes.split(","):
         for ranks in [int(r) for r in a.ranks.split(",")]:
-            cases = {v: case(root / "cases", scene, v, a.steps, a.warm, factor, wet_factor) for v in variants}
+            steps = a.steps if scene.endswith("_dense") else (a.dilute_steps or 4 * a.steps)
+            cases = {v: case(root / "cases", scene, v, steps, a.warm, factor, wet_factor) for v in variants}
             best = {}
             nrep = a.repeat_64k if (a.repeat_64k and scene.startswith("64k")) else a.repeat
             for rep in range(nrep):              # interleaved repetitions, keep the fastest
@@ -216,7 +224,8 @@ def main():
     bpp = df[df.variant.isin(wet)].pivot_table(index="scene", columns="variant", values="bridges_per_particle", aggfunc="mean")
     bpp = bpp.reindex([sc for sc in a.scenes.split(",") if sc in bpp.index])[[v for v in wet if v in bpp.columns]]
     md = [f"particle-steps per CPU second (largest over the ranks), {reps} interleaved runs, "
-          f"{a.steps} timed steps after {a.warm} warm-up steps, dt 1e-6 s; same lattice, dt, steps, skin and "
+          f"{a.steps} timed steps on the bridged beds and {a.dilute_steps or 4 * a.steps} on the dilute ones, after "
+          f"{a.warm} warm-up steps, dt 1e-6 s; same lattice, dt, steps, skin and "
           "contact model for every variant of a scene",
           f"shared machine: 1-min load average before the runs {min(loads):.1f} to {max(loads):.1f} "
           f"(median {sorted(loads)[len(loads) // 2]:.1f}; per run in bench.csv, with LIGGGHTS's wall loop time); "
@@ -227,7 +236,10 @@ def main():
           "mean over the rank counts): what each scene tests", "",
           bpp.map(lambda x: f"{x:.2f}").to_markdown(), "",
           pivot("particle_steps_per_s", lambda x: f"{x:.3g}"), "",
-          "ratio to easo (target for wet/bridge: >= 1.2):", ""]
+          "ratio to easo (target for wet/bridge: >= 1.2 on the bridged beds *_dense, the scene of the issue: a box "
+          "with bridges where plain contact is ~4x easo). On the dilute beds almost nothing is bridged and plain contact "
+          "itself is only slightly faster than easo: its ratio (column plain) is the ceiling for any model that adds "
+          "work to plain contact.", ""]
     if "easo" in set(df.variant):
         md.append(pivot("vs_easo", lambda x: f"{x:.2f}"))
     write_text(root / "bench.md", "\n".join(md) + "\n")

@@ -524,7 +524,20 @@ void FixWetBridge::post_force(int) {
       }
       const bool two = pj[q] < 0;
       const int j = two ? -pj[q] - 1 : pj[q];
-      if (!H[j].in) continue;
+      if (!H[j].in) {                   // partner left the group (between runs): its bridge is lost
+        double *s = es + (size_t)q * ES;
+        if (s[R_TAG] != 0.0) {
+          H[i].dl += 0.5 * s[R_V]; --nbridge[i]; ++nlost;
+          if (two) {                    // j is not visited (not in act): its side at once
+            Hot &h = H[j];
+            liquid[j] += 0.5 * s[R_V]; --nbridge[j]; ++nlost;
+            h.L0 = liquid[j]; h.n0 = nbridge[j]; h.share = nbridge[j] > 0 ? liquid[j] / h.n0 : 0.0;
+            o0[3 * j] = liquid[j] > 0.0 ? liquid[j] : 0.0; o0[3 * j + 2] = nbridge[j];
+          }
+          s[R_TAG] = 0.0;
+        }
+        continue;
+      }
       const double dx = xi - x0[3 * j], dy = yi - x0[3 * j + 1], dz = zi - x0[3 * j + 2];
       pair(i, j, two, es + (size_t)q * ES, dx, dy, dz, dx * dx + dy * dy + dz * dz);
     }
