@@ -637,7 +637,8 @@ __attribute__((target("avx2"))) void FixWetBridge::batch_forces_avx2(int n) {
    pair can come into contact before the next build, and bridges form only at contact; otherwise
    all pairs. Entries per owned atom (CSR pstart/pnbr): a ghost partner j as j (i's side only),
    an owned partner of larger index as -j-1 (both sides, done once), narrow mode's bridge partners
-   found by tag as j (i's side only: each atom finds its own). Each entry's bridge state (es) is
+   found by tag as j (i's side only: each atom finds its own), or as -j-1 when j is owned, of larger
+   index and its own closest image (both sides, done once). Each entry's bridge state (es) is
    copied from the records (i's copy); a bridge of the records without an entry is lost: its half
    goes back to the atom (dl, applied with this step's changes). act: the atoms with entries in
    either direction or bridges, in memory order. Needs the owned atoms' hot state (refresh_hot_owned). */
@@ -699,9 +700,10 @@ void FixWetBridge::build_pairs() {
     }
   }
   // narrow mode: bridges without a list entry (gap beyond the plain list): the partner found by
-  // tag, the image closest to i; one side each (each atom finds its own). Other unmatched
-  // records: lost (partner not on this process or beyond the list)
-  extra.clear();               // (i, j, slot)
+  // tag, the image closest to i. An owned partner of larger index that is its own closest image:
+  // one entry for both sides (-j-1, as a list pair of two owned atoms); otherwise one side each
+  // (each atom finds its own). Other unmatched records: lost (partner not on this process)
+  extra.clear();               // (i, encoded j, slot)
   lost.assign(nlocal, 0);
   for (int i = 0; i < nlocal; ++i) {
     char *t = touched + (size_t)i * cap;
@@ -710,7 +712,14 @@ void FixWetBridge::build_pairs() {
       int j = narrow ? atom->map(btag[i][k]) : -1;
       if (j >= 0) {
         j = domain->closest_image(i, j);
-        extra.push_back(i); extra.push_back(j); extra.push_back(k);
+        int enc = j;
+        if (j > i && j < nlocal) {
+          const int kj = find(j, tag[i]);
+          if (kj < 0) error->one(FLERR, "fix wet/bridge: the two copies of a bridge disagree (internal error)");
+          char &tj = touched[(size_t)j * cap + kj];
+          if (!tj) { tj = 1; enc = -j - 1; }
+        }
+        extra.push_back(i); extra.push_back(enc); extra.push_back(k);
         t[k] = 1;
       }
     }
