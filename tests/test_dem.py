@@ -5,6 +5,7 @@ Python collision ODE (6.20-6.21, scipy), the shared test vectors generated from 
 physics, exact liquid bookkeeping, and 1 vs 2 MPI ranks.
 """
 import json
+import re
 import math
 import subprocess
 
@@ -237,6 +238,28 @@ def test_simd_forces_equal_scalar_kernels(tmp_path):
     assert np.abs(a[:, 4:7] - b[:, 4:7]).max() < 1e-9 * vscale
     assert not np.array_equal(a[:, 4:7], b[:, 4:7])            # the two paths did run
     assert _close(a[:, 7:9], b[:, 7:9], rtol=1e-9, atol=1e-25)
+
+
+def test_totals_read_mid_run_leave_run_unchanged(tmp_path):
+    """The global totals read every 7 steps (thermo of f_wb: the bridges are written back from the
+    pair entries to the per-atom records each time) leave the run as it was, on 2 ranks where atoms
+    also migrate: same bridges, positions and liquid to round-off as the run that reads them every
+    300 steps. (Restart files written during a run are not compared: LIGGGHTS's own restart output
+    perturbs a run at round-off, which this dense bed amplifies to ~1e-10 m within 300 steps, with
+    the fix before the pair entries as well.)"""
+    out = {}
+    dump = ("dump fin all custom 300 final.dump id x y z f_wb[1] f_wb[2] f_wb[3]\n"
+            'dump_modify fin sort id format "%d %.17g %.17g %.17g %.17g %.17g %.17g"\n')
+    for name, extra in (("plain", ""), ("reads", "thermo 7\n")):
+        case = tmp_path / name
+        inp = _bed(case, "C", n=8, extra=extra + dump + "run 300\n")
+        runner.run_driver(inp.name, cwd=case, nprocs=2)
+        out[name] = _dump(case / "final.dump")[-512:]
+    assert re.search(r"^\s+287\s", (tmp_path / "reads" / "log.liggghts").read_text(), re.M)   # thermo every 7 steps
+    a, b = out["reads"], out["plain"]
+    assert np.array_equal(a[:, 6], b[:, 6]) and a[:, 6].sum() > 500
+    assert _close(a[:, 1:4], b[:, 1:4], rtol=1e-10)
+    assert _close(a[:, 4:6], b[:, 4:6], rtol=1e-9, atol=1e-25)
 
 
 def test_restart_keeps_bridges(tmp_path):
