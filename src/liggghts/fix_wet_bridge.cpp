@@ -73,8 +73,10 @@
      Per step and ghost the fix communicates the step-start liquid and bridge count (model C also
      the share liquid/count each bridge sees); no per-bridge state is communicated per step.
    * Cost (model C): the share is divided once per atom, not per bridge; the forces (log + 2 exp of
-     the Mikami force, Pitois) are evaluated in batches of independent pairs (flush_forces), with the
-     same kernels and the same order of additions, i.e. bitwise the inline result.
+     the Mikami force, Pitois) are evaluated in batches of independent pairs (flush_forces) and added
+     in the order of the pairs. simd no: the scalar kernels, bitwise the inline result; simd yes
+     (default on CPUs with AVX2): the same kernel templates 4 pairs at a time with glibc's vector
+     exp and log (wet_bridge_simd.cpp; within a few ulp of the scalar ones).
    * Output: per-atom array f_ID[1] surface liquid, f_ID[2] bridge liquid (half of each of
      its bridges), f_ID[3] number of bridges; global vector f_ID[1..6]: total surface
      liquid, total bridge liquid, bridges, formed, ruptured, lost (pair left the list).
@@ -88,7 +90,6 @@
 #include <algorithm>
 #include <cstdint>
 #include <sys/mman.h>
-#include <immintrin.h>
 
 #include "atom.h"
 #include "comm.h"
@@ -100,6 +101,11 @@
 #include "neigh_request.h"
 #include "neighbor.h"
 #include "update.h"
+
+// wet_bridge_simd.cpp (compiled with AVX2, called only where the CPU has it)
+void wetbridge_batch_forces_avx2(int n, const double *V, const double *D, const double *R, const double *vn,
+                                 double sigma, double theta, double mu, double roughness,
+                                 bool capillary, bool viscous, double *F);
 
 using namespace LAMMPS_NS;
 using namespace FixConst;
@@ -565,11 +571,14 @@ void FixWetBridge::post_force(int) {
    f in that order. The pairs of a batch are independent: their log/exp chains overlap in the CPU
    (inline, each pair's chain follows its filling step and waits for it). Scalar (simd no, or a CPU
    without AVX2): the kernels of wet_bridge_kernels.h (Mikami 6.14 in one fused evaluation, Pitois
-   6.15-6.16), bitwise the inline result. simd yes (default): batch_forces_avx2. */
+   6.15-6.16), bitwise the inline result. simd yes (default): the same kernels 4 pairs at a time
+   (wet_bridge_simd.cpp). */
 void FixWetBridge::flush_forces(double *f0) {
   if (nfbuf == 0) return;
-  if (simd) batch_forces_avx2(nfbuf);
-  else {
+  if (simd) {                 // padded to whole vectors with harmless lanes
+    for (int b = nfbuf; b % 4; ++b) { fV[b] = 1.0; fD[b] = 0.0; fR[b] = 1.0; fvn[b] = 0.0; }
+    wetbridge_batch_forces_avx2((nfbuf + 3) / 4 * 4, fV, fD, fR, fvn, sigma, theta, mu, roughness, capillary, viscous, fF);
+  } else {
     for (int b = 0; b < nfbuf; ++b) {
       double Fn = 0.0;                                  // > 0 pushes i away from j
       if (capillary) Fn -= wb::mikami_force(fV[b], fD[b], fR[b], sigma, theta);
@@ -584,51 +593,6 @@ void FixWetBridge::flush_forces(double *f0) {
     if (fj_[b] >= 0) { double *fj = f0 + 3 * fj_[b]; fj[0] -= sc * fdx[b]; fj[1] -= sc * fdy[b]; fj[2] -= sc * fdz[b]; }
   }
   nfbuf = 0;
-}
-
-/* glibc's vector exp and log (libmvec, x86-64 vector ABI, AVX2: 4 doubles) */
-extern "C" __m256d _ZGVdN4v_exp(__m256d);
-extern "C" __m256d _ZGVdN4v_log(__m256d);
-
-/* fF[0..n) = Fn of the same expressions as mikami_force and pitois_force, term by term in the same
-   order, 4 pairs at a time (no FMA: every +, -, *, / and sqrt rounds as in the scalar kernels), with
-   libmvec's exp and log (within 4 ulp of the scalar ones; every lane is computed on its own, and a
-   batch is padded to whole vectors, so a pair's force does not depend on its place in a batch or on
-   the number of processes) */
-__attribute__((target("avx2"))) void FixWetBridge::batch_forces_avx2(int n) {
-  for (int b = n; b % 4; ++b) { fV[b] = 1.0; fD[b] = 0.0; fR[b] = 1.0; fvn[b] = 0.0; }   // padding lanes
-  const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0);
-  const __m256d th = _mm256_set1_pd(theta), sig = _mm256_set1_pd(sigma), pi = _mm256_set1_pd(wb::PI);
-  const __m256d rough2 = _mm256_set1_pd(roughness * 2.0), mu15 = _mm256_set1_pd(1.5 * wb::PI * mu);
-  for (int b = 0; b < n; b += 4) {
-    const __m256d V = _mm256_loadu_pd(fV + b), D = _mm256_loadu_pd(fD + b), R = _mm256_loadu_pd(fR + b);
-    const __m256d live = _mm256_cmp_pd(V, zero, _CMP_GT_OQ);   // V <= 0: no force
-    __m256d Fn = zero;
-    if (capillary) {
-      const __m256d Vp = _mm256_div_pd(V, _mm256_mul_pd(_mm256_mul_pd(R, R), R));
-      const __m256d lnV = _ZGVdN4v_log(_mm256_blendv_pd(one, Vp, live));
-      __m256d B = _mm256_mul_pd(_mm256_sub_pd(_mm256_mul_pd(_mm256_set1_pd(-0.34), lnV), _mm256_set1_pd(0.96)), th);
-      B = _mm256_mul_pd(B, th);
-      B = _mm256_add_pd(_mm256_sub_pd(B, _mm256_mul_pd(_mm256_set1_pd(0.019), lnV)), _mm256_set1_pd(0.48));
-      const __m256d C = _mm256_add_pd(_mm256_mul_pd(_mm256_set1_pd(0.0042), lnV), _mm256_set1_pd(0.078));
-      const __m256d A = _mm256_mul_pd(_mm256_set1_pd(-1.1), _ZGVdN4v_exp(_mm256_mul_pd(_mm256_set1_pd(-0.53), lnV)));
-      const __m256d eg = _mm256_add_pd(_mm256_mul_pd(A, _mm256_div_pd(D, R)), B);
-      const __m256d e = _mm256_blendv_pd(B, eg, _mm256_cmp_pd(D, zero, _CMP_GT_OQ));
-      const __m256d F = _mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(pi, R), sig), _mm256_add_pd(_ZGVdN4v_exp(e), C));
-      Fn = _mm256_sub_pd(Fn, _mm256_and_pd(F, live));
-    }
-    if (viscous) {
-      const __m256d heps = _mm256_mul_pd(rough2, R);
-      const __m256d Dc = _mm256_blendv_pd(heps, D, _mm256_cmp_pd(D, heps, _CMP_GT_OQ));
-      const __m256d t = _mm256_div_pd(_mm256_mul_pd(_mm256_set1_pd(2.0), V), _mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(pi, R), Dc), Dc));
-      const __m256d X = _mm256_sub_pd(one, _mm256_div_pd(one, _mm256_sqrt_pd(_mm256_add_pd(one, t))));
-      __m256d P = _mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(mu15, R), R), X);
-      P = _mm256_mul_pd(_mm256_mul_pd(P, X), _mm256_loadu_pd(fvn + b));
-      P = _mm256_div_pd(P, Dc);
-      Fn = _mm256_add_pd(Fn, _mm256_and_pd(P, live));
-    }
-    _mm256_storeu_pd(fF + b, Fn);
-  }
 }
 
 /* The entries post_force looks at until the next build, with their bridges: the pairs of the

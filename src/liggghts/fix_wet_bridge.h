@@ -104,7 +104,6 @@ class FixWetBridge : public Fix {
   int nfbuf;
   bool simd;                  // model C forces 4 pairs at a time (AVX2, glibc libmvec's exp and log)
   void flush_forces(double *f0);
-  void batch_forces_avx2(int n);
   bool narrow;                // list not widened; bridge partners by tag among the ghosts
   double reach_factor;        // (2R + 1.1 D_rup)/(2R) of the largest bridge (default_cutoff_factor)
   void init_ghost_cutoff();

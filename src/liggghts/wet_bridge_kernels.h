@@ -179,26 +179,44 @@ inline double mikami_gap(double A, double P, double Q, double D, double R) {
   return D > 0.0 ? P * std::exp(A * D / R) + Q : P + Q;
 }
 
+/* Model C's forces are written once, as templates over the number type T: T = double here
+   (mikami_force, pitois_force), T = 4 doubles in an AVX2 register in wet_bridge_simd.cpp (the fix's
+   batched forces). For T = double: select = ?:, vexp/vlog/vsqrt = std::exp/log/sqrt. Both branches
+   of a select are evaluated; the chosen one is the scalar expression, term by term. */
+inline double select(bool c, double a, double b) { return c ? a : b; }
+inline double vexp(double x) { return std::exp(x); }
+inline double vlog(double x) { return std::log(x); }
+inline double vsqrt(double x) { return std::sqrt(x); }
+
 /* the same force in one evaluation, F = pi R sigma (exp(A D+ + B) + C): three transcendentals
-   instead of four (model C, whose V changes every step, uses this form) */
+   instead of four (model C, whose V changes every step, uses this form); 0 for V <= 0 */
+template <class T>
+inline T mikami_force_t(const T &V, const T &D, const T &R, double sigma, double theta) {
+  const auto live = V > T(0.0);
+  const T Vp = select(live, V, T(1.0)) / (R * R * R);
+  const T lnV = vlog(Vp);
+  const T B = (T(-0.34) * lnV - T(0.96)) * T(theta) * T(theta) - T(0.019) * lnV + T(0.48);
+  const T C = T(0.0042) * lnV + T(0.078);
+  const T e = select(D > T(0.0), T(-1.1) * vexp(T(-0.53) * lnV) * (D / R) + B, B);
+  return select(live, T(PI) * R * T(sigma) * (vexp(e) + C), T(0.0));
+}
+
 inline double mikami_force(double V, double D, double R, double sigma, double theta) {
-  if (V <= 0.0) return 0.0;
-  const double Vp = V / (R * R * R);
-  const double lnV = std::log(Vp);
-  const double B = (-0.34 * lnV - 0.96) * theta * theta - 0.019 * lnV + 0.48;
-  const double C = 0.0042 * lnV + 0.078;
-  const double e = D > 0.0 ? -1.1 * std::exp(-0.53 * lnV) * (D / R) + B : B;
-  return PI * R * sigma * (std::exp(e) + C);
+  return mikami_force_t<double>(V, D, R, sigma, theta);
 }
 
 /* Pitois viscous force (6.15-6.16) for a normal approach speed vn (> 0 approaching):
    F = 3/2 pi mu R^2 X_v^2 vn / D, X_v = 1 - 1/sqrt(1 + 2 V/(pi R D^2)), D >= h_eps.
-   Returned with the sign of vn: it opposes the relative normal motion. */
+   Returned with the sign of vn: it opposes the relative normal motion; 0 for V <= 0. */
+template <class T>
+inline T pitois_force_t(const T &V, const T &D, const T &R, double mu, const T &vn, const T &heps) {
+  const T Dc = select(D > heps, D, heps);
+  const T X = T(1.0) - T(1.0) / vsqrt(T(1.0) + T(2.0) * V / (T(PI) * R * Dc * Dc));
+  return select(V > T(0.0), T(1.5) * T(PI) * T(mu) * R * R * X * X * vn / Dc, T(0.0));
+}
+
 inline double pitois_force(double V, double D, double R, double mu, double vn, double heps) {
-  if (V <= 0.0) return 0.0;
-  const double Dc = D > heps ? D : heps;
-  const double X = 1.0 - 1.0 / std::sqrt(1.0 + 2.0 * V / (PI * R * Dc * Dc));
-  return 1.5 * PI * mu * R * R * X * X * vn / Dc;
+  return pitois_force_t<double>(V, D, R, mu, vn, heps);
 }
 
 }  // namespace wetbridge
