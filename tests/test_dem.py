@@ -262,6 +262,26 @@ def test_totals_read_mid_run_leave_run_unchanged(tmp_path):
     assert _close(a[:, 4:6], b[:, 4:6], rtol=1e-9, atol=1e-25)
 
 
+def test_run_pre_no_continues_bridges(tmp_path):
+    """A second run with "pre no" (no exchange, no neighbour build, no pre_exchange at its setup)
+    continues the bridges the first one left in the pair entries: same bridges and liquid, to
+    round-off, as the same steps done as one run. The thermo output does not read the fix (its
+    totals would write the records back at the end of the first run)."""
+    out = {}
+    dump = ("thermo_style custom step atoms ke\n"
+            "dump fin all custom 350 final.dump id x y z f_wb[1] f_wb[2] f_wb[3]\n"
+            'dump_modify fin sort id format "%d %.17g %.17g %.17g %.17g %.17g %.17g"\n')
+    for name, runs in (("one", "run 350\n"), ("split", "run 250\nrun 100 pre no post no\n")):
+        case = tmp_path / name
+        inp = _bed(case, "C", n=8, extra=dump + runs)
+        runner.run_driver(inp.name, cwd=case)
+        out[name] = _dump(case / "final.dump")[-512:]
+    a, b = out["split"], out["one"]
+    assert np.array_equal(a[:, 6], b[:, 6]) and a[:, 6].sum() > 500
+    assert _close(a[:, 1:4], b[:, 1:4], rtol=1e-10)
+    assert _close(a[:, 4:6], b[:, 4:6], rtol=1e-9, atol=1e-25)
+
+
 def test_restart_keeps_bridges(tmp_path):
     dump = ("dump fin all custom 200 final.dump id x f_wb[1] f_wb[2] f_wb[3]\n"
             'dump_modify fin sort id format "%d %.17g %.17g %.17g %.17g"\n')

@@ -607,6 +607,9 @@ void FixWetBridge::flush_forces(double *f0) {
    goes back to the atom (dl, applied with this step's changes). act: the atoms with entries in
    either direction or bridges, in memory order. Needs the owned atoms' hot state (refresh_hot_owned). */
 void FixWetBridge::build_pairs() {
+  // the records first: normally written back already (pre_exchange, or before the first copy of
+  // an atom); a build not preceded by pre_exchange finds the atoms where the entries left them
+  sync_records();
   pairs_ncalls = neighbor->ncalls;
   pairs.clear();
   const bool safe = neighbor->dist_check && neighbor->every == 1 && neighbor->delay == 0;
