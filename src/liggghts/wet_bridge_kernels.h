@@ -182,8 +182,10 @@ inline double mikami_gap(double A, double P, double Q, double D, double R) {
 /* Model C's forces are written once, as templates over the number type T: T = double here
    (mikami_force, pitois_force), T = 4 doubles in an AVX2 register in wet_bridge_simd.cpp (the fix's
    batched forces). For T = double: select = ?:, vexp/vlog/vsqrt = std::exp/log/sqrt. Both branches
-   of a select are evaluated; the chosen one is the scalar expression, term by term. */
+   of a select are evaluated (for vectors, lanes differ); select_lazy evaluates f only where taken
+   (for T = double: once or not at all). The chosen branch is the scalar expression, term by term. */
 inline double select(bool c, double a, double b) { return c ? a : b; }
+template <class F> inline double select_lazy(bool c, const F &f, double b) { return c ? f() : b; }
 inline double vexp(double x) { return std::exp(x); }
 inline double vlog(double x) { return std::log(x); }
 inline double vsqrt(double x) { return std::sqrt(x); }
@@ -197,7 +199,7 @@ inline T mikami_force_t(const T &V, const T &D, const T &R, double sigma, double
   const T lnV = vlog(Vp);
   const T B = (T(-0.34) * lnV - T(0.96)) * T(theta) * T(theta) - T(0.019) * lnV + T(0.48);
   const T C = T(0.0042) * lnV + T(0.078);
-  const T e = select(D > T(0.0), T(-1.1) * vexp(T(-0.53) * lnV) * (D / R) + B, B);
+  const T e = select_lazy(D > T(0.0), [&] { return T(-1.1) * vexp(T(-0.53) * lnV) * (D / R) + B; }, B);   // gap: D+
   return select(live, T(PI) * R * T(sigma) * (vexp(e) + C), T(0.0));
 }
 

@@ -32,6 +32,7 @@ inline Vec4 operator*(const Vec4 &a, const Vec4 &b) { return Vec4(_mm256_mul_pd(
 inline Vec4 operator/(const Vec4 &a, const Vec4 &b) { return Vec4(_mm256_div_pd(a.v, b.v)); }
 inline Mask4 operator>(const Vec4 &a, const Vec4 &b) { return Mask4{_mm256_cmp_pd(a.v, b.v, _CMP_GT_OQ)}; }
 inline Vec4 select(const Mask4 &c, const Vec4 &a, const Vec4 &b) { return Vec4(_mm256_blendv_pd(b.v, a.v, c.m)); }
+template <class F> inline Vec4 select_lazy(const Mask4 &c, const F &f, const Vec4 &b) { return select(c, f(), b); }
 inline Vec4 vexp(const Vec4 &x) { return Vec4(_ZGVdN4v_exp(x.v)); }
 inline Vec4 vlog(const Vec4 &x) { return Vec4(_ZGVdN4v_log(x.v)); }
 inline Vec4 vsqrt(const Vec4 &x) { return Vec4(_mm256_sqrt_pd(x.v)); }
