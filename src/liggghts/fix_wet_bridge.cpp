@@ -534,11 +534,10 @@ void FixWetBridge::post_force(int) {
         double *s = es + (size_t)q * ES;
         if (s[R_TAG] != 0.0) {
           H[i].dl += 0.5 * s[R_V]; --nbridge[i]; ++nlost;
-          if (two) {                    // j is not visited (not in act): its side at once
-            Hot &h = H[j];
-            liquid[j] += 0.5 * s[R_V]; --nbridge[j]; ++nlost;
-            h.L0 = liquid[j]; h.n0 = nbridge[j]; h.share = nbridge[j] > 0 ? liquid[j] / h.n0 : 0.0;
-            o0[3 * j] = liquid[j] > 0.0 ? liquid[j] : 0.0; o0[3 * j + 2] = nbridge[j];
+          if (two) {                    // j is not visited (not in act): its change at step end
+            H[j].dl += 0.5 * s[R_V]; --nbridge[j]; ++nlost;
+            o0[3 * j + 2] = nbridge[j];
+            changed.push_back(j);
           }
           s[R_TAG] = 0.0;
         }
