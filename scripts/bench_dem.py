@@ -161,10 +161,11 @@ def main():
     factor = common_factor() if a.cutoff in ("common", "wide") else None
     wet_factor = factor if a.cutoff == "wide" else None
     variants = a.variants.split(",") + (BEFORE if a.before else [])
+    dilute_steps = a.dilute_steps or 4 * a.steps
     rows, loads = [], []
     for scene in a.scenes.split(","):
         for ranks in [int(r) for r in a.ranks.split(",")]:
-            steps = a.steps if scene.endswith("_dense") else (a.dilute_steps or 4 * a.steps)
+            steps = a.steps if scene.endswith("_dense") else dilute_steps
             cases = {v: case(root / "cases", scene, v, steps, a.warm, factor, wet_factor) for v in variants}
             best = {}
             nrep = a.repeat_64k if (a.repeat_64k and scene.startswith("64k")) else a.repeat
@@ -224,7 +225,7 @@ def main():
     bpp = df[df.variant.isin(wet)].pivot_table(index="scene", columns="variant", values="bridges_per_particle", aggfunc="mean")
     bpp = bpp.reindex([sc for sc in a.scenes.split(",") if sc in bpp.index])[[v for v in wet if v in bpp.columns]]
     md = [f"particle-steps per CPU second (largest over the ranks), {reps} interleaved runs, "
-          f"{a.steps} timed steps on the bridged beds and {a.dilute_steps or 4 * a.steps} on the dilute ones, after "
+          f"{a.steps} timed steps on the bridged beds and {dilute_steps} on the dilute ones, after "
           f"{a.warm} warm-up steps, dt 1e-6 s; same lattice, dt, steps, skin and "
           "contact model for every variant of a scene",
           f"shared machine: 1-min load average before the runs {min(loads):.1f} to {max(loads):.1f} "
