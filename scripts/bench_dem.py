@@ -1,9 +1,9 @@
-"""Benchmark of fix wet/bridge (issue 5): steps/s and particle-steps/s, side by side.
+"""Benchmark of fix wet/bridge: steps/s and particle-steps/s, side by side.
 
 Scenes: periodic boxes of ~20k (28 x 28 x 26 = 20,384) and 64k (40^3) particles of Table 6.2
 (d_p 145 um, random velocities 0.5 m/s, Bo = BoCa = 1, h0+ = 0.05) on a cubic lattice. The main
 block are the bridged beds "20k_dense" and "64k_dense" (lattice 1.05 d_p, phi_p = 0.45: every
-particle carries ~5 bridges; the issue's prototype numbers, plain contact = 4x easo, describe such
+particle carries ~5 bridges; the prototype's numbers, plain contact = 4x easo, describe such
 a bed); the secondary block the dilute "20k" and "64k" (lattice 2.19 d_p, phi_p = 0.05 of Table
 6.2: almost no bridges, they show the fixed per-step cost of neighbour list, integration and the
 fix). bench.md gives the bridges per particle of each scene (mean of the fix's per-atom output
@@ -237,7 +237,7 @@ def main():
           "mean over the rank counts): what each scene tests", "",
           bpp.map(lambda x: f"{x:.2f}").to_markdown(), "",
           pivot("particle_steps_per_s", lambda x: f"{x:.3g}"), "",
-          "ratio to easo (target for wet/bridge: >= 1.2 on the bridged beds *_dense, the scene of the issue: a box "
+          "ratio to easo (target for wet/bridge: >= 1.2 on the bridged beds *_dense, the scene of the target: a box "
           "with bridges where plain contact is ~4x easo). On the dilute beds almost nothing is bridged and plain contact "
           "itself is only slightly faster than easo: its ratio (column plain) is the ceiling for any model that adds "
           "work to plain contact.", ""]

@@ -1,4 +1,4 @@
-"""Liquid conservation in a wet bed over many steps (issue 5, verification 4).
+"""Liquid conservation in a wet bed over many steps.
 
 Runs a periodic bed (n_side^3 particles, Bo = BoCa = 1, v_rms 0.5 m/s, model C by default)
 for STEPS steps (default 10^6) with fix wet/bridge, where thousands of bridges form and

@@ -1,4 +1,4 @@
-"""Verification scenes (SPEC §2): dns_verify.py OUTDIR [DX_OVER_H ...] [--t-end T] [--mesh-type M ...].
+"""Verification scenes (docs/physics.md §2): dns_verify.py OUTDIR [DX_OVER_H ...] [--t-end T] [--mesh-type M ...].
 
 A single coated sphere (R = 1, h+ = 0.1, sigma = 1), on each mesh layout and resolution asked:
 

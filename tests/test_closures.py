@@ -1,4 +1,4 @@
-"""Published closures (SPEC §6) against the numbers printed in the thesis, and the closure
+"""Published closures (docs/physics.md §6) against the numbers printed in the thesis, and the closure
 file format (round trip, malformed files)."""
 import math
 import warnings

@@ -10,7 +10,7 @@ Table 6.2 with Bo = 200, BoCa = 90, reduced mass, e = 0.9):
   binary, h0+ = 0.1:    peak speeds 1.10 (A), 1.13 (B, C), 1.21 (C_inf) u_t, impact 0.89-0.94 u_t,
                         all captured after the rebound.
 The thesis's Re = 730 (water) and 6.34e-4 (glycerine) in 4.5.2 correspond to R = 10 um, i.e.
-d_p = 20 um; Fig. 4.26's caption and SPEC say d_p = 10 um, which we use (Re = 365).
+d_p = 20 um; Fig. 4.26's caption and docs/physics.md §8 say d_p = 10 um, which we use (Re = 365).
 """
 import math
 

@@ -1,4 +1,4 @@
-"""Convergence stage (issue 4, item 4): Richardson extrapolation, Pareto table and recommendation,
+"""Convergence stage: Richardson extrapolation, Pareto table and recommendation,
 config messages, and the rule on files in the formats the dns and closures stages write."""
 import json
 import math

@@ -1,4 +1,4 @@
-"""fix wet/bridge in the real LIGGGHTS 3.8 (SPEC sections 5-7, 9; thesis ch. 6, App. E).
+"""fix wet/bridge in the real LIGGGHTS 3.8 (docs/physics.md §5-§7, §9; thesis ch. 6, App. E).
 
 Independent references: the Python analytic filling solution (A.11-A.20, App. E), the
 Python collision ODE (6.20-6.21, scipy), the shared test vectors generated from the Python

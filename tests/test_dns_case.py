@@ -1,4 +1,4 @@
-"""DNS case set-up: scene checks, config messages, initial liquid, meshes (SPEC §2).
+"""DNS case set-up: scene checks, config messages, initial liquid, meshes (docs/physics.md §2).
 
 Independent references: spherical-cap lens volume against a 2-D quadrature, the ring volume
 of wetbridge.geometry against this module's own quadrature, the film volume (6.6) against the

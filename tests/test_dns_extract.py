@@ -1,4 +1,4 @@
-"""DNS post-processing (SPEC §3; thesis 4.2.3, 5.2.2): sampled output -> bridge volume.
+"""DNS post-processing (docs/physics.md §3; thesis 4.2.3, 5.2.2): sampled output -> bridge volume.
 
 Synthetic cases are written in exactly the file layout interFoam v1912 writes (measured on
 this machine with the damBreak tutorial: ``postProcessing/bridgeSampling/<t>/<set>_alpha.water.xy``
@@ -540,7 +540,7 @@ def test_resumed_run_folders_are_merged_later_start_wins(tmp_path):
 
 
 def test_single_coated_sphere_film_is_the_shell(tmp_path):
-    """Verification scene (SPEC §2): sphere 2 alone; all liquid is its film, 6.6."""
+    """Verification scene (docs/physics.md §2): sphere 2 alone; all liquid is its film, 6.6."""
     from wetbridge.scaling import film_to_liquid
 
     class Single(Body):

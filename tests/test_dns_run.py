@@ -1,4 +1,4 @@
-"""Real interFoam runs on tiny cases, shared by the tests through session fixtures (SPEC §2-3).
+"""Real interFoam runs on tiny cases, shared by the tests through session fixtures (docs/physics.md §2-§3).
 
 Checked together with the extractor (wetbridge.dns.extract): liquid conserved, the bridge
 growing from its initial value, both necks found, L_p1 + L_p2 + V_b = total, the mirror-

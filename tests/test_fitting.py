@@ -437,7 +437,7 @@ STUDIES = ["thesis-ch4", "thesis-ch5", "sensitivity", "convergence", "stability"
 @pytest.mark.parametrize("study", STUDIES)
 def test_study_configs_validate_and_cover_their_ranges(repo, study):
     """Each study config passes the schemas and the stage checks; the thesis studies span the
-    ranges of chapters 4 and 5 (SPEC §2: h+ 0.04-0.1, S+ 0-0.045, R_r 0.45-0.95)."""
+    ranges of chapters 4 and 5 (docs/physics.md §2: h+ 0.04-0.1, S+ 0-0.045, R_r 0.45-0.95)."""
     from wetbridge.config import load
     from wetbridge.dns.scene import expand_cases
 

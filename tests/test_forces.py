@@ -1,4 +1,4 @@
-"""Bridge forces, rupture distance and rupture work (SPEC §7; 6.13-6.16, 6.22-6.25, D.8-D.9)."""
+"""Bridge forces, rupture distance and rupture work (docs/physics.md §7; 6.13-6.16, 6.22-6.25, D.8-D.9)."""
 import json
 import math
 

@@ -1,4 +1,4 @@
-"""Geometric bridge volumes (SPEC §4; eqs. 4.11-4.13, B.1-B.8, 6.5) against independent values.
+"""Geometric bridge volumes (docs/physics.md §4; eqs. 4.11-4.13, B.1-B.8, 6.5) against independent values.
 
 Reference values come from 1-D quadratures of cross-section areas (every region here is
 axisymmetric, so its volume is the integral over x of pi * (outer radius^2 - inner radius^2)),

@@ -1,4 +1,4 @@
-"""Scaling helpers against independent values (SPEC §1, eqs. 5.1-5.2, 6.6-6.7)."""
+"""Scaling helpers against independent values (docs/physics.md §1, eqs. 5.1-5.2, 6.6-6.7)."""
 import math
 
 import numpy as np

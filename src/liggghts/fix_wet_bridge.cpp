@@ -24,7 +24,7 @@
        form_gap g              bridges form when D <= g (length, default 0: solid contact;
                                g > 0 e.g. for a collision that starts at the rupture distance)
 
-   Model (see SPEC.md sections 5-7, 9):
+   Model (see docs/physics.md §5-§7, §9):
    * Each particle carries surface liquid L (volume). A bridge forms when two solid
      surfaces touch (D = r - R_i - R_j <= 0) and lives until D exceeds the Lian rupture
      distance (6.13); its liquid then goes back to the two particles in equal halves.

@@ -1,14 +1,14 @@
 /* wetbridge: the physics kernels of fix wet/bridge, header-only so that the fix and the
    ctypes test entry points (wetbridge_api.cpp) evaluate exactly the same code.
 
-   Equation numbers are those of M. Wu, PhD thesis, TU Graz 2017 (see SPEC.md):
+   Equation numbers are those of M. Wu, PhD thesis, TU Graz 2017 (see docs/physics.md):
      shi_mccarthy            model A, (6.5) = (D.1)
      stage1_volume           model B / stage I of model C, (4.15) mono, (5.12) poly, (6.10)
      mobilities              (4.18-4.22) mono, (5.20), (5.23) poly
      filling_step            model C, exact solution of (6.11) = (4.6-4.7) over one step
                              (the exponential form behind A.11-A.20 and E.1)
      rupture_distance        Lian, (6.13)
-     mikami_force            (6.14) with the ln erratum of SPEC section 7
+     mikami_force            (6.14) with the ln erratum of docs/physics.md §7
      pitois_force            (6.15-6.16), D clipped at the roughness h_eps
    Pure functions of doubles: no LIGGGHTS types. */
 #ifndef WETBRIDGE_KERNELS_H

@@ -1,4 +1,4 @@
-"""Analysis stage: tables and figures that need no external solver (SPEC §4, §7, §8).
+"""Analysis stage: tables and figures that need no external solver (docs/physics.md §4, §7, §8).
 
 Each product is made by ``wetbridge.<module>.analysis_<product>(settings, outdir)``, which
 writes exactly the files listed in :data:`PRODUCT_OUTPUTS` (relative to ``outdir``)

@@ -1,4 +1,4 @@
-"""Bridge-filling closures as data: stage I volume and stage II mobilities (SPEC §6).
+"""Bridge-filling closures as data: stage I volume and stage II mobilities (docs/physics.md §6).
 
 A :class:`Closure` holds the coefficients of one closure set (published in the thesis or
 fitted by the pipeline) with its source and validity range. The published sets live in

@@ -1,4 +1,4 @@
-"""Collision dynamics of two wet particles (thesis 4.5.2, 6.3; eqs. 4.25-4.29, 6.20-6.21; SPEC §8).
+"""Collision dynamics of two wet particles (thesis 4.5.2, 6.3; eqs. 4.25-4.29, 6.20-6.21; docs/physics.md §8).
 
 Both analyses integrate the normal relative motion of two equal spheres joined by a liquid
 bridge with :func:`scipy.integrate.solve_ivp` (:func:`integrate_gap`, a generic 1-D

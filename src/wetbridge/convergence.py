@@ -1,4 +1,4 @@
-"""The convergence stage (issue 4, item 4): run time against error of the DNS + closures chain.
+"""The convergence stage: run time against error of the DNS + closures chain.
 
 One reference scene is run at several grid levels (dx/h1) with one time step, and at one level
 with further time steps. Per quantity (V_b+ at given t+, interpolated in bridge.csv; the fitted

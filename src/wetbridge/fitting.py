@@ -1,4 +1,4 @@
-"""Filling-model fits per DNS case and closures across sweeps (SPEC §5-§6; thesis 4.4, 5.4).
+"""Filling-model fits per DNS case and closures across sweeps (docs/physics.md §5-§6; thesis 4.4, 5.4).
 
 Two steps, each a pure function of its input plus a thin file layer:
 
@@ -25,7 +25,7 @@ Two steps, each a pure function of its input plus a thin file layer:
    ratio -> m; too few cases for the free parameters) is fixed at the thesis's published
    value and flagged as such; nothing is invented.
 
-Units (SPEC §1): lengths (h, S) over R2, volumes over R_eff^3, times over
+Units (docs/physics.md §1): lengths (h, S) over R2, volumes over R_eff^3, times over
 ``t_ref = R_eff mu_l / sigma`` (R_eff = R for a monodisperse pair), as the DNS writes them.
 """
 from __future__ import annotations
@@ -42,7 +42,7 @@ from scipy import optimize, stats
 
 from .io import pyplot, save_figure, write_csv
 
-#: columns bridge.csv must have (DNS post-processing, SPEC §3)
+#: columns bridge.csv must have (DNS post-processing, docs/physics.md §3)
 REQUIRED_COLUMNS = (
     "t_plus",
     "V_b_plus",
@@ -225,7 +225,7 @@ def fit_window(case: CaseData, t_start=1.0, t_end=None, min_points=10, rupture_c
                max_conservation_error=None, ic_window=0.0) -> Series:
     """Cut the series to the fitted window and check it.
 
-    Rupture (SPEC §3: data after rupture is discarded): the first sample at which either neck
+    Rupture (docs/physics.md §3: data after rupture is discarded): the first sample at which either neck
     film ``h_neck_i+`` is below ``rupture_cells`` grid cells (``dx+ = dx_over_h * min(h1, h2)``
     unless case.json gives ``dx``; the DNS extraction truncates at 0.5 cells the same way)
     ends the usable data. Raises :class:`FitInputError` for NaNs inside the window or a
@@ -917,7 +917,7 @@ def case_row(case: CaseData, fit: CaseFit | None = None, reason: str = "") -> di
         "dh_plus": case.dh, "S_plus": case.S, "S_over_h0": case.S / case.h0,
         "Re": m.get("Re"), "rho_ratio": m.get("rho_ratio"), "mu_ratio": m.get("mu_ratio"), "dx_over_h": m.get("dx_over_h"),
         "dns_status": m.get("status"),
-        # SPEC §1 / eq. 5.2: lengths over R2, volumes (V_b0, L_p, V_bg) over R_eff^3 (= R^3 mono)
+        # docs/physics.md §1 / eq. 5.2: lengths over R2, volumes (V_b0, L_p, V_bg) over R_eff^3 (= R^3 mono)
         "volume_scale": "R^3" if R1 == R2 else "R_eff^3",
     }
     vbg, why = _geometric_volume(R1, h1, R2, h2, S)

@@ -1,4 +1,4 @@
-"""Liquid-bridge forces, rupture distance and rupture work (SPEC §7; thesis 6.2.3-6.2.4, 6.3,
+"""Liquid-bridge forces, rupture distance and rupture work (docs/physics.md §7; thesis 6.2.3-6.2.4, 6.3,
 App. D; eqs. 6.13-6.16, 6.22-6.25, D.8-D.9).
 
 Conventions
@@ -15,7 +15,7 @@ Conventions
   = R for equal spheres). Note that the thesis's D.8 uses the larger radius R_2 instead.
 * ``theta`` (contact angle) is in radians.
 
-Erratum (SPEC §7): 6.14 and D.8 print ``B = (...) theta^2 - 0.019 V_b+ + 0.48``; Mikami et
+Erratum (docs/physics.md §7): 6.14 and D.8 print ``B = (...) theta^2 - 0.019 V_b+ + 0.48``; Mikami et
 al. (1998) have ``-0.019 ln V_b+``, which is what :func:`mikami_force` uses.
 
 Rupture work (6.22-6.25)
@@ -35,7 +35,7 @@ closed forms printed as 6.22-6.24 are in :func:`w_cap_closed_printed` and
   lacks the power 1/3, and the printed ``A`` carries ``(1 + theta/2)^2`` in the numerator
   where the derivation has it in the denominator (equal at theta = 0).
 * 6.23-6.24 are the exact integral of Pitois's viscous force from h_eps to D_rup (normalised
-  by sigma R^2, Ca = mu_l u_t/sigma) at theta = 0; for theta > 0 the same ``A`` issue applies.
+  by sigma R^2, Ca = mu_l u_t/sigma) at theta = 0; for theta > 0 the same ``A`` problem applies.
   The integral of Mikami's capillary force itself also has a closed form,
   ``pi [e^B (e^(A D_rup+) - 1)/A + C D_rup+]`` (:func:`w_cap_mikami_exact`).
 """

@@ -1,4 +1,4 @@
-"""Geometric bridge volumes (SPEC §4; thesis 4.3, App. B, 5.3; eqs. 4.11-4.13, B.1-B.8, 6.5).
+"""Geometric bridge volumes (docs/physics.md §4; thesis 4.3, App. B, 5.3; eqs. 4.11-4.13, B.1-B.8, 6.5).
 
 Scene and conventions
 ---------------------
@@ -29,7 +29,7 @@ Type II construction (4.13, App. B), as implemented
    ``L1 + L2 - V_intrusion`` (the film liquid that would sit inside the other solid is lost);
    only a ring holding the whole lens ``|F1∩F2| = V_overlap + V_intrusion`` conserves
    ``L1 + L2``. ``displaced="lens"`` (or ``"printed_B1"``: the thesis as printed) selects those
-   alternatives in :func:`type2_parts`; the default follows the SPEC erratum.
+   alternatives in :func:`type2_parts`; the default follows erratum B.1 (docs/physics.md §4).
 2. The displaced liquid fills a ring ``{r < R_cyl} \\ (F1 ∪ F2)`` between the two film
    surfaces; its volume as a function of ``R_cyl`` (B.3, generalised) is
    :func:`ring_volume`, strictly increasing from 0 at the film-intersection radius ``R_i``
@@ -152,7 +152,7 @@ def solid_intrusion_volume(R1, h1, R2, h2, S):
     """Film liquid that would lie inside the OTHER solid: ``|P1 ∩ F2| + |P2 ∩ F1|``.
 
     For R1 = R2 this is exactly the polynomial printed as B.1 (it vanishes for
-    ``S >= h/2``). It is not part of :func:`overlap_volume` (SPEC erratum B.1); a DNS
+    ``S >= h/2``). It is not part of :func:`overlap_volume` (erratum B.1, docs/physics.md §4); a DNS
     initial field built from the films plus the ring therefore holds
     ``L1 + L2 - solid_intrusion_volume`` of liquid. Vectorised.
     """
@@ -301,7 +301,7 @@ def type2_parts(R1, h1, R2, h2, S, displaced="overlap"):
       of the ring at the solved radius;
     * ``V_intrusion``: :func:`solid_intrusion_volume` (liquid NOT conserved by the default ring);
     * ``V_displaced``: what the ring holds, chosen by ``displaced``: ``"overlap"`` (default,
-      SPEC erratum B.1: V_overlap), ``"lens"`` (the whole film lens ``V_overlap +
+      erratum B.1 of docs/physics.md §4: V_overlap), ``"lens"`` (the whole film lens ``V_overlap +
       V_intrusion``: the only choice that keeps the total liquid L1 + L2 in films + ring),
       ``"printed_B1"`` (V_intrusion only, the thesis's printed B.1, clipped at 0 for S >= h/2);
       ``V_ring`` equals V_displaced to round-off;
@@ -333,7 +333,7 @@ def type2_parts(R1, h1, R2, h2, S, displaced="overlap"):
 def type2_volume(R1, h1, R2, h2, S, displaced="overlap"):
     """Type II geometric bridge volume ``V_b,g,II = V1 + V2`` (4.13, B.8 summed), any units.
 
-    ``displaced`` selects what the ring holds (default: the SPEC's V_overlap), see
+    ``displaced`` selects what the ring holds (default: V_overlap, docs/physics.md §4), see
     :func:`type2_parts`.
     """
     return type2_parts(R1, h1, R2, h2, S, displaced=displaced)["V_total"]

@@ -1,4 +1,4 @@
-"""Reference scales and dimensionless groups (SPEC §1; thesis eqs. 4.1-4.3, 5.1-5.2, 6.6-6.9).
+"""Reference scales and dimensionless groups (docs/physics.md §1; thesis eqs. 4.1-4.3, 5.1-5.2, 6.6-6.9).
 
 Monodisperse (chapter 4): lengths over R, volumes over R^3,
 ``t_ref = R mu_l / sigma``, ``u_ref = sigma / mu_l``, ``p_ref = sigma / R``,

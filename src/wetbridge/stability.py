@@ -1,4 +1,4 @@
-"""The stability stage (issue 4, item 5): stress test of the DNS runs (SPEC §2; thesis 4.2.2).
+"""The stability stage: stress test of the DNS runs (docs/physics.md §2; thesis 4.2.2).
 
 Every DNS case of the folders ``stability.dns_dirs`` (each laid out as the dns stage writes it:
 ``<dir>/work/<case>/`` with case.json, init.json, run_status.json, log.interFoam and the monitor

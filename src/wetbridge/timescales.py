@@ -1,4 +1,4 @@
-"""Particle-interaction time scales: is bridge filling quasi-static? (thesis 4.5.1, 5.5; SPEC §8)
+"""Particle-interaction time scales: is bridge filling quasi-static? (thesis 4.5.1, 5.5; docs/physics.md §8)
 
 Two conditions justify the "particles at rest" assumption of the DNS (4.5.1): the particles
 must need longer than the filling time scale t_ref (i) to accelerate to the liquid speed
@@ -145,7 +145,7 @@ def t_cross_plus(h0_plus, R1, rho_p, sigma, mu_l, R_r=1.0, mu_g=MU_AIR, rho_g=RH
 
 
 def reynolds(R1, mu_l, sigma, rho_l, R_r=1.0):
-    """Re = sigma R_eff rho_l/mu_l^2 (SPEC §1; R_eff = R for a monodisperse pair)."""
+    """Re = sigma R_eff rho_l/mu_l^2 (docs/physics.md §1; R_eff = R for a monodisperse pair)."""
     _positive(rho_l=rho_l, mu_l=mu_l, sigma=sigma)
     return sigma * effective_radius(R1, R_r) * rho_l / mu_l**2
 

@@ -1,5 +1,5 @@
 """Independent Young-Laplace solver for a pendular bridge between two equal spheres
-(SPEC §7; thesis 6.2.3-6.2.4 and App. D, where Mikami's fit 6.14/D.8 and Lian's rupture
+(docs/physics.md §7; thesis 6.2.3-6.2.4 and App. D, where Mikami's fit 6.14/D.8 and Lian's rupture
 distance 6.13/D.9 come from numerical solutions of this equation).
 
 Geometry and units

@@ -1,4 +1,4 @@
-# Analysis stage (SPEC §4, §7, §8): no external solver, one job per product.
+# Analysis stage (docs/physics.md §4, §7, §8): no external solver, one job per product.
 # Stage module: wetbridge.analysis; product P runs wetbridge.<module>.analysis_P.
 import json
 

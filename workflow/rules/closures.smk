@@ -1,4 +1,4 @@
-# closures stage (SPEC §5-§6; thesis 4.4.1-4.4.2, 5.4.1-5.4.2). Stage module: wetbridge.fitting.
+# closures stage (docs/physics.md §5-§6; thesis 4.4.1-4.4.2, 5.4.1-5.4.2). Stage module: wetbridge.fitting.
 #   closures_fit_cases: filling-model fit of every DNS case -> case_fits.csv, fit figures (4.10-4.14, 5.8-5.9)
 #   closures_fit_sweep: closures across the sweep -> closures.yaml (closure-file format, read by DEM
 #                       models B and C), comparison.csv, collapse figures (4.8-4.9, 4.15-4.17, 5.6-5.7, 5.10-5.11)

@@ -1,4 +1,4 @@
-# convergence stage (issue 4, item 4): run time against error. Module: wetbridge.convergence.
+# convergence stage: run time against error. Module: wetbridge.convergence.
 #   convergence_study: the grid levels and dt variants of one scene (dns cases, fitted by the
 #   closures stage) -> Richardson extrapolation per quantity, errors, Pareto table, the
 #   recommended setting and the speed-up against the thesis's setup ->

@@ -1,4 +1,4 @@
-# DNS stage (SPEC §2-3): per case the physics chain
+# DNS stage (docs/physics.md §2-§3): per case the physics chain
 #   dns_render (dictionaries, case.json) -> dns_mesh (blockMesh + checkMesh, shared by cases that
 #   differ only in fluid properties or initial shape) -> dns_initialise (films + ring, alpha per
 #   cell) -> dns_run (interFoam + monitor: rupture / growth / end time) -> dns_extract

@@ -1,4 +1,4 @@
-# stability stage (issue 4, item 5): stress test of the DNS runs. Module: wetbridge.stability.
+# stability stage: stress test of the DNS runs. Module: wetbridge.stability.
 #   stability_summary: every run of the folders stability.dns_dirs (under study.results; "dns" is
 #   this study's dns stage) -> stability/summary.csv (stable / unstable / diverged / failed, blow-up
 #   time, liquid drift, max|U|, Courant numbers), map.csv (largest stable dt+ per Re x density

@@ -1,4 +1,4 @@
-# Analysis stage (SPEC §4, §7, §8): geometry, time scales, forces, rupture work, collisions.
+# Analysis stage (docs/physics.md §4, §7, §8): geometry, time scales, forces, rupture work, collisions.
 type: object
 additionalProperties: false
 default: {}

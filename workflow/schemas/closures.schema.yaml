@@ -1,4 +1,4 @@
-# closures stage (SPEC §5-§6; thesis 4.4.1-4.4.2, 5.4.1-5.4.2): filling-model fit per DNS case,
+# closures stage (docs/physics.md §5-§6; thesis 4.4.1-4.4.2, 5.4.1-5.4.2): filling-model fit per DNS case,
 # then the closures across the sweep. Cross-key checks: wetbridge.fitting.check_config.
 type: object
 default: {enabled: false}

@@ -1,4 +1,4 @@
-# convergence stage (issue 4, item 4): run time against error of the DNS + closures chain.
+# convergence stage: run time against error of the DNS + closures chain.
 # Module wetbridge.convergence (check_config: cross-key checks; check_cases: against the dns cases).
 type: object
 additionalProperties: false

@@ -1,4 +1,4 @@
-# dem stage (SPEC §5-§7, §9; thesis ch. 6, App. E): LIGGGHTS with fix wet/bridge.
+# dem stage (docs/physics.md §5-§7, §9; thesis ch. 6, App. E): LIGGGHTS with fix wet/bridge.
 # Stage module: wetbridge.dem (check_config for cross-key checks).
 type: object
 default: {enabled: false}

@@ -1,4 +1,4 @@
-# dns stage (SPEC §2): scenes of two coated spheres, run with interFoam. Owned by the DNS "case" engineer.
+# dns stage (docs/physics.md §2): scenes of two coated spheres, run with interFoam.
 # Each scene = defaults overridden by one row of `cases` (a table) or one point of a `sweeps` grid.
 # Lengths over R2 (h, S over R2; R1 <= R2 = 1 by default), times in t+ (t_ref = R_eff mu_l / sigma).
 type: object

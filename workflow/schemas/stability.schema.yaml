@@ -1,4 +1,4 @@
-# stability stage (issue 4, item 5): stress test of the DNS runs. Module wetbridge.stability.
+# stability stage: stress test of the DNS runs. Module wetbridge.stability.
 # Each DNS case of the folders `dns_dirs` is classified stable / unstable / diverged / failed and
 # summarised (blow-up time, liquid drift, max|U|, Courant numbers) with a map figure.
 type: object

@@ -1,4 +1,4 @@
-# Run time against error (issue 4, item 4): one reference scene, the Fig. 4.10 scene (h1+ 0.07,
+# Run time against error: one reference scene, the Fig. 4.10 scene (h1+ 0.07,
 # h2+ 0.1, S+ 0, R1 = R2 = 1, Re 1, rho_l/rho_g 100, mu_l/mu_g 50, cylinder), body-fitted graded
 # mesh (patched interFoam), at dx/h1 = 0.33, 0.25, 0.2, 0.15 to t+ 50 and 0.12 to t+ 2, all at
 # dt+ = 1e-2, plus dt+ = 2e-2 and 4e-2 at dx/h1 = 0.25 (three time steps at one level). Each case

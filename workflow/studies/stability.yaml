@@ -1,4 +1,4 @@
-# Stability stress study (issue 4, item 5): which DNS settings stay stable, how well liquid is
+# Stability stress study: which DNS settings stay stable, how well liquid is
 # conserved, how large max|U| gets, from Re 0.01 to 1e4, density ratio 10 to 1000, dt+ from the
 # thesis's 5e-3 (Table 4.1) up to 1, and thin films (h+ = 0.02).
 # Coarse meshes (dx/h = 0.33), short runs (t+ = 1), mirror-symmetric half meshes; 96 cases.

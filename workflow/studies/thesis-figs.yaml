@@ -1,5 +1,5 @@
-# The three fitted monodisperse scenes of Figs. 4.10, 4.11 and 4.13 (R = 1), for the closing note
-# of the closures issue: fitted phi_m1, phi_m2 and V_b0+ = V_b+(t+ = 1) beside the thesis's values
+# The three fitted monodisperse scenes of Figs. 4.10, 4.11 and 4.13 (R = 1), for a
+# comparison with the thesis: fitted phi_m1, phi_m2 and V_b0+ = V_b+(t+ = 1) beside the thesis's values
 # (Fig. 4.10: 0.49/0.38; Fig. 4.11: 0.45/0.43; Fig. 4.13: 0.42/0.39; a = 0.025).
 # Budget-limited: the thesis ran to t+ = 100 at dx/h1 = 0.10-0.12 and dt+ 5e-3; this study runs
 # body-fitted meshes at dx/h1 = 0.25 (cell size over the thinner film h1) to t+ = 50 at dt+ 1e-2,

@@ -1,4 +1,4 @@
-# Published bridge-filling closures of M. Wu's thesis (TU Graz 2017), SPEC section 6.
+# Published bridge-filling closures of M. Wu's thesis (TU Graz 2017), docs/physics.md §6.
 # One entry per kind; each entry has exactly the closure-file format of
 # results/closures/closures.yaml (see wetbridge.closures).  With s = S+/h0+, R_r = R1/R2,
 # dh = h2+ - h1+ (particle 1 = less liquid / the smaller particle):

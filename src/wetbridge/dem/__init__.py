@@ -1,6 +1,6 @@
 """DEM stage: liquid-bridge models A, B and C inside LIGGGHTS (fix wet/bridge).
 
-SPEC sections 5-7 and 9; thesis chapter 6, App. D and E. The C++ fix lives in
+docs/physics.md §5-§7 and §9; thesis chapter 6, App. D and E. The C++ fix lives in
 ``src/liggghts`` (built into ``build/`` by ``workflow/install.sh native``); this package
 starts LIGGGHTS as a library with the fix registered (:mod:`.runner`), renders inputs
 from ``templates/liggghts`` (:mod:`.inputs`, :mod:`.scenes`) and checks the ``dem:``

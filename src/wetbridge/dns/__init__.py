@@ -1,4 +1,4 @@
-"""DNS stage (SPEC §2-3): axisymmetric interFoam cases of two coated spheres.
+"""DNS stage (docs/physics.md §2-§3): axisymmetric interFoam cases of two coated spheres.
 
 scene (Scene) -> mesh (blockMeshDict) -> case (templates, initial alpha) -> run (interFoam with
 a monitor) -> extract (bridge.csv; the post-processing engineer's module).

@@ -74,9 +74,9 @@ def ring_geometry(scene: Scene, shape: str | None = None) -> dict:
     """Initial bridge of ``shape`` (default: the scene's): dict with kind, R_cyl, x_a, x_b, ...
 
     ``V_overlap`` is the displaced liquid: the whole lens of the two film spheres
-    (``wetbridge.geometry.type2_parts(..., displaced="lens")``), i.e. the SPEC's overlap volume
+    (``wetbridge.geometry.type2_parts(..., displaced="lens")``), i.e. the overlap volume of docs/physics.md §4
     plus the film liquid that would lie inside the other solid, so that films + ring hold
-    exactly L1 + L2 (the SPEC's ``displaced="overlap"`` would lose up to ~half the ring's
+    exactly L1 + L2 (``displaced="overlap"`` would lose up to ~half the ring's
     liquid at S = 0). R_cyl, x_a, x_b come from the same call.
     """
     shape = scene.initial_shape if shape is None else shape

@@ -1,4 +1,4 @@
-"""Bridge-volume time series from interFoam's sampled output (SPEC §3; thesis 4.2.3, 5.2.2,
+"""Bridge-volume time series from interFoam's sampled output (docs/physics.md §3; thesis 4.2.3, 5.2.2,
 Fig. 4.3).
 
 Reads ``case.json`` and the output of :func:`wetbridge.dns.sampling.function_objects` under
@@ -54,10 +54,10 @@ Reads ``case.json`` and the output of :func:`wetbridge.dns.sampling.function_obj
 4. **Audit**: the sum V_b + L_p1 + L_p2 against the mesh total of alpha (volFieldValue
    volIntegrate scaled from the wedge to the full body of revolution by 2 pi / sin(wedge)
    for the flat wedge faces, times 2 for a symmetric half domain).
-5. **Rupture** (SPEC §3): the first sampled time at which a neck is thinner than
+5. **Rupture** (docs/physics.md §3): the first sampled time at which a neck is thinner than
    ``rupture_tol`` cells (or dry); rows after it are discarded.
 
-Normalisation (SPEC §1): t+ = t / t_ref with t_ref = R_eff mu_l / sigma; volumes over
+Normalisation (docs/physics.md §1): t+ = t / t_ref with t_ref = R_eff mu_l / sigma; volumes over
 R_eff^3 (R_eff = R for equal spheres); film thicknesses over R2 (= R), with case.json's
 ``solver.length`` and ``solver.t_ref`` as the solver's units (1 and R_eff: SI scenes run their
 dimensionless twin and case.json's ``si_scales`` convert the results; a case written in
@@ -583,7 +583,7 @@ def analyse_sample(plan: sampling.Plan, sets: dict, neck_tol=0.25, level=0.5, r_
         out[f"neck{num}_fit_angle"] = th_fit
         out[f"h_neck{num}"] = hn
         # thinnest film beyond the neck: a film that breaks up away from the neck (under-resolved
-        # films, Fig. 4.19) ends the model's validity just as a neck rupture does (SPEC §3)
+        # films, Fig. 4.19) ends the model's validity just as a neck rupture does (docs/physics.md §3)
         beyond = h[k + 1:] if k is not None else h
         beyond = beyond[np.isfinite(beyond)]
         out[f"h_film_min{num}"] = float(beyond.min()) if beyond.size else math.nan
@@ -853,7 +853,7 @@ def write_outputs(case_dir, outdir, **kwargs) -> dict:
         ax.set_ylabel(f"volume / {unit}")
         ax.legend(fontsize=8)
     ax2.set_xlabel("t+")
-    ax1.set_title(f"{Path(case_dir).name}: bridge and film volumes (DNS, SPEC §3)")
+    ax1.set_title(f"{Path(case_dir).name}: bridge and film volumes (DNS, docs/physics.md §3)")
     save_figure(fig, outdir / "bridge.png")
     return {
         "rupture_time_plus": det["rupture_time_plus"],

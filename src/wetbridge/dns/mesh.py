@@ -1,4 +1,4 @@
-"""Structured multi-block axisymmetric wedge meshes for blockMesh (SPEC §2).
+"""Structured multi-block axisymmetric wedge meshes for blockMesh (docs/physics.md §2).
 
 Two layouts (``Scene.mesh_type``):
 

@@ -1,4 +1,4 @@
-"""Run interFoam on a rendered, initialised case with a small monitor (SPEC §2-3).
+"""Run interFoam on a rendered, initialised case with a small monitor (docs/physics.md §2-§3).
 
 The solver writes sampled data every step (function objects) and full fields rarely. While it
 runs, :func:`run_case` polls the sampled output and stops the run (``stopAt writeNow`` in

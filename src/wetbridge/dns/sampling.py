@@ -1,4 +1,4 @@
-"""Run-time sampling of the DNS for the bridge-volume post-processing (SPEC §3; thesis
+"""Run-time sampling of the DNS for the bridge-volume post-processing (docs/physics.md §3; thesis
 4.2.3, 5.2.2, Fig. 4.3).
 
 :func:`function_objects` returns OpenFOAM v1912 function-object entries (the text that goes

@@ -1,4 +1,4 @@
-"""The DNS scene: two fully coated spheres on the x axis (SPEC §2; thesis 4.2.1, 5.2.1).
+"""The DNS scene: two fully coated spheres on the x axis (docs/physics.md §2; thesis 4.2.1, 5.2.1).
 
 Coordinates (DNS common contract): axisymmetric about x, y radial; sphere 1 (R1 <= R2, the
 particle with less liquid / the smaller one) centred at x = -(R1 + S), sphere 2 at
@@ -187,7 +187,7 @@ class Scene:
         """SI values of the scales that convert the dimensionless results (None without ``si``):
         a scene length (h+, S+, x) times ``length_m``; t+ times ``t_ref_s`` = R_eff mu_l / sigma;
         velocities times ``u_ref_m_per_s`` = sigma / mu_l; pressures times ``p_ref_Pa`` =
-        sigma / R_eff; V_b+, L_p+ (over R_eff^3) times ``volume_m3`` = R_eff^3 (SPEC §1)."""
+        sigma / R_eff; V_b+, L_p+ (over R_eff^3) times ``volume_m3`` = R_eff^3 (docs/physics.md §1)."""
         v = self._si()
         if v is None:
             return None
