@@ -10,11 +10,15 @@
   cell fraction up to O(1/n^2) at the interface instead of setFields' stair step.
 * :func:`render_case` / :func:`initialise_case` - dictionaries from templates/openfoam with
   :mod:`wetbridge.templating`; the mesh is copied from the shared mesh directory.
+* :func:`write_hand_run_files` - ``<case>.foam`` for ParaView and an executable ``Allrun`` that
+  reruns the case by hand with the solver and environment the pipeline uses.
 """
 from __future__ import annotations
 
 import json
 import math
+import os
+import shlex
 import shutil
 from pathlib import Path
 
@@ -22,10 +26,10 @@ import numpy as np
 from scipy import integrate, optimize
 
 from .. import geometry
-from ..io import write_json, write_text
+from ..io import atomic_path, write_json, write_text
 from ..templating import TEMPLATES, render_tree
 from .scene import Scene
-from .run import SolverUnavailable
+from .run import FOAM_ENV, PATCHED_INTERFOAM, STOCK_INTERFOAM, SolverUnavailable
 
 OPENFOAM_TEMPLATES = TEMPLATES / "openfoam"
 
@@ -537,7 +541,56 @@ def render_case(scene: Scene, case_dir: str | Path, extra: dict | None = None) -
     functions = sampling_text(scene) + "\n" + monitor_function_objects(scene)
     render_tree(OPENFOAM_TEMPLATES / "case", case_dir, solver_values(scene, functions))
     write_case_json(scene, case_dir, extra)
+    write_hand_run_files(scene, case_dir)
     return case_dir
+
+
+def hand_run_solver(scene: Scene) -> Path:
+    """The interFoam executable the pipeline runs ``scene`` with (:func:`wetbridge.dns.run.interfoam_binary`);
+    when it is missing, the path it would have (so that Allrun names it and says what to build)."""
+    from .run import interfoam_binary
+
+    try:
+        return interfoam_binary(scene.mesh_type)
+    except SolverUnavailable:
+        return PATCHED_INTERFOAM if scene.mesh_type == "bodyfitted" else STOCK_INTERFOAM
+
+
+def allrun_text(scene: Scene, case_name: str) -> str:
+    """Bash script that reruns the case by hand with the pipeline's solver and environment."""
+    solver = hand_run_solver(scene)
+    which = ("the patched interFoam (body-fitted mesh; README, Known limits)" if scene.mesh_type == "bodyfitted"
+             else "the stock interFoam (Cartesian mesh)")
+    exports = "\n".join(f'export {k}="${{{k}:-{v}}}"' for k, v in FOAM_ENV.items())
+    return f"""#!/bin/bash
+# Rerun the DNS case {case_name} by hand, as the pipeline runs it (written by wetbridge.dns.case).
+# Solver: {which}.
+# The run starts from the case's latest time directory (controlDict: startFrom latestTime);
+# remove the time directories other than 0 to start afresh. Output is appended to log.interFoam.
+# View the fields in ParaView: paraview {case_name}.foam
+set -euo pipefail
+cd "$(dirname "$0")"
+{exports}
+SOLVER={shlex.quote(str(solver))}
+if [ ! -x "$SOLVER" ]; then
+    echo "Allrun: $SOLVER is missing; build it with 'make' (workflow/install.sh native) first" >&2
+    exit 1
+fi
+"$SOLVER" "$@" >> log.interFoam 2>&1
+"""
+
+
+def write_hand_run_files(scene: Scene, case_dir: str | Path) -> None:
+    """``<case>.foam`` (empty: ParaView's OpenFOAM reader opens the case through it) and an executable
+    ``Allrun`` (:func:`allrun_text`), both written atomically."""
+    case_dir = Path(case_dir)
+    name = case_dir.name
+    write_text(case_dir / f"{name}.foam", "")
+    umask = os.umask(0)
+    os.umask(umask)
+    with atomic_path(case_dir / "Allrun") as tmp:
+        tmp.write_text(allrun_text(scene, name))
+        os.chmod(tmp, 0o777 & ~umask | 0o100)
 
 
 def solver_record(scene: Scene) -> dict:
