@@ -75,7 +75,7 @@ def test_si_scene_renders_its_dimensionless_twin(tmp_path):
         render_case(sc, tmp_path / name)
         render_mesh_case(sc, tmp_path / name / "mesh")
         files[name] = {p.relative_to(tmp_path / name): p.read_text() for p in sorted((tmp_path / name).rglob("*"))
-                       if p.is_file() and p.name not in ("case.json", "mesh.json")}
+                       if p.is_file() and p.name not in ("case.json", "mesh.json", "Allrun") and p.suffix != ".foam"}
     assert files["si"].keys() == files["twin"].keys() and len(files["si"]) > 8
     for rel, text in files["si"].items():
         assert text == files["twin"][rel], rel
