@@ -142,9 +142,18 @@ def _thermo(log_text: str) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=names[: len(cols)])
 
 
+def bed_vtu(case, outdir, dt):
+    """The bed's VTK dumps ``case/post/bed_<step>.vtk`` as ``outdir/bed_particles.pvd`` + .vtu, the
+    fix's per-atom outputs named surface_liquid, bridge_liquid, bridges (:mod:`wetbridge.vtkio`)."""
+    from ..vtkio import dem_snapshots
+
+    return dem_snapshots(Path(case) / "post", outdir, "bed_particles", dt, "bed_")
+
+
 def bed(settings: dict, outdir) -> dict:
     """Small wet bed (cubic lattice, random velocities) with fix wet/bridge; VTK snapshots in
-    ``outdir/case/post`` (ParaView: legacy VTK reader), totals over time, liquid conservation."""
+    ``outdir/case/post`` and as a ParaView series ``outdir/bed_particles.pvd`` (:func:`bed_vtu`),
+    totals over time, liquid conservation."""
     import time
 
     from .runner import run_driver
@@ -164,6 +173,7 @@ def bed(settings: dict, outdir) -> dict:
     t0 = time.perf_counter()
     run_driver(inp.name, cwd=case, nprocs=int(s["nprocs"]))
     wall = time.perf_counter() - t0
+    bed_vtu(case, outdir, s["dt"])
     df = _thermo((case / "log.liggghts").read_text())
     total = df.surface_liquid + df.bridge_liquid
     drift = float(np.max(np.abs(total - total.iloc[0])) / total.iloc[0])

@@ -606,10 +606,76 @@ def analyse_sample(plan: sampling.Plan, sets: dict, neck_tol=0.25, level=0.5, r_
         clipped += cl
     out["slice_area"] = A
     out["slice_area_iso"] = A_iso
+    out["slice_r_solid"] = r_solid
     out["clipped_slices"] = clipped
     out.update(_bridge_parts(out, g, xs, A))
     out["V_b_iso"] = _bridge_parts(out, g, xs, A_iso)["V_b"]
     return out
+
+
+def interface_curve(plan: sampling.Plan, r: dict):
+    """The alpha = 0.5 interface of one sample (:func:`analyse_sample` output ``r``) in the meridian
+    plane, from the far pole of particle 1 through the bridge to the far pole of particle 2:
+    (points (n, 2) as (x, y) in solver units, region (n,) = 1 film of particle 1, 0 bridge,
+    2 film of particle 2, film thickness h (n,), NaN in the bridge).
+
+    Films: the ray crossings beyond each neck, (c + sgn (R + h) cos theta, (R + h) sin theta);
+    dry rays (h = 0) have no interface. Bridge: on each slice between the neck planes (from the
+    mid-plane x = 0 on a symmetric half domain) the interface radius sqrt(A_iso/pi + r_solid^2)
+    of the alpha = 0.5 cross-section A_iso (:func:`slice_area`)."""
+    g = plan.geometry
+    xs_, ys_, reg_, h_ = [], [], [], []
+    spheres = {num: (c, R, sgn) for num, c, R, sgn in plan.spheres}
+
+    def film(num, ascending):
+        c, R, sgn = spheres[num]
+        h = np.asarray(r["profiles"][num], dtype=float)
+        th = plan.theta
+        ok = np.isfinite(h) & (h > 0)
+        th_n = r.get(f"neck{num}_fit_angle", math.nan)
+        if np.isfinite(th_n):
+            ok &= th >= th_n
+        k = np.flatnonzero(ok)
+        k = k if ascending else k[::-1]
+        rad = R + h[k]
+        xs_.append(c + sgn * rad * np.cos(th[k]))
+        ys_.append(rad * np.sin(th[k]))
+        reg_.append(np.full(k.size, num))
+        h_.append(h[k])
+
+    if 1 in spheres:
+        film(1, ascending=False)
+    lo = r.get("x_neck1", math.nan) if 1 in spheres else (0.0 if g["symmetric"] else math.nan)
+    hi = r.get("x_neck2", math.nan)
+    if np.isfinite(lo) and np.isfinite(hi):
+        xs = plan.x_stations
+        A = np.asarray(r["slice_area_iso"], dtype=float)
+        k = np.flatnonzero((xs >= lo) & (xs <= hi) & (A > 0))
+        xs_.append(xs[k])
+        ys_.append(np.sqrt(A[k] / math.pi + np.asarray(r["slice_r_solid"], dtype=float)[k] ** 2))
+        reg_.append(np.zeros(k.size, dtype=int))
+        h_.append(np.full(k.size, math.nan))
+    if 2 in spheres:
+        film(2, ascending=True)
+    pts = np.column_stack([np.concatenate(xs_), np.concatenate(ys_)])
+    return pts, np.concatenate(reg_).astype(np.int64), np.concatenate(h_)
+
+
+def write_interface_series(outdir, curves, length: float = 1.0) -> Path:
+    """``outdir/interface.pvd`` + ``outdir/interface/interface_NNNN.vtu``: the interface of each
+    sample (``curves``: list of (t+, :func:`interface_curve` result)) as a line in the meridian
+    plane z = 0 of the case (axis x, radius y; lengths over ``length``, i.e. R2), so that it
+    overlays the wedge of ``<case>.foam`` in ParaView. Point data ``region`` (1 film of particle 1,
+    0 bridge, 2 film of particle 2), ``h_plus`` (film thickness over R2, NaN in the bridge),
+    ``r_plus`` (distance from the axis); the times t+ are in the collection."""
+    from ..vtkio import polyline_mesh, write_series
+
+    def frames():
+        for t, (pts, region, h) in curves:
+            p = pts / length
+            yield t, polyline_mesh(p, {"region": region, "h_plus": h / length, "r_plus": p[:, 1]})
+
+    return write_series(outdir, "interface", frames())
 
 
 def _bridge_parts(out: dict, g: dict, xs, A) -> dict:
@@ -737,7 +803,8 @@ def read_sets(case_dir: Path, plan: sampling.Plan, times=None):
 
 
 # --------------------------------------------------------------------------- public API
-def extract_case(case_dir, neck_tol=0.25, rupture_tol=0.5, return_details=False, after_t_plus=None):
+def extract_case(case_dir, neck_tol=0.25, rupture_tol=0.5, return_details=False, after_t_plus=None,
+                 interfaces=None):
     """Time series of one DNS case (columns :data:`COLUMNS`), truncated after rupture.
 
     ``neck_tol`` and ``rupture_tol`` are in cells (dx = dx_over_h * min(h1, h2) unless
@@ -748,7 +815,7 @@ def extract_case(case_dir, neck_tol=0.25, rupture_tol=0.5, return_details=False,
     solver times skipped as incomplete (``incomplete_times``, e.g. a run still writing).
     Safe to call on a running case. ``after_t_plus``: only the sampled times after this t+
     (the run monitor's incremental checks; the rupture time is then the first thin neck
-    among those).
+    among those). ``interfaces``: a list that receives (t+, :func:`interface_curve`) per sample.
     """
     case_dir = Path(case_dir)
     case, scene, opts = _load_case(case_dir)
@@ -776,6 +843,8 @@ def extract_case(case_dir, neck_tol=0.25, rupture_tol=0.5, return_details=False,
     rows, diag = [], []
     for t, sets in read_sets(case_dir, plan, times):
         r = analyse_sample(plan, sets, neck_tol=neck_tol, r_wall=r_wall)
+        if interfaces is not None:
+            interfaces.append((t / t_ref, interface_curve(plan, r)))
         tot = math.nan
         if len(total):
             near = total.index[np.argmin(np.abs(total.index.values - t))]
@@ -829,7 +898,8 @@ def conservation_error(frame: pd.DataFrame) -> float | None:
 
 
 def write_outputs(case_dir, outdir, **kwargs) -> dict:
-    """Write ``outdir/bridge.csv`` and ``outdir/bridge.png`` atomically; return a summary.
+    """Write ``outdir/bridge.csv``, ``outdir/bridge.png`` and the interface series
+    ``outdir/interface.pvd`` (:func:`write_interface_series`) atomically; return a summary.
 
     Summary: ``rupture_time_plus`` (None if no rupture), ``ruptured_particle``,
     ``max_conservation_error`` (relative, None without volFieldValue data), ``n_samples``.
@@ -838,9 +908,12 @@ def write_outputs(case_dir, outdir, **kwargs) -> dict:
 
     plt = pyplot()
 
-    frame, det = extract_case(case_dir, return_details=True, **kwargs)
+    curves = []
+    frame, det = extract_case(case_dir, return_details=True, interfaces=curves, **kwargs)
     outdir = Path(outdir)
     write_csv(outdir / "bridge.csv", frame)
+    # the interface of every sample kept in bridge.csv (none after a rupture), for ParaView
+    write_interface_series(outdir, curves[:len(frame)], _scales(_load_case(Path(case_dir))[1]).length)
     poly = _poly(case_dir)
     unit = "R_eff^3" if poly else "R^3"
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(6, 6), sharex=True)
