@@ -254,3 +254,24 @@ def test_analysis_writes_its_outputs_and_config_is_checked(tmp_path):
         validate({"analysis": {"collisions": {"restitution": 1.5}}})
     with pytest.raises(ConfigError, match="analysis.collisions.models"):
         validate({"analysis": {"collisions": {"models": ["Z"]}}})
+
+
+def test_rebounds_after_capture_follow_the_run_to_its_end():
+    """max_rebounds > 1 (the reference curves of the DEM binary figure): the first approach,
+    rebound and capture are those of the default run; afterwards the bridge pulls the pair back,
+    the bounces die out and the pair rests in contact until t_end, never overlapping."""
+    one, p, _, _ = col.binary_collision("C", 0.1)
+    many, _, _, _ = col.binary_collision("C", 0.1, t_end=1.2e-3, max_rebounds=1000)
+    assert one.outcome == many.outcome == "capture"
+    for a, b in zip(one.events, many.events[:3]):
+        assert a[0] == b[0]
+        # same ODE up to the first capture; the solver steps depend on the integration span (t_end),
+        # so the events agree to a few solver tolerances (rtol 1e-9), not bitwise
+        assert b[1] == pytest.approx(a[1], rel=1e-6) and b[3] == pytest.approx(a[3], rel=1e-6, abs=1e-9 * p.v_t)
+    names = [e[0] for e in many.events]
+    assert names.count("rebound") > 3 and names[-1] == "rest"
+    assert many.t[-1] == pytest.approx(1.2e-3, rel=1e-12)
+    assert many.x.min() > -1e-9 * p.R
+    # each rebound is slower than the one before (restitution 0.9 and viscous losses)
+    speeds = [e[3] for e in many.events if e[0] == "rebound"]
+    assert all(b < a for a, b in zip(speeds, speeds[1:]))

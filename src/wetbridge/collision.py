@@ -119,14 +119,19 @@ class Trajectory:
 
 
 def integrate_gap(mass, force, x0, v0, t_end, *, x_contact=0.0, restitution=None, rupture=None,
-                  x_scale=1.0, v_scale=1.0, rtol=1e-9, method="LSODA", max_step=np.inf, samples=300):
+                  x_scale=1.0, v_scale=1.0, rtol=1e-9, method="LSODA", max_step=np.inf, samples=300,
+                  max_rebounds=1):
     """Integrate ``mass x'' = force(t, x, v)`` from (x0, v0) with events (generic, any units).
 
     * contact: x falls to ``x_contact``. Without ``restitution`` the run ends there
       (outcome "contact"); with it, v -> -restitution v ("rebound") and the separation phase
-      starts (at most one rebound).
+      starts (at most ``max_rebounds`` rebounds).
     * rupture (separation phase only): x rises to ``rupture(t)`` (a callable), outcome "rupture".
-    * capture (separation phase only): v falls to 0 before rupture, outcome "capture".
+    * capture (separation phase only): v falls to 0 before rupture, outcome "capture". With
+      ``max_rebounds`` > 1 the bridge then pulls the pair together again (a new approach phase,
+      contact, rebound, ...) until t_end, a rupture or the last rebound; once a capture happens
+      within 1e-9 x_scale of contact the pair rests there ("rest") until t_end. ``outcome``
+      stays that of the first separation (the events list has them all).
 
     The returned samples are the solver's steps plus ``samples`` linearly and ``samples``
     geometrically spaced points per segment from its dense output (for plots on log axes).
@@ -156,6 +161,7 @@ def integrate_gap(mass, force, x0, v0, t_end, *, x_contact=0.0, restitution=None
 
     ts, xs, vs, ph, events, segs = [], [], [], [], [], []
     t0, y0, phase, outcome = 0.0, [float(x0), float(v0)], "approach", "none"
+    rebounds, first = 0, None
     while True:
         evs = [ev_contact] if phase == "approach" else [ev_capture] + ([ev_rupture] if rupture else [])
         sol = solve_ivp(rhs, (t0, t_end), y0, method=method, events=evs, dense_output=True,
@@ -178,17 +184,27 @@ def integrate_gap(mass, force, x0, v0, t_end, *, x_contact=0.0, restitution=None
         te, name, ye = min(hit)
         if name == "ev_contact":
             events.append(("contact", te, ye[0], ye[1]))
-            if restitution is None:
-                outcome = "contact"
+            if restitution is None or rebounds >= max_rebounds:
+                outcome = "contact" if restitution is None else outcome
                 break
             t0, y0, phase = te, [x_contact, -restitution * ye[1]], "separation"
+            rebounds += 1
             events.append(("rebound", te, x_contact, y0[1]))
             continue
         outcome = "rupture" if name == "ev_rupture" else "capture"
+        first = outcome if first is None else first
         events.append((outcome, te, ye[0], ye[1]))
+        if outcome == "capture" and rebounds < max_rebounds and te < t_end:
+            if ye[0] - x_contact > 1e-9 * x_scale:
+                t0, y0, phase = te, [ye[0], 0.0], "approach"
+                continue
+            # the bounces have died out: the pair rests in contact until t_end
+            events.append(("rest", te, x_contact, 0.0))
+            ts.append(np.array([te, t_end])), xs.append(np.full(2, float(x_contact)))
+            vs.append(np.zeros(2)), ph.append(np.full(2, "rest"))
         break
     return Trajectory(np.concatenate(ts), np.concatenate(xs), np.concatenate(vs), np.concatenate(ph),
-                      events, outcome, segs)
+                      events, first or outcome, segs)
 
 
 # ----------------------------------------------------------------------------- approach (4.25-4.29)
@@ -342,14 +358,16 @@ def _forces_vec(p: PairParameters, Vb_plus, D, v, theta=0.0):
 
 
 def binary_collision(model, h0_plus, Bo=200.0, BoCa=90.0, restitution=0.9, inertia="reduced", theta=0.0,
-                     viscous=True, **table):
+                     viscous=True, t_end=None, max_rebounds=1, **table):
     """Binary wet collision (6.20-6.21 with errata, module docstring) for one bridge model.
 
     ``viscous=False`` drops the Pitois force (capillary only); 6.21 as printed, without
     v_n/D, evaluates in SI units to a force ~1e-4 of the capillary one, i.e. practically this.
 
     Returns (trajectory, params, Vb_plus_of_t, D_rup_of_t); the trajectory is dimensional
-    (t [s], D [m], dD/dt [m/s]).
+    (t [s], D [m], dD/dt [m/s]). ``t_end`` [s] (default: long enough for the first outcome) and
+    ``max_rebounds`` (> 1: after a capture the pair approaches and rebounds again, e.g. to follow
+    a DEM run to its end) go to :func:`integrate_gap`.
     """
     from .forces import rupture_distance
 
@@ -364,9 +382,9 @@ def binary_collision(model, h0_plus, Bo=200.0, BoCa=90.0, restitution=0.9, inert
         return -(Fc + Fv) if viscous else -Fc
 
     D0 = d_rup(0.0)
-    t_end = 200.0 * D0 / p.v_t + 50.0 * p.t_ref
+    t_end = 200.0 * D0 / p.v_t + 50.0 * p.t_ref if t_end is None else float(t_end)
     traj = integrate_gap(p.mass, force, D0, -p.v_t, t_end, x_contact=0.0, restitution=restitution,
-                         rupture=d_rup, x_scale=p.R, v_scale=p.v_t)
+                         rupture=d_rup, x_scale=p.R, v_scale=p.v_t, max_rebounds=max_rebounds)
     return traj, p, vb, d_rup
 
 

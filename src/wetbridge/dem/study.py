@@ -88,31 +88,47 @@ def binary_collisions(settings: dict, outdir) -> dict:
             "V_b_plus_final": float(df.V_b_plus.iloc[-1 if not ruptured else -2]),
         }
         write_csv(outdir / f"binary_{model}.csv", df)
-        frames[model] = (df, traj, p)
+        # the Python reference over the whole DEM run (bounces after a capture included)
+        ref = collision.binary_collision(model, s["h0_plus"], Bo=s["Bo"], BoCa=s["BoCa"], t_end=float(df.t.iloc[-1]),
+                                         max_rebounds=1000)[0]
+        frames[model] = (df, ref, p, vb)
     _figure(frames, outdir / "binary_collision.png")
     write_json(outdir / "binary_summary.json", summary)
     return summary
 
 
 def _figure(frames, path):
+    """Gap, approach speed and bridge volume of each model: LIGGGHTS (solid, marked) and the Python
+    solution of 6.20-6.21 (dashed) over the whole DEM run; widths and markers differ so that models
+    with the same approach (B and C) stay visible."""
     import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
 
-    fig, ax = plt.subplots(1, 3, figsize=(13, 3.8))
-    for model, (df, traj, p) in frames.items():
-        tt = df.t.values
-        l, = ax[0].plot(tt * 1e3, df.D_plus, label=f"DEM model {model}")
-        ax[0].plot(traj.t * 1e3, traj.x / p.R, "--", color=l.get_color(), lw=1)
-        ax[1].plot(tt * 1e3, df.u_over_ut, color=l.get_color())
-        ax[1].plot(traj.t * 1e3, -traj.v / p.v_t, "--", color=l.get_color(), lw=1)
-        ax[2].plot(tt * 1e3, df.V_b_plus, color=l.get_color())
-    ax[0].set_ylabel("gap D/R")
+    style = {"A": ("tab:blue", "o", 3.0), "B": ("tab:orange", "s", 2.0), "C": ("tab:green", "^", 1.0)}
+    dark = {"A": "navy", "B": "saddlebrown", "C": "darkgreen"}
+    fig, ax = plt.subplots(1, 3, figsize=(13, 4.5))
+    for z, (model, (df, traj, p, vb)) in enumerate(frames.items()):
+        color, marker, lw = style.get(model, ("k", "x", 1.0))
+        tt = df.t.values * 1e3
+        mark = {"marker": marker, "markevery": max(1, len(tt) // 12), "ms": 5, "mfc": "none"}
+        for a, y in zip(ax, (df.D_plus, df.u_over_ut, df.V_b_plus)):
+            a.plot(tt, y, "-", color=color, lw=lw, zorder=2 + z, **mark)
+        tp = traj.t * 1e3
+        ax[0].plot(tp, traj.x / p.R, "--", color=dark.get(model, "k"), lw=0.8, zorder=10)
+        ax[1].plot(tp, -traj.v / p.v_t, "--", color=dark.get(model, "k"), lw=0.8, zorder=10)
+        ax[2].plot(tp, [vb(t) for t in traj.t], "--", color=dark.get(model, "k"), lw=0.8, zorder=10)
+    ax[0].set_ylabel("gap D/R (< 0: contact overlap)")
     ax[1].set_ylabel("approach speed / u_t")
     ax[2].set_ylabel("bridge volume V_b/R^3")
     for a in ax:
         a.set_xlabel("t [ms]")
-    ax[0].legend(title="dashed: Python 6.20-6.21", fontsize=8)
-    fig.suptitle("Binary wet collision, LIGGGHTS fix wet/bridge vs Python (Table 6.2 pair)")
-    fig.tight_layout()
+    handles = [Line2D([], [], color=c, marker=m, mfc="none", lw=w, label=f"model {k}: LIGGGHTS")
+               for k, (c, m, w) in style.items() if k in frames]
+    handles += [Line2D([], [], color=dark[k], ls="--", lw=0.8, label=f"model {k}: Python 6.20-6.21 (rebound e = 0.9)")
+                for k in style if k in frames]
+    fig.legend(handles=handles, loc="lower center", ncol=len(frames), fontsize=7.5, frameon=False)
+    fig.suptitle("Binary wet collision, LIGGGHTS fix wet/bridge vs Python (Table 6.2 pair; docs/physics.md §8)")
+    fig.tight_layout(rect=(0, 0.13, 1, 1))
     save_figure(fig, path)
 
 
