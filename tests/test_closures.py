@@ -248,3 +248,34 @@ def test_malformed_file_level(tmp_path, mono):
         from_yaml(tmp_path / "missing.yaml")
     with pytest.raises(ClosureError, match="kind"):
         published("tri")
+
+
+def test_filling_prediction_of_the_published_mono_closure():
+    """Fig. 4.10 scene (S = 0, h1+ 0.07, h2+ 0.1): V_b0+ = 10.5 h0+^1.5 at t+ = 1 (4.15), half from
+    each film (6.6), then the ODE (4.6-4.7) with phi = 5 h0+ -+ 1.45 dh (4.19-4.20), a = 0.025,
+    against solve_ivp of the ODE itself; liquid conserved; NaN before t+ = 1."""
+    from scipy.integrate import solve_ivp
+
+    c = published("mono")
+    h1, h2 = 0.07, 0.1
+    h0 = 0.085
+    t = np.array([0.5, 1.0, 5.0, 20.0, 50.0, 100.0])
+    pred = c.filling_prediction(t, h1, h2, 0.0)
+    assert np.isnan(pred["V_b"][0]) and np.isnan(pred["L_p1"][0])
+    assert pred["V_b"][1] == pytest.approx(10.5 * h0**1.5, rel=1e-12)
+    L = [4.0 / 3.0 * math.pi * ((1 + h) ** 3 - 1) for h in (h1, h2)]
+    total = L[0] + L[1]
+    np.testing.assert_allclose(pred["V_b"][1:] + pred["L_p1"][1:] + pred["L_p2"][1:], total, rtol=1e-12)
+    phi1, phi2, a = 5 * h0 + 1.45 * (h2 - h1), 5 * h0 - 1.45 * (h2 - h1), 0.025
+
+    def rhs(_, y):
+        d1 = -a * (phi1 * y[0] - y[2] / 2)
+        d2 = -a * (phi2 * y[1] - y[2] / 2)
+        return [d1, d2, -(d1 + d2)]
+
+    vb0 = 10.5 * h0**1.5
+    sol = solve_ivp(rhs, (1.0, 100.0), [L[0] - vb0 / 2, L[1] - vb0 / 2, vb0], t_eval=t[1:], rtol=1e-11, atol=1e-13)
+    # both are accurate to ~1e-10 (closed form vs rtol 1e-11 integration)
+    np.testing.assert_allclose(pred["L_p1"][1:], sol.y[0], rtol=1e-8)
+    np.testing.assert_allclose(pred["L_p2"][1:], sol.y[1], rtol=1e-8)
+    np.testing.assert_allclose(pred["V_b"][1:], sol.y[2], rtol=1e-8)

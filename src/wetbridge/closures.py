@@ -205,6 +205,33 @@ class Closure:
             out.append(_out(np.maximum(phi, 0.0)))
         return tuple(out)
 
+    def filling_prediction(self, t_plus, h1_plus, h2_plus, S_plus, R_r=1.0, check="warn") -> dict:
+        """What the closure predicts for a pair (docs/physics.md §5-§6): V_b+, L_p1+, L_p2+ at ``t_plus``.
+
+        Stage I gives V_b0+ at t+ = 1 (:meth:`stage1_volume`), half of it taken from each
+        particle's film liquid (6.6; particle 1 of radius R_r, particle 2 of radius 1, films h1+,
+        h2+ over R2, volumes over R_eff^3, 5.2), as model C of chapter 6 starts a bridge; then the
+        filling model (A.18-A.20, :func:`wetbridge.filling.analytic_two_particle`) with the
+        closure's mobilities and ``a``. NaN before t+ = 1 (stage I is not resolved in time).
+        """
+        from .filling import analytic_two_particle
+        from .scaling import film_to_liquid
+
+        h1, h2, rr = float(h1_plus), float(h2_plus), float(R_r)
+        h0 = 0.5 * (h1 + h2)
+        vb0 = float(self.stage1_volume(h0, S_plus, rr, check))
+        phi1, phi2 = (float(p) for p in self.mobilities(h1, h2, S_plus, rr, check="ignore"))
+        vol = (2.0 * rr / (1.0 + rr)) ** 3
+        L1 = float(film_to_liquid(h1 / rr, rr)) / vol - 0.5 * vb0
+        L2 = float(film_to_liquid(h2, 1.0)) / vol - 0.5 * vb0
+        a = np.atleast_1d(np.asarray(self.a, dtype=float))
+        t = np.asarray(t_plus, dtype=float)
+        L1t, L2t, Vbt = analytic_two_particle(np.maximum(t - 1.0, 0.0), L1, L2, vb0, float(a[0]), float(a[-1]),
+                                              phi1, phi2)
+        before = t < 1.0
+        return {k: _out(np.where(before, np.nan, np.asarray(v, dtype=float)))
+                for k, v in (("V_b", Vbt), ("L_p1", L1t), ("L_p2", L2t))}
+
     # ------------------------------------------------------------------ export
     def dem_constants(self) -> dict:
         """Flat dict of floats for rendering the LIGGGHTS input (model C, stage I + II).
@@ -448,6 +475,27 @@ def load_all(path) -> dict:
         c = from_dict(d, str(path))
         return {c.kind: c}
     return {k: loads(path.read_text(), k, str(path)) for k in (d or {}) if k in KINDS}
+
+
+def predict_scene(scene: dict, t_plus):
+    """The published closures' prediction (:meth:`Closure.filling_prediction`) for a DNS scene
+    (a dict with R1, R2, h1, h2, S in any length unit; mono or poly by the radii) at ``t_plus``:
+    (dict V_b, L_p1, L_p2, or None for a single sphere or when no t+ >= 1; a note naming what
+    lies outside the closures' validity, '' if nothing). Volumes over R_eff^3 as in bridge.csv."""
+    t = np.asarray(t_plus, dtype=float)
+    if scene.get("single") or not np.any(t >= 1.0):
+        return None, ""
+    R1, R2 = float(scene["R1"]), float(scene["R2"])
+    h1, h2, S = float(scene["h1"]) / R2, float(scene["h2"]) / R2, float(scene["S"]) / R2
+    clo = published("mono" if R1 == R2 else "poly")
+    out = clo.out_of_range(0.5 * (h1 + h2), S, R1 / R2)
+    try:
+        pred = clo.filling_prediction(t, h1, h2, S, R1 / R2, check="ignore")
+    except ClosureError as exc:
+        return None, str(exc)
+    # messages read "<kind> closure: <name> = <value> outside validity [lo, hi] (<source>)"
+    names = [m.split(": ", 1)[1].split(" outside")[0] for m in out]
+    return pred, ("outside validity: " + ", ".join(names)) if names else ""
 
 
 def published(kind: str = "mono") -> Closure:

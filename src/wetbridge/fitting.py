@@ -40,6 +40,7 @@ import numpy as np
 import pandas as pd
 from scipy import optimize, stats
 
+from . import closures
 from .io import pyplot, save_figure, write_csv
 
 #: columns bridge.csv must have (DNS post-processing, docs/physics.md §3)
@@ -1248,6 +1249,14 @@ def plot_case(case: CaseData | None, fit: CaseFit | None, path, name: str, reaso
         axes[1].plot(f["t_plus"][::step], f["L_p1_plus"][::step], "D", mfc="none", color="k", ms=4, label="L_p1+ (DNS)")
         axes[1].plot(f["t_plus"][::step], f["L_p2_plus"][::step], "^", mfc="none", color="tab:blue", ms=4, label="L_p2+ (DNS)")
         fig.suptitle(_case_title(case), fontsize=9)
+        # what the thesis's closures predict for this pair, under the data (thick, translucent)
+        tt = np.linspace(1.0, max(float(f["t_plus"].max()), 1.0), 300)
+        pred, note = closures.predict_scene(case.meta, tt)
+        if pred is not None:
+            lab = "published closures" + (f" ({note})" if note else "")
+            axes[0].plot(tt, pred["V_b"], "-", color="tab:red", lw=4, alpha=0.3, zorder=1, label=lab)
+            axes[1].plot(tt, pred["L_p1"], "-", color="k", lw=4, alpha=0.3, zorder=1, label=lab)
+            axes[1].plot(tt, pred["L_p2"], "-", color="tab:blue", lw=4, alpha=0.3, zorder=1)
     if fit is not None:
         tt = np.linspace(fit.series.t0, fit.series.t[-1], 300)
         mdl = fit.model(tt)
@@ -1283,14 +1292,19 @@ def plot_overlay(fits: dict, data: dict, path, kind: str):
         fr = case.frame
         step = max(1, len(fr) // 40)
         lab = f"h0+ {case.h0:g}, S+ {case.S:g}" + (f", R_r {case.R_r:g}" if kind == "poly" else "")
-        ax.plot(fr["t_plus"][::step], fr["V_b_plus"][::step], "o", mfc="none", ms=3.5, color=c, label=lab)
+        ax.plot(fr["t_plus"][::step], fr["V_b_plus"][::step], "o", mfc="none", ms=3.5, color=c, label=lab, zorder=3)
         tt = np.linspace(f.series.t0, f.series.t[-1], 200)
-        ax.plot(tt, f.model(tt)["V_b"], "-", color=c)
+        ax.plot(tt, f.model(tt)["V_b"], "-", color=c, zorder=2)
+        tp = np.linspace(1.0, max(float(fr["t_plus"].max()), 1.0), 200)
+        pred, _ = closures.predict_scene(case.meta, tp)
+        if pred is not None:
+            ax.plot(tp, pred["V_b"], ":", color=c, lw=1.6, zorder=2)
     if not fits:
         ax.text(0.5, 0.5, "no fitted case", transform=ax.transAxes, ha="center")
     ax.set_xlabel("t+")
     ax.set_ylabel("V_b+" + (" (over R_eff^3)" if kind == "poly" else ""))
-    ax.set_title("bridge volume: DNS (symbols), fitted model (lines)", fontsize=9)
+    ax.set_title("bridge volume: DNS (symbols), fitted model (solid),\npublished closures from t+ = 1 (dotted; "
+                 "docs/physics.md §6)", fontsize=9)
     ax.legend(fontsize=7)
     fig.tight_layout()
     save_figure(fig, path)

@@ -1,4 +1,4 @@
-# dem stage (SPEC §5-§7, §9): LIGGGHTS 3.8 with fix wet/bridge (src/liggghts, built into build/).
+# dem stage (docs/physics.md §5-§7, §9): LIGGGHTS 3.8 with fix wet/bridge (src/liggghts, built into build/).
 #   dem_build   the extension (workflow/install.sh native)
 #   dem_binary  binary wet collisions, models A/B/C vs the Python solution of 6.20-6.21
 #   dem_bed     a small wet bed: totals, liquid conservation, VTK snapshots (ParaView)

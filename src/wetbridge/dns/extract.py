@@ -916,17 +916,27 @@ def write_outputs(case_dir, outdir, **kwargs) -> dict:
     write_interface_series(outdir, curves[:len(frame)], _scales(_load_case(Path(case_dir))[1]).length)
     poly = _poly(case_dir)
     unit = "R_eff^3" if poly else "R^3"
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(6, 6), sharex=True)
-    ax1.plot(frame["t_plus"], frame["V_b_plus"], "k.-", label="V_b (bridge)")
-    ax2.plot(frame["t_plus"], frame["L_p1_plus"], "b.--", label="L_p1 (particle 1)")
-    ax2.plot(frame["t_plus"], frame["L_p2_plus"], "r.-.", label="L_p2 (particle 2)")
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(6.4, 6.4), sharex=True)
+    series = (("V_b", ax1, "k", "o", "V_b (bridge)"), ("L_p1", ax2, "tab:blue", "D", "L_p1 (particle 1)"),
+              ("L_p2", ax2, "tab:red", "^", "L_p2 (particle 2)"))
+    step = max(1, len(frame) // 40)
+    for key, ax, color, marker, label in series:
+        ax.plot(frame["t_plus"], frame[f"{key}_plus"], "-", color=color, lw=0.9, marker=marker, ms=3.5, mfc="none",
+                markevery=step, zorder=3, label=f"{label}, DNS")
+    pred, note = published_prediction(case_dir, frame["t_plus"].to_numpy())
+    if pred is not None:
+        for key, ax, color, _, _ in series:
+            ax.plot(frame["t_plus"], pred[key], "-", color=color, lw=4, alpha=0.3, zorder=2,
+                    label=f"{key}, published closures" + (f" ({note})" if note and key == "V_b" else ""))
     for ax in (ax1, ax2):
         if det["rupture_time_plus"] is not None:
             ax.axvline(det["rupture_time_plus"], color="grey", lw=0.8, label="film rupture")
         ax.set_ylabel(f"volume / {unit}")
-        ax.legend(fontsize=8)
+        ax.legend(fontsize=7)
     ax2.set_xlabel("t+")
-    ax1.set_title(f"{Path(case_dir).name}: bridge and film volumes (DNS, docs/physics.md §3)")
+    ax1.set_title(f"{Path(case_dir).name}: bridge and film volumes, DNS vs the published closures\n"
+                  "(stage I at t+ = 1, then the filling model; docs/physics.md §3, §5-§6)", fontsize=9)
+    fig.tight_layout()
     save_figure(fig, outdir / "bridge.png")
     return {
         "rupture_time_plus": det["rupture_time_plus"],
@@ -934,6 +944,13 @@ def write_outputs(case_dir, outdir, **kwargs) -> dict:
         "max_conservation_error": conservation_error(frame),
         "n_samples": int(len(frame)),
     }
+
+
+def published_prediction(case_dir, t_plus):
+    """The published closures' prediction for the case (:func:`wetbridge.closures.predict_scene`)."""
+    from ..closures import predict_scene
+
+    return predict_scene(_load_case(Path(case_dir))[1], t_plus)
 
 
 def _poly(case_dir) -> bool:
