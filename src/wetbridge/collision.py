@@ -64,6 +64,11 @@ from .io import save_figure, write_csv
 
 MODELS = ("A", "B", "C", "C_inf")
 
+#: figure style per bridge model: (colour, marker, line width); widths fall A -> C_inf so that
+#: models with (nearly) the same curve, e.g. B and C for thin films, stay visible on top of each other
+MODEL_STYLE = {"A": ("tab:blue", "o", 3.0), "B": ("tab:orange", "s", 2.2), "C": ("tab:green", "^", 1.4),
+               "C_inf": ("tab:red", "v", 0.9)}
+
 #: Table 6.2
 TABLE_6_2 = {"d_p": 1.45e-4, "rho_p": 1600.0, "g": 9.81, "v_t": 0.5, "restitution": 0.9, "h_eps_over_dp": 0.05}
 
@@ -460,9 +465,11 @@ def analysis_collisions(settings, outdir):
         fig, ax = plt.subplots(figsize=(6, 4.5))
         for i, (key, g) in enumerate(ap.groupby("liquid", sort=False)):
             for viscous, gg in g.groupby("viscous"):
-                ls = "-" if viscous else "--"
                 t = gg["t_plus"].to_numpy()
-                ax.plot(t[1:], gg[col].to_numpy()[1:], ls, color=f"C{i}", lw=2.0 if key == "glycerine" else 1.0,
+                # without viscous force: wide and translucent underneath (for water the two nearly coincide)
+                style = {"ls": "-", "lw": 1.2, "zorder": 3} if viscous else {"ls": "-", "lw": 5, "alpha": 0.3, "zorder": 1}
+                ax.plot(t[1:], gg[col].to_numpy()[1:], color=f"C{i}", marker="os"[i % 2], ms=4, mfc="none",
+                        markevery=max(1, t.size // 12), **style,
                         label=f"{key}, {'with' if viscous else 'without'} viscous force")
             ax.axvline(g["t_acc_plus"].iloc[0], color=f"C{i}", lw=0.7, ls=":", label=f"t_acc+ {key}")
         ax.set_xscale("log")
@@ -483,8 +490,11 @@ def analysis_collisions(settings, outdir):
         for i, (model, g) in enumerate(bc[bc["h0_plus"] == h0].groupby("model", sort=False)):
             t = g["t_ut_over_R"].to_numpy()
             lab = f"model {model} ({g['outcome'].iloc[0]})"
-            axes[r, 0].plot(t, g["v_over_ut"], color=f"C{i}", label=lab)
-            axes[r, 1].plot(t, g["D_plus"], color=f"C{i}", label=lab)
+            color, marker, lw = MODEL_STYLE.get(model, (f"C{i}", "x", 1.0))
+            st = {"color": color, "lw": lw, "marker": marker, "ms": 4, "mfc": "none",
+                  "markevery": max(1, t.size // 10), "zorder": 2 + i, "label": lab}
+            axes[r, 0].plot(t, g["v_over_ut"], **st)
+            axes[r, 1].plot(t, g["D_plus"], **st)
         axes[r, 0].set_ylabel("dD/dt / u_t")
         axes[r, 1].set_ylabel("D/R")
         for ax in axes[r]:
@@ -501,9 +511,12 @@ def analysis_collisions(settings, outdir):
         ax = axes[0, c]
         for i, (model, g) in enumerate(bc[bc["h0_plus"] == h0].groupby("model", sort=False)):
             a = g[g["phase"] == "approach"]
-            ax.plot(a["D_plus"], a["F_cap_plus"], color=f"C{i}", label=f"{model}: capillary")
-            ax.plot(a["D_plus"], a["F_vis_plus"], "--", color=f"C{i}", label=f"{model}: viscous (approach)")
-            ax.axvline(a["D_rup_plus"].iloc[0], color=f"C{i}", lw=0.8, ls=":")
+            color, marker, lw = MODEL_STYLE.get(model, (f"C{i}", "x", 1.0))
+            st = {"color": color, "lw": lw, "marker": marker, "ms": 4, "mfc": "none",
+                  "markevery": max(1, len(a) // 8), "zorder": 2 + i}
+            ax.plot(a["D_plus"], a["F_cap_plus"], "-", label=f"{model}: capillary", **st)
+            ax.plot(a["D_plus"], a["F_vis_plus"], "--", label=f"{model}: viscous (approach)", **st)
+            ax.axvline(a["D_rup_plus"].iloc[0], color=color, lw=0.8, ls=":")
         ax.set_xlabel("D/R")
         ax.set_ylabel("force / (2 pi sigma R), attractive > 0")
         ax.set_title(f"h0+ = {h0}, Bo = {s['Bo']:g}, BoCa = {s['BoCa']:g} (dotted: D_rup)", fontsize=9)

@@ -506,8 +506,10 @@ def analysis_geometry(settings, outdir):
     fig, ax = plt.subplots(figsize=(5.5, 4))
     d = df[df.figure == "4.6"]
     ax.plot(d.S_plus, d.V_typeI_plus, "-", label="type I")
-    ax.plot(d.S_plus, d.V_typeII_plus, "--", label="type II")
-    ax.plot(d.S_plus, d.V_typeII_lens_plus, "-.", lw=0.8, label="type II, ring = whole lens")
+    # beyond S+ ~ 0.04 the two type-II variants coincide: the lens one wide and translucent underneath
+    ax.plot(d.S_plus, d.V_typeII_lens_plus, "-", color="tab:green", lw=5, alpha=0.35, zorder=1,
+            label="type II, ring = whole lens")
+    ax.plot(d.S_plus, d.V_typeII_plus, "--", color="tab:orange", zorder=3, label="type II (App. B)")
     ax.set(xlabel=r"$S^+$", ylabel=r"$V_{b,g}^+$", title=f"Fig. 4.6: $h_0^+ = {d.h0_plus.iloc[0]:g}$")
     ax.legend()
     save_figure(fig, figdir / "fig4_6_separation.png", bbox_inches="tight")

@@ -104,7 +104,8 @@ def _figure(frames, path):
     import matplotlib.pyplot as plt
     from matplotlib.lines import Line2D
 
-    style = {"A": ("tab:blue", "o", 3.0), "B": ("tab:orange", "s", 2.0), "C": ("tab:green", "^", 1.0)}
+    from ..collision import MODEL_STYLE as style
+
     dark = {"A": "navy", "B": "saddlebrown", "C": "darkgreen"}
     fig, ax = plt.subplots(1, 3, figsize=(13, 4.5))
     for z, (model, (df, traj, p, vb)) in enumerate(frames.items()):
