@@ -279,3 +279,18 @@ def test_filling_prediction_of_the_published_mono_closure():
     np.testing.assert_allclose(pred["L_p1"][1:], sol.y[0], rtol=1e-8)
     np.testing.assert_allclose(pred["L_p2"][1:], sol.y[1], rtol=1e-8)
     np.testing.assert_allclose(pred["V_b"][1:], sol.y[2], rtol=1e-8)
+
+
+def test_predict_scene_picks_the_closure_by_the_radii_and_names_what_is_out_of_range():
+    """A DNS scene dict (lengths in any unit, here R2 = 2): poly for R1 < R2 with the lengths over
+    R2; None for a single sphere or before t+ = 1; out-of-validity quantities named."""
+    t = np.array([1.0, 10.0])
+    pred, note = cl.predict_scene({"R1": 1.3, "R2": 2.0, "h1": 0.12, "h2": 0.12, "S": 0.036}, t)
+    ref = published("poly").filling_prediction(t, 0.06, 0.06, 0.018, 0.65, check="ignore")
+    for k in ("V_b", "L_p1", "L_p2"):
+        np.testing.assert_allclose(pred[k], ref[k], rtol=1e-12)
+    assert note == ""
+    assert cl.predict_scene({"R1": 1.0, "R2": 1.0, "h1": 0.1, "h2": 0.1, "S": 0.0, "single": True}, t) == (None, "")
+    assert cl.predict_scene({"R1": 1.0, "R2": 1.0, "h1": 0.1, "h2": 0.1, "S": 0.0}, [0.0, 0.5]) == (None, "")
+    pred, note = cl.predict_scene({"R1": 1.0, "R2": 1.0, "h1": 0.15, "h2": 0.15, "S": 0.0}, t)
+    assert pred is not None and "h0_plus = 0.15" in note
