@@ -234,8 +234,9 @@ def test_mesh_checkmesh_clean(tmp_path, kw):
         assert patch in boundary
     if s.symmetric:
         assert "symmetryPlane" in boundary
-    if s.mesh_type == "bodyfitted":
-        assert res["cells"] == info["cells"]
+    # integers, exact by construction: the blocks' cell numbers are written from the layout and
+    # the Cartesian cut radius keeps every centroid CUT_CLEARANCE * R away (mesh.cartesian_layout)
+    assert res["cells"] == info["cells"]
 
 
 @needs_foam

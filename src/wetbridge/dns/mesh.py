@@ -49,8 +49,8 @@ Cartesian layout has every block at dx (no cell wider than dx; :func:`uniform_ce
 its cell count after the cut), the body-fitted layout has radial cells at dx up to the outer
 box and the far-side shells at dx tangentially (no ``far_cell``/``angular_far`` coarsening;
 the tangential size of the O-grid still grows with the radius). Fig. 4.10 scene (h1 0.07,
-h2 0.1, S 0) at dx/h 0.33, measured with checkMesh (clean): Cartesian 11,702 graded vs
-39,590 uniform cells, body-fitted 6,696 graded vs 24,048 uniform.
+h2 0.1, S 0) at dx/h 0.33, measured with checkMesh (clean): Cartesian 11,703 graded vs
+39,591 uniform cells, body-fitted 6,696 graded vs 24,048 uniform.
 
 The axis is a degenerate edge (the axis vertices are shared by the two wedge sides, the
 collapsed faces form the ``axis`` patch of type empty), as in OpenFOAM's wedge tutorials.
@@ -109,6 +109,10 @@ def first_cell_grading(length: float, n: int, d1: float) -> float:
 # <= 3.5e-7 (13-21k cells for h = 0.05-0.04). Without the grading h = 0.05 reached |U| ~ 1e4.
 GAS_ASPECT_MAX = 6.0
 GRADE_TOP_EDGE = True
+# smallest gap (over R) between the centroid distances on either side of a Cartesian cut radius:
+# far above the 1e-12 by which sphereToCell's centroids (vertices written with 12 digits, %.12g)
+# differ from those computed here, far below the cell size (cartesian_layout.cut_radius)
+CUT_CLEARANCE = 1e-9
 
 
 def uniform(length: float, d: float) -> tuple[int, float]:
@@ -224,22 +228,40 @@ def cartesian_layout(scene: Scene, ring_radius: float | None = None) -> Layout:
     wvol = 2 * math.pi * CYM * HX * hy  # volume of revolution of each cell
 
     def cut_radius(c, R):
-        d2 = (CX - c) ** 2 + CY**2
+        """(radius, cells removed): the removed volume is a step function of the radius (whole
+        cells go by centroid), so a radius found by bisection lies ON a centroid distance, where
+        sphereToCell (its own centroids, from vertices written to 12 digits) and a count here
+        can decide that cell differently (one cell of the Fig. 4.10 scene on another CPU). The
+        radius is put in the middle of a gap between the sorted centroid distances at least
+        CUT_CLEARANCE * R wide, and the count is the number of distances below it: every
+        centroid is at least CUT_CLEARANCE R / 2 from the cut, far beyond round-off, so
+        sphereToCell and this count make the same decision for every cell."""
+        d = np.sqrt((CX - c) ** 2 + CY**2).ravel()
+        order = np.argsort(d, kind="stable")
+        d, cum = d[order], np.cumsum(wvol.ravel()[order])
         target = 4.0 / 3.0 * math.pi * R**3
-        lo, hi = R - 2 * dx, R + 2 * dx
-        for _ in range(60):
-            mid = 0.5 * (lo + hi)
-            if wvol[d2 < mid * mid].sum() < target:
-                lo = mid
-            else:
-                hi = mid
-        return 0.5 * (lo + hi)
+        # candidates: remove the first k cells, k near the volume match, with a wide enough gap
+        k0 = int(np.searchsorted(cum, target))
+        best = None
+        for k in range(max(1, k0 - 50), min(d.size - 1, k0 + 50) + 1):
+            if d[k] - d[k - 1] < CUT_CLEARANCE * R:
+                continue
+            err = abs(cum[k - 1] - target)
+            if best is None or err < best[0]:
+                best = (err, k)
+        if best is None:
+            raise MeshError(f"no cut radius for the sphere at x = {c:g}: no gap of {CUT_CLEARANCE:g} R "
+                            "between cell centroid distances near R")
+        k = best[1]
+        return 0.5 * (d[k - 1] + d[k]), k
 
-    cuts = {"sphere2": [c2, cut_radius(c2, scene.R2)]}
-    if c1 is not None and not scene.symmetric:
-        cuts["sphere1"] = [c1, cut_radius(c1, scene.R1)]
-    # cells subsetMesh removes (centroid inside a cut sphere; the spheres lie in the fine box)
-    removed = sum(int(np.count_nonzero((CX - c) ** 2 + CY**2 < r * r)) for c, r in cuts.values())
+    cuts, removed = {}, 0
+    for patch, c, R in (("sphere2", c2, scene.R2), ("sphere1", c1, scene.R1)):
+        if c is None or (patch == "sphere1" and scene.symmetric):
+            continue
+        r, k = cut_radius(c, R)
+        cuts[patch] = [c, float(r)]
+        removed += k  # cells subsetMesh removes (centroid inside the cut; the spheres lie in the fine box)
     info = {"dx": dx, "L": L, "R_cyl": R_cyl, "flat_gap": 0.0, "fine_box": [x_lo_f, x_hi_f, y_f],
             "mesh_type": "cartesian", "mesh_grading": scene.mesh_grading, "cut": cuts, "cells_cut": removed}
     return Layout(pts, edges, blocks, {k: v for k, v in patches.items() if k in keep}, info)
@@ -620,9 +642,8 @@ mergePatchPairs
 def uniform_cell_count(scene: Scene) -> int:
     """Cells of the uniform mesh at the film resolution dx over the same domain: the Cartesian
     layout with ``mesh_grading: uniform`` after the spheres are cut out (what checkMesh counts
-    for that mesh: equal on the Fig. 4.10 scene at dx/h 0.33; the same cut count on the graded
-    reference scene of scripts/bench_dns.py was 1-2 cells high at dx/h 0.2/0.12, centroids
-    within round-off of the cut radius)."""
+    for that mesh, by construction: the cut radius keeps every cell centroid CUT_CLEARANCE * R
+    away, so sphereToCell removes exactly the cells counted here)."""
     import dataclasses
 
     u = dataclasses.replace(scene, mesh_type="cartesian", mesh_grading="uniform")
