@@ -122,7 +122,7 @@ def test_models_a_b_volume_at_contact(tmp_path, model):
         h0 = 0.5 * (h1 * R1 + h2 * R2) / R2
         expect = float(closures.published("mono").stage1_volume(h0, 0.0, R1 / R2, check="ignore")) * Reff**3
     assert df.V_b.iloc[-1] == pytest.approx(expect, rel=1e-12)
-    assert df.V_b.iloc[-1] == df.V_b.iloc[1]                   # static model
+    assert df.V_b.iloc[-1] == df.V_b.iloc[1]                   # static model: the value is held, bitwise
     assert df.L1.iloc[-1] + df.L2.iloc[-1] + df.V_b.iloc[-1] == pytest.approx(L1 + L2, rel=1e-14)
 
 

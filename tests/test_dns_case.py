@@ -67,8 +67,10 @@ def test_si_scene_renders_its_dimensionless_twin(tmp_path):
     s = Scene(si=si, **geo)
     R_eff_m = 2 * 0.65 * 1.0 / 1.65 * 5.0e-4
     Re = 0.063 * R_eff_m * 1260.0 / 0.05**2
-    assert s.Re == pytest.approx(Re, rel=1e-12)
-    twin = Scene(Re=Re, **geo)
+    assert s.Re == pytest.approx(Re, rel=1e-12)   # the formula, to round-off (other operation order)
+    # the twin takes the SI scene's Re as it is: the rendered text is then bitwise the same (one
+    # code path on equal inputs is the property), whatever the last bit of the Re formula
+    twin = Scene(Re=s.Re, **geo)
     assert s.mesh_key() == twin.mesh_key()
     files = {}
     for name, sc in (("si", s), ("twin", twin)):

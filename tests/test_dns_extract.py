@@ -391,8 +391,10 @@ def test_si_scene_is_read_as_its_dimensionless_twin(tmp_path):
     si = {"sigma": 0.07, "mu_l": 1e-3, "rho_l": 1000.0, "R2": 1e-4}
     keys = ("R1", "R2", "h1", "h2", "S", "dx_over_h", "dt", "sample_interval", "wedge_deg", "flatten")
     s_si = Scene(name="t", si=si, **{k: mono_scene()[k] for k in keys})
-    twin = Scene(name="t", Re=0.07 * 1e-4 * 1000.0 / 1e-6, **{k: mono_scene()[k] for k in keys})
-    assert s_si.Re == pytest.approx(twin.Re, rel=1e-12)
+    assert s_si.Re == pytest.approx(0.07 * 1e-4 * 1000.0 / 1e-6, rel=1e-12)   # the formula, to round-off
+    # the twin takes the SI scene's Re as it is: plan and rows are then bitwise the same (one code
+    # path on equal inputs is the property), whatever the last bit of the Re formula
+    twin = Scene(name="t", Re=s_si.Re, **{k: mono_scene()[k] for k in keys})
     assert sampling.function_objects(s_si) == sampling.function_objects(twin)
     plan = sampling.build_plan(s_si)
     body = dip_body(plan)

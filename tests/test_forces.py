@@ -148,9 +148,21 @@ def test_analysis_rupture_work(tmp_path):
 
 # ---------------------------------------------------------------- shared vectors
 def test_vectors_file_matches_functions():
+    """The stored vectors are those the functions make now, to 1e-12 relative (not bitwise: the
+    inputs and outputs come from libm's pow/exp/log, whose last bit depends on the CPU's code path,
+    e.g. D_rup 9.78072741539178e-06 on an AMD EPYC against the stored 9.780727415391778e-06; a
+    stale formula moves them by far more than 1e-12), and the functions reproduce the stored
+    outputs from the stored inputs to the file's stated tolerance, 1e-12 relative."""
     on_disk = json.loads((REPO / fz.VECTORS_FILE).read_text())
     fresh = json.loads(json.dumps(fz.make_test_vectors()))
-    assert on_disk == fresh, "tests/vectors/forces.json is stale: run wetbridge.forces.write_test_vectors()"
+    stale = "tests/vectors/forces.json is stale: run wetbridge.forces.write_test_vectors()"
+    assert on_disk.keys() == fresh.keys() and on_disk["description"] == fresh["description"], stale
+    for key in (k for k in on_disk if k != "description"):
+        assert len(on_disk[key]) == len(fresh[key]), (stale, key)
+        for old, new in zip(on_disk[key], fresh[key]):
+            assert old.keys() == new.keys(), (stale, key, old)
+            for name in old:   # zeros (V_b = 0, F = 0) are exact: abs = 0
+                assert new[name] == pytest.approx(old[name], rel=1e-12, abs=0), (stale, key, name, old)
     n = sum(len(v) for v in on_disk.values() if isinstance(v, list))
     assert n >= 50
     for c in on_disk["mikami_force"]:

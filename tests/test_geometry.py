@@ -169,7 +169,8 @@ def test_overlap_volume_zero_when_films_apart_and_vectorised():
     S = np.array([0.0, 0.02, 0.06, 0.1])
     v = g.overlap_volume(1.0, 0.06, 1.0, 0.06, S)
     assert v.shape == (4,)
-    np.testing.assert_allclose(v, [g.overlap_volume(1.0, 0.06, 1.0, 0.06, s) for s in S], rtol=0, atol=0)
+    # array and scalar calls may take different numpy loops (SIMD on arrays): round-off, 1e-14
+    np.testing.assert_allclose(v, [g.overlap_volume(1.0, 0.06, 1.0, 0.06, s) for s in S], rtol=1e-14, atol=1e-17)
     assert v[-1] == 0.0 and v[-2] == 0.0 and np.all(np.diff(v) <= 0)
 
 
