@@ -150,6 +150,87 @@ def test_binary_collision_follows_python(tmp_path, model):
         assert df.V_b.iloc[-1] / p.R**3 == pytest.approx(vb(df.t.iloc[-1] - dt), rel=1e-6)
 
 
+# ------------------------------------------------------------------ rupture (6.13)
+def _bridge_life(df):
+    """(index of the last sample with the bridge, index of the first without it after that)."""
+    has = df.bridges.values > 0
+    born = int(np.argmax(has))
+    assert has[born], "no bridge formed"
+    gone = born + int(np.argmax(~has[born:]))
+    assert not has[gone], "the bridge never ruptured"
+    return gone - 1, gone
+
+
+@pytest.mark.parametrize("theta", [0.0, 0.5])
+@pytest.mark.parametrize("model", ["A", "B", "C"])
+def test_separating_pair_ruptures_at_the_lian_distance(tmp_path, model, theta):
+    """Two touching spheres separate at constant speed (bridge forces off, so the gap is known
+    exactly): the bridge is still present at the last step with D <= D_rup and gone at the first
+    with D > D_rup, D_rup = forces.rupture_distance(V_b, theta) of the volume the bridge had
+    (model C: still filling), i.e. the rupture happens exactly at D_rup within one step's
+    travel; the bridge liquid goes back to the particles."""
+    h0 = 0.05
+    V_max = forces.bridge_volume_model(model, h0) * R**3         # model C: its long-time volume
+    dt = 0.015 * R * MU / SIGMA
+    u = float(forces.rupture_distance(V_max, theta)) / (1500 * dt)  # D_rup(V_max) in 1500 steps
+    inp = scenes.binary_case(tmp_path, model=model, h1=h0, h2=h0, D0=0.0, u_rel=-u, sigma=SIGMA, mu=MU, dt=dt,
+                             capillary=False, viscous=False, form_gap=2 * u * dt, contact_angle=theta)
+    df = scenes.run_binary(inp, 1700, 1)
+    last, gone = _bridge_life(df)
+    V = df.V_b.values[last]                    # the volume the rupture test of the next step uses
+    d_rup = float(forces.rupture_distance(V, theta))
+    if model == "C":
+        assert V > 1.05 * df.V_b.values[last - 1000]               # filled while separating
+    D = df.D.values
+    assert D[gone] - D[last] == pytest.approx(u * dt, rel=1e-6)   # one step's travel
+    # 1e-9 relative: D from the positions here and in the fix differ by round-off only
+    assert D[last] <= d_rup * (1 + 1e-9), (D[last], d_rup)
+    assert D[gone] > d_rup * (1 - 1e-9), (D[gone], d_rup)
+    L = 2 * scenes.liquid_of(h0, R)
+    assert df.V_b.values[gone] == 0.0
+    assert df.L1.values[gone] + df.L2.values[gone] == pytest.approx(L, rel=1e-13)   # liquid back, round-off
+
+
+@pytest.mark.parametrize("model,h0", [("A", 0.01), ("B", 0.01), ("C", 0.01), ("C", 0.1)])
+def test_binary_collision_through_rupture_follows_python(tmp_path, model, h0):
+    """The whole collision (approach, contact, rebound, separation) against
+    collision.binary_collision: same outcome (h0+ 0.01: the bridge ruptures; 0.1: capture) and,
+    after rupture, the same separation speed and rupture time. The Python model rebounds
+    instantly with e = 0.9; here a stiff spring-dashpot with the same e (dry) and a contact time
+    of 1% of the approach time D_rup/u_t stands in for it, and the bridge forces act during that
+    contact as well: measured 0.10-0.18% on the rupture speed (0.09% at a third of that contact
+    time), so 0.5%. The rupture time is resolved to the sampling (25 steps = 0.8% of D_rup/u_t)."""
+    from wetbridge import collision
+
+    traj, p, vb, d_rup = collision.binary_collision(model, h0, Bo=200.0, BoCa=90.0)
+    D0 = d_rup(0.0)
+    m_eff, e = 0.5 * p.particle_mass, collision.TABLE_6_2["restitution"]
+    c = -math.log(e) / math.pi                           # e = exp(-beta pi / omega_d), beta = c omega_d
+    t_c = 0.01 * D0 / p.v_t
+    wd = math.pi / t_c
+    contact = {"kn": m_eff * wd**2 * (1 + c * c), "gamma_n": 2 * m_eff * c * wd}
+    dt = t_c / 30
+    end = traj.events[-1]                                # rupture or capture
+    assert traj.outcome == end[0] == ("rupture" if h0 == 0.01 else "capture")
+    n = int(1.3 * end[1] / dt)
+    inp = scenes.binary_case(tmp_path, model=model, h1=h0, h2=h0, R1=p.R, R2=p.R, D0=D0 * (1 - 1e-9), u_rel=p.v_t,
+                             sigma=p.sigma, mu=p.mu_l, dt=dt, form_gap=D0, rho_p=p.rho_p, contact=contact)
+    df = scenes.run_binary(inp, n, 25)
+    assert df.D.min() < 0                                # contact happened
+    if traj.outcome == "rupture":
+        last, gone = _bridge_life(df)
+        assert df.bridges.values[gone:].max() == 0 and df.V_b.iloc[-1] == 0.0
+        assert df.t.values[last] <= end[1] + 25 * dt and df.t.values[gone] >= end[1] - 25 * dt
+        assert -df.u_approach.iloc[-1] == pytest.approx(end[3], rel=5e-3)   # free flight after rupture
+    else:                                                # held: the bridge pulls the pair back together
+        assert df.bridges.values[np.flatnonzero(df.bridges.values)[0]:].min() == 1
+        after = df[df.t > traj.event("rebound")[1]]
+        # the widest gap after the rebound is the Python one (v = 0 at the capture), below D_rup;
+        # it integrates the rebound speed's deviation over the whole deceleration: measured -0.50%, so 2%
+        assert after.D.max() == pytest.approx(end[2], rel=2e-2) and after.D.max() < d_rup(end[1])
+        assert df.u_approach.iloc[-1] > 0
+
+
 # ------------------------------------------------------------------ bed: conservation, MPI, restart
 def _bed(tmp, model="C", n=8, steps=0, extra="", **kw):
     sig, mu = inputs.liquid_from_groups(1.0, 1.0)

@@ -309,8 +309,7 @@ void FixWetBridge::remove_bridge(int i, int k) {
    identical caches on any number of processes. */
 
 void FixWetBridge::refresh(double *r, double V, double Reff) const {
-  const double k = 1.0 + 0.5 * theta;
-  r[R_D3] = k * k * k * V;        // D_rup^3 of (6.13): rupture when D > 0 and D^3 > D3 (no cbrt)
+  r[R_D3] = wb::rupture_distance_cubed(V, theta);   // rupture test without cbrt (wb::ruptured)
   if (capillary) wb::mikami_coefficients(V, Reff, sigma, theta, r[R_A], r[R_P], r[R_Q]);
 }
 
@@ -395,7 +394,7 @@ void FixWetBridge::post_force(int) {
 
   const double dt = update->dt;
   const bool forces = capillary || viscous;
-  const double k3 = (1.0 + 0.5 * theta) * (1.0 + 0.5 * theta) * (1.0 + 0.5 * theta);   // D_rup^3 / V (6.13)
+  const double k3 = wb::rupture_distance_cubed(1.0, theta);   // D_rup^3 / V (6.13)
   // One entry (i, j), i owned, with its bridge state s (partner tag 0: no bridge). two: j is owned
   // too and the pair is done once, here, for both atoms (its one bridge); otherwise (j a ghost, or
   // a bridge partner found by tag) only i's side: i updates its own copy of the bridge, its liquid
@@ -419,7 +418,7 @@ void FixWetBridge::post_force(int) {
     if (has) {
       V = s[R_V];
       if (model != MODEL_C && s[R_D3] < 0.0) refresh(s, V, Reff);
-      if (D > 0.0 && D * D * D > (model == MODEL_C ? k3 * V : s[R_D3])) {   // rupture (6.13): halves back
+      if (wb::ruptured(D, model == MODEL_C ? k3 * V : s[R_D3])) {   // rupture (6.13): halves back
         hi.dl += 0.5 * V;
         --nbridge[i];
         s[R_TAG] = 0.0;

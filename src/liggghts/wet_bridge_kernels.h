@@ -154,10 +154,19 @@ inline void filling_step(double L1, double L2, double V, double a1, double a2,
   filling_apply(L1, L2, V, a1, a2, phi1, phi2, ls, e, g, L1n, L2n, Vn);
 }
 
-/* Lian et al. rupture distance (6.13): D_rup = (1 + theta/2) V^(1/3), theta in radians */
+/* Lian et al. rupture distance (6.13): D_rup = (1 + theta/2) V^(1/3), theta in radians. The one
+   copy of the rupture rule: the fix tests rupture_distance_cubed (no cbrt) with ruptured(). */
+inline double rupture_factor(double theta) { return 1.0 + 0.5 * theta; }
 inline double rupture_distance(double V, double theta) {
-  return (1.0 + 0.5 * theta) * std::cbrt(V > 0.0 ? V : 0.0);
+  return rupture_factor(theta) * std::cbrt(V > 0.0 ? V : 0.0);
 }
+/* D_rup^3 of (6.13) */
+inline double rupture_distance_cubed(double V, double theta) {
+  const double k = rupture_factor(theta);
+  return k * k * k * V;
+}
+/* a bridge with D_rup^3 = D3 is gone at the surface gap D: D > 0 and D > D_rup */
+inline bool ruptured(double D, double D3) { return D > 0.0 && D * D * D > D3; }
 
 /* Mikami capillary force (6.14, ln erratum), attractive magnitude; D <= 0 counts as contact.
    Split into the V-dependent coefficients (cached per bridge by the fix) and the gap part:

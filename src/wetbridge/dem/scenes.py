@@ -28,10 +28,12 @@ def _common(case: Path, ntypes: int, contact: dict | None) -> dict:
 def binary_case(case, model="C", h1=0.05, h2=0.05, R1=7.25e-5, R2=7.25e-5, D0=0.0, u_rel=0.0,
                 sigma=0.0727, mu=1.0e-3, closure=None, dt=1.0e-7, integrate=True, vtk_every=0,
                 form_gap=0.0, rho_p=1600.0, contact=None, capillary=True, viscous=True,
-                thermo_every=1000, cutoff_factor=None) -> Path:
+                thermo_every=1000, cutoff_factor=None, contact_angle=0.0) -> Path:
     """Two spheres (radii R1, R2, films h1+, h2+ over their own radius) on the x axis with the
     surface gap D0, approaching each other at the relative speed u_rel (each moves at
-    u_rel/2 towards the other). ``integrate=False`` keeps them fixed (bridge filling only)."""
+    u_rel/2 towards the other; u_rel < 0: separating). ``integrate=False`` keeps them fixed
+    (bridge filling only). ``contact_angle`` [rad] enters the rupture distance (6.13) and
+    Mikami's force (6.14)."""
     case = Path(case)
     if R1 <= 0 or R2 <= 0:
         raise DemError(f"radii must be > 0, got R1={R1}, R2={R2}")
@@ -46,7 +48,8 @@ def binary_case(case, model="C", h1=0.05, h2=0.05, R1=7.25e-5, R2=7.25e-5, D0=0.
         rho_p=rho_p, v1=0.5 * u_rel, v2=-0.5 * u_rel, dt=dt, thermo_every=thermo_every,
         integrate="fix integr all nve/sphere" if integrate else "# particles held fixed (no integration)",
         wetbridge_fix=inputs.fix_line(model, sigma, mu, film=[h1, h2], closure=closure, capillary=capillary,
-                                      viscous=viscous, form_gap=form_gap, cutoff_factor=cutoff_factor),
+                                      viscous=viscous, form_gap=form_gap, cutoff_factor=cutoff_factor,
+                                      contact_angle=contact_angle),
         vtk_dump=(f"dump vtk all custom/vtk {int(vtk_every)} post/binary_*.vtk id type x y z vx vy vz fx fy fz radius "
                   "f_wb[1] f_wb[2] f_wb[3]") if vtk_every else "# no VTK dump",
     )
