@@ -329,6 +329,7 @@ class CaseFit:
     quality: dict  # rms, rms_V_b, r2, r2_V_b, r2_L_p1, r2_L_p2, n_points
     series: Series
     n_bootstrap: int = 0
+    draws: dict | None = None  # bootstrap: parameter -> replicate estimates (array), else None
 
     def model(self, t=None):
         t = self.series.t if t is None else t
@@ -400,6 +401,13 @@ def _fit_one(series: Series, keys, a_fixed, a_start, x_start=None, y=None, y0=No
     return best
 
 
+def _percentile_interval(draws):
+    """(lo, hi) arrays: the central 95 % of bootstrap replicates (rows), per column: their 2.5th and
+    97.5th percentiles (the intervals of fit_case and fit_joint)."""
+    draws = np.asarray(draws, float)
+    return np.percentile(draws, 2.5, axis=0), np.percentile(draws, 97.5, axis=0)
+
+
 def _block_indices(rng, n, block):
     block = max(1, min(int(block), n))
     n_blocks = int(math.ceil(n / block))
@@ -447,17 +455,19 @@ def fit_case(series: Series, a="free", a_published=0.025, keys=("V_b", "L_p1", "
     se = {n: float(math.sqrt(max(cov[i, i], 0.0))) if np.isfinite(cov[i, i]) else float("nan") for i, n in enumerate(names)}
     tq = stats.t.ppf(0.975, dof) if dof > 0 else float("nan")
     ci = {n: (fitted[n] - tq * se[n], fitted[n] + tq * se[n]) for n in names}
-    method = "jacobian"
+    method, by_name = "jacobian", None
     if n_bootstrap > 0:
         rng = np.random.default_rng(seed)
         bnames, draws = _bootstrap_case(series, keys, fitted, a_fixed, n_bootstrap, bootstrap_block, rng)
-        ci = {n: (float(np.percentile(draws[:, i], 2.5)), float(np.percentile(draws[:, i], 97.5))) for i, n in enumerate(bnames)}
+        lo, hi = _percentile_interval(draws)
+        ci = {n: (float(lo[i]), float(hi[i])) for i, n in enumerate(bnames)}
+        by_name = {n: draws[:, i] for i, n in enumerate(bnames)}
         method = f"block bootstrap ({n_bootstrap} replicates, blocks of {bootstrap_block})"
     model = model_series(series.t, series.t0, series.y0, fitted["a"], fitted["phi_m1"], fitted["phi_m2"])
     return CaseFit(case=series.case, a=fitted["a"], phi_m1=fitted["phi_m1"], phi_m2=fitted["phi_m2"],
                    a_mode="free" if a_fixed is None else "fixed", se=se, ci=ci, ci_method=method,
                    V_b0=series.y0["V_b"], L_p1_0=series.y0["L_p1"], L_p2_0=series.y0["L_p2"],
-                   quality=_quality(series, model, keys), series=series, n_bootstrap=int(n_bootstrap))
+                   quality=_quality(series, model, keys), series=series, n_bootstrap=int(n_bootstrap), draws=by_name)
 
 
 def fit_joint(series_list, a_published=0.025, keys=("V_b", "L_p1", "L_p2"), n_bootstrap=0, bootstrap_block=10, seed=0):
@@ -503,7 +513,7 @@ def fit_joint(series_list, a_published=0.025, keys=("V_b", "L_p1", "L_p2"), n_bo
     se = np.sqrt(np.clip(np.diag(cov), 0, None))
     tq = stats.t.ppf(0.975, dof) if dof > 0 else float("nan")
     ci = np.stack([res.x - tq * se, res.x + tq * se], axis=1)
-    method = "jacobian (joint)"
+    method, draws = "jacobian (joint)", None
     if n_bootstrap > 0:
         rng = np.random.default_rng(seed)
         models = [model_series(s.t, s.t0, s.y0, res.x[0], res.x[1 + 2 * j], res.x[2 + 2 * j]) for j, s in enumerate(series_list)]
@@ -517,7 +527,7 @@ def fit_joint(series_list, a_published=0.025, keys=("V_b", "L_p1", "L_p2"), n_bo
                 ys.append(ystar)
             draws.append(solve(res.x, ys, y0s).x)
         draws = np.array(draws)
-        ci = np.stack([np.percentile(draws, 2.5, axis=0), np.percentile(draws, 97.5, axis=0)], axis=1)
+        ci = np.stack(_percentile_interval(draws), axis=1)
         method = f"block bootstrap (joint, {n_bootstrap} replicates, blocks of {bootstrap_block})"
     a = float(res.x[0])
     fits = []
@@ -528,7 +538,9 @@ def fit_joint(series_list, a_published=0.025, keys=("V_b", "L_p1", "L_p2"), n_bo
                             se={"a": float(se[0]), "phi_m1": float(se[1 + 2 * j]), "phi_m2": float(se[2 + 2 * j])},
                             ci={"a": tuple(ci[0]), "phi_m1": tuple(ci[1 + 2 * j]), "phi_m2": tuple(ci[2 + 2 * j])},
                             ci_method=method, V_b0=s.y0["V_b"], L_p1_0=s.y0["L_p1"], L_p2_0=s.y0["L_p2"],
-                            quality=_quality(s, model, keys), series=s, n_bootstrap=int(n_bootstrap)))
+                            quality=_quality(s, model, keys), series=s, n_bootstrap=int(n_bootstrap),
+                            draws=None if draws is None else {"a": draws[:, 0], "phi_m1": draws[:, 1 + 2 * j],
+                                                             "phi_m2": draws[:, 2 + 2 * j]}))
     return fits, a, float(se[0]), tuple(map(float, ci[0]))
 
 
