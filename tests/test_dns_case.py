@@ -52,6 +52,39 @@ def test_scene_errors_name_the_key(kw, word):
     assert isinstance(e.value, ValueError)
 
 
+def _probe_scene(key, v):
+    """A scene with ``key = v`` whose other keys leave v free up to the schema bounds."""
+    if key in ("R1", "R2"):
+        return dict(R1=v, R2=v, h1=0.1 * min(v, 1.0), h2=0.1 * min(v, 1.0), S=0.0)
+    if key == "S":
+        return dict(S=v, single=True)           # S up to 0.5 needs no bridge (a single sphere)
+    return {**dict(h1=0.1, h2=0.1, S=0.01), key: v}
+
+
+def test_scene_limits_are_the_schema_limits():
+    """One statement of the scene ranges: Scene.problems applies the schema's numbers
+    (workflow/schemas/dns.schema.yaml), and its own rules (R1 <= R2, h_i <= R_i/2, S below the
+    film overlap) never contradict them: at each bound of every numeric key the scene is
+    accepted just inside and rejected just outside, naming the key (the config validation reads
+    the same file). (Widening the schema's h1 maximum alone makes h1 = the new
+    maximum pass the schema and fail Scene's h1 <= R1/2 here.) The enums are the schema's too."""
+    from wetbridge import config
+    from wetbridge.dns.scene import GRADINGS, SHAPES, schema_ranges
+
+    ranges = schema_ranges()
+    assert {"h1", "h2", "S", "dx_over_h", "dt", "Re"} <= set(ranges)
+    for key, (lo, hi, lo_open, hi_open) in ranges.items():
+        for bound, is_open, side in ((lo, lo_open, 1.0), (hi, hi_open, -1.0)):
+            step = 1e-9 * max(1.0, abs(bound))
+            inside = bound + side * step if is_open else bound
+            outside = bound if is_open else bound - side * step
+            Scene(**_probe_scene(key, inside))
+            with pytest.raises(SceneError, match=f"{key}="):
+                Scene(**_probe_scene(key, outside))
+    props = config.read_yaml(config.SCHEMA_DIR / "dns.schema.yaml")["$defs"]["scene"]["properties"]
+    assert set(props["initial_shape"]["enum"]) == set(SHAPES) and set(props["mesh_grading"]["enum"]) == set(GRADINGS)
+
+
 def _cfg(dns):
     return {"analysis": {"enabled": False}, "dns": dns}
 
@@ -273,6 +306,50 @@ def test_uniform_grading_meshes_clean_and_counts_agree(tmp_path, mesh_type):
     assert Scene(mesh_grading="uniform", **kw).mesh_key() != Scene(**kw).mesh_key()
 
 
+@needs_foam
+@pytest.mark.openfoam
+@pytest.mark.parametrize("mesh_type", ["cartesian", "bodyfitted"])
+@pytest.mark.parametrize("dx_over_h", [0.25, 0.33])
+def test_scene_dx_is_the_cell_size_of_films_and_bridge(tmp_path, mesh_type, dx_over_h):
+    """Scene.dx = dx_over_h * min(h1, h2), and the generated mesh (read back from polyMesh) has
+    that cell size in the films and the bridge: Cartesian, every cell of both films and of the
+    bridge region is dx wide in x and r (n = ceil(length/dx) cells on each fine edge: within 2%
+    below dx); body-fitted, every film-shell cell outside the gap block is dx deep radially
+    (within 10% below: ~18 cells over the shell, measured 0.946 and 0.992) and no bridge cell is
+    wider than dx (measured 0.985 dx)."""
+    from wetbridge.dns.case import read_back_faces, render_mesh_case, ring_geometry
+    from wetbridge.dns.mesh import layout
+    from wetbridge.dns.run import make_mesh
+
+    s = Scene(name="d", h1=0.07, h2=0.1, S=0.0, dx_over_h=dx_over_h, mesh_type=mesh_type)
+    assert s.dx == pytest.approx(dx_over_h * 0.07, rel=1e-15)
+    assert Scene(h1=0.1, h2=0.06, dx_over_h=dx_over_h).dx == pytest.approx(dx_over_h * 0.06, rel=1e-15)
+    render_mesh_case(s, tmp_path)
+    assert make_mesh(tmp_path)["mesh_ok"]
+    q = read_back_faces(tmp_path)
+    c = q.mean(axis=1)
+    sides = np.linalg.norm(np.roll(q, -1, axis=1) - q, axis=2) / s.dx
+    lay = layout(s)
+    for i, (cx, R, h, sign) in {1: (-(s.R1 + s.S), s.R1, s.h1, 1.0), 2: (s.R2 + s.S, s.R2, s.h2, -1.0)}.items():
+        r = np.hypot(c[:, 0] - cx, c[:, 1])
+        film = (r > R) & (r < R + h)
+        if mesh_type == "cartesian":
+            assert film.sum() > 100 and np.all((sides[film] > 0.98) & (sides[film] <= 1 + 1e-6)), i
+        else:   # polar angle from the pole facing the gap, beyond the gap block
+            th = np.degrees(np.arctan2(c[:, 1], sign * (c[:, 0] - cx)))
+            shell = film & (th > lay.info["theta_a_deg"][i])
+            rq = np.hypot(q[shell][:, :, 0] - cx, q[shell][:, :, 1])
+            depth = (rq.max(axis=1) - rq.min(axis=1)) / s.dx
+            assert shell.sum() > 100 and np.all((depth > 0.9) & (depth <= 1 + 1e-6)), (i, depth.min(), depth.max())
+    outside = (np.hypot(c[:, 0] + s.R1 + s.S, c[:, 1]) > s.R1) & (np.hypot(c[:, 0] - s.R2 - s.S, c[:, 1]) > s.R2)
+    bridge = (np.abs(c[:, 0]) < 0.5 * s.h) & (c[:, 1] < ring_geometry(s)["R_cyl"]) & outside
+    assert bridge.sum() > 20
+    widest = sides[bridge].max()
+    assert 0.9 < widest <= 1 + 1e-6, widest
+    if mesh_type == "cartesian":
+        assert sides[bridge].min() > 0.98
+
+
 def test_first_cell_grading_against_the_geometric_sum():
     from wetbridge.dns.mesh import first_cell_grading
 
@@ -412,7 +489,7 @@ def test_resolution_from_a_recommended_json_sets_the_defaults_dx_and_dt(tmp_path
         validate({"dns": section, "analysis": {"enabled": False}})
     assert "resolution.from" in str(e.value) and "recommends no setting (no setting reaches the tolerance 0.02" in str(e.value)
     rec.write_text(json.dumps({"setting": {"dx_over_h": 0.9, "dt": 0.01}}))
-    with pytest.raises(SceneError, match=r"setting.dx_over_h = 0.9; allowed: a number in \(0.02, 0.5\]"):
+    with pytest.raises(SceneError, match=r"setting.dx_over_h=0.9 out of range; allowed: 0.02 <= dx_over_h <= 0.5"):
         expand_cases(section)
     with pytest.raises(SceneError, match="no such file"):
         expand_cases({**section, "resolution": {"from": str(tmp_path / "missing.json")}})

@@ -19,6 +19,7 @@ the mesh (and its key) are those of the twin: one code path for both.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import json
 import math
@@ -30,6 +31,42 @@ GRADINGS = ("graded", "uniform")
 
 class SceneError(ValueError):
     """A scene parameter outside its allowed range."""
+
+
+SCHEMA_FILE = "workflow/schemas/dns.schema.yaml"
+
+
+@functools.lru_cache(maxsize=None)
+def schema_ranges() -> dict:
+    """{key: (lo, hi, lo_open, hi_open)} of every numeric scene key of the dns schema
+    ($defs/scene): the one statement of the scene ranges. Config validation applies them to the
+    config; :meth:`Scene.problems` applies the same numbers to every scene, also to scenes made in
+    Python that no config validation sees. What a schema cannot say (R1 <= R2, h_i <= R_i / 2,
+    S below the film overlap) is checked in :meth:`Scene.problems` only."""
+    import yaml
+
+    from ..templating import REPO
+
+    props = yaml.safe_load((REPO / SCHEMA_FILE).read_text())["$defs"]["scene"]["properties"]
+    out = {}
+    for key, p in props.items():
+        if p.get("type") != "number":
+            continue
+        lo_open, hi_open = "exclusiveMinimum" in p, "exclusiveMaximum" in p
+        lo = p.get("exclusiveMinimum", p.get("minimum", -math.inf))
+        hi = p.get("exclusiveMaximum", p.get("maximum", math.inf))
+        out[key] = (float(lo), float(hi), lo_open, hi_open)
+    return out
+
+
+def range_problem(key: str, v) -> str | None:
+    """The message for a value of the scene key ``key`` outside its schema range, else None."""
+    lo, hi, lo_open, hi_open = schema_ranges()[key]
+    ok = isinstance(v, (int, float)) and (v > lo if lo_open else v >= lo) and (v < hi if hi_open else v <= hi)
+    if ok:
+        return None
+    return (f"{key}={v!r} out of range; allowed: {lo:g} {'<' if lo_open else '<='} {key} "
+            f"{'<' if hi_open else '<='} {hi:g} ({SCHEMA_FILE})")
 
 
 @dataclass(frozen=True)
@@ -78,39 +115,18 @@ class Scene:
 
     # ------------------------------------------------------------------ checks
     def problems(self) -> list[str]:
-        p = []
-
-        def rng(key, lo, hi, lo_open=False):
-            v = getattr(self, key)
-            ok = (v > lo if lo_open else v >= lo) and v <= hi
-            if not ok:
-                p.append(f"{key}={v!r} out of range; allowed: {lo} {'<' if lo_open else '<='} {key} <= {hi}")
-
-        rng("R2", 0, 1e9, True)
-        rng("R1", 0, 1e9, True)
+        # the ranges of the schema (schema_ranges), then what a schema cannot say
+        p = [m for m in (range_problem(k, getattr(self, k)) for k in schema_ranges()) if m]
         if self.R1 > self.R2:
             p.append(f"R1={self.R1} > R2={self.R2}; particle 1 must be the smaller (R1 <= R2)")
-        rng("h1", 0, 0.5 * self.R1, True)
-        rng("h2", 0, 0.5 * self.R2, True)
-        rng("S", 0.0, 1e9)
+        for i in (1, 2):
+            h, R = getattr(self, f"h{i}"), getattr(self, f"R{i}")
+            if h > 0.5 * R:
+                p.append(f"h{i}={h!r} > R{i}/2={0.5 * R!r}: a film at most half its sphere's radius")
         if not self.single and self.S >= 0.5 * (self.h1 + self.h2):
             p.append(f"S={self.S} >= (h1+h2)/2={(self.h1 + self.h2) / 2}: the films do not touch, no bridge")
-        rng("rho_ratio", 1.0, 1e4)
-        rng("mu_ratio", 1.0, 1e4)
-        rng("Re", 1e-3, 1e5)
         if self.initial_shape not in SHAPES:
             p.append(f"initial_shape={self.initial_shape!r} not allowed; allowed: one of {list(SHAPES)}")
-        rng("dx_over_h", 0.02, 0.5)
-        rng("t_end", 0, 1e5, True)
-        rng("dt", 0, 1.0, True)
-        rng("wedge_deg", 0.5, 10.0)
-        rng("domain", 1.5, 20.0)
-        rng("far_cell", 0.01, 1.0)
-        rng("angular_far", 1.0, 10.0)
-        rng("flatten", 0.0, 1.0)
-        rng("write_interval", 0.0, 1e5)
-        rng("sample_interval", 0, 1e4, True)
-        rng("max_co", 0.0, 1.0)
         if self.symmetric and not (self.R1 == self.R2 and self.h1 == self.h2):
             p.append("symmetric=true needs R1 == R2 and h1 == h2 (mirror-symmetric pair)")
         if self.symmetric and self.single:
@@ -267,10 +283,11 @@ def recommended_resolution(path) -> dict:
         raise SceneError(f"resolution.from: {path} recommends no setting ({status}); set dx_over_h and dt in "
                          "dns.defaults, or recommend one with a larger convergence.tolerance")
     out = {}
-    for k, lo, hi in (("dx_over_h", 0.02, 0.5), ("dt", 0.0, 1.0)):
+    for k in ("dx_over_h", "dt"):
         v = setting.get(k)
-        if not isinstance(v, (int, float)) or not lo < float(v) <= hi:
-            raise SceneError(f"resolution.from: {path}: setting.{k} = {v!r}; allowed: a number in ({lo:g}, {hi:g}]")
+        msg = range_problem(k, v)
+        if msg:
+            raise SceneError(f"resolution.from: {path}: setting.{msg}")
         out[k] = float(v)
     return out
 
