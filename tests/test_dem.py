@@ -108,6 +108,50 @@ def test_model_c_bridge_equals_analytic(tmp_path, kind, h1, h2, R1, R2):
     assert np.max(np.abs(df.L2.values[live] / s - A2) / A2) < 1e-8
 
 
+@pytest.mark.openfoam
+def test_app_e_chain_dns_closures_dem_reproduce_the_dns(tmp_path):
+    """App. E end to end (Figs. E1-E2): the real interFoam on the two S = 0 scenes (h0+ 0.08 and
+    0.065 on both spheres, R1 = R2; coarse: body-fitted dx/h 0.5, dt+ 0.02, t+ 0..3, about 30 s),
+    the filling model fitted per case and the closures across the two cases (a fixed at the
+    published 0.025, the closures' default), then DEM model C (static pair, real LIGGGHTS) with
+    that closure (wetbridge.dem.model_c.dns_chain). DEM = the analytical solution of the filling
+    ODE from its own initial state to round-off (measured 2.9e-15 and 1.8e-15; allowed 1e-12);
+    DEM against the DNS V_b+ over t+ 1..3 (largest relative deviation): measured 7.1% (0.08)
+    and 6.0% (0.065), from the two-case closure (n fixed at the published 1.5: two cases leave
+    no degree of freedom for it, so its stage-I volume is 6-7% off each case's) and the coarse
+    DNS; allowed 15%."""
+    import shutil as sh
+
+    from wetbridge.dem.model_c import dns_chain
+    from wetbridge.dns.case import initialise_case, render_case, render_mesh_case
+    from wetbridge.dns.extract import write_outputs
+    from wetbridge.dns.run import make_mesh, run_case
+    from wetbridge.dns.scene import Scene
+
+    if sh.which("interFoam") is None:
+        pytest.skip("OpenFOAM not installed")
+    cases = {}
+    for h0 in (0.08, 0.065):
+        s = Scene(name=f"E{h0}", h1=h0, h2=h0, S=0.0, dx_over_h=0.5, dt=0.02, domain=2.0, t_end=3.0, sample_interval=0.1)
+        mesh, case, out = tmp_path / f"mesh{h0}", tmp_path / f"case{h0}", tmp_path / "dns" / s.name
+        render_mesh_case(s, mesh)
+        assert make_mesh(mesh)["mesh_ok"]
+        render_case(s, case)
+        initialise_case(s, case, mesh)
+        assert run_case(case, poll=0.5)["status"] == "ok"
+        write_outputs(case, out)
+        sh.copy(case / "case.json", out / "case.json")
+        sh.copy(case / "run_status.json", out / "status.json")
+        cases[s.name] = out
+    closure, series, summary = dns_chain(cases, tmp_path / "dem")
+    assert closure.a == 0.025 and set(summary) == set(cases)
+    for name, res in summary.items():
+        assert res["t_window_plus"] == [1.0, pytest.approx(3.0)]
+        assert len(series[name]) >= 20 and series[name].V_b_dem.iloc[-1] > 1.2 * series[name].V_b_dem.iloc[0]
+        assert res["max_rel_dem_vs_analytic"] < 1e-12, (name, res)
+        assert res["max_rel_dem_vs_dns"] < 0.15, (name, res)
+
+
 @pytest.mark.parametrize("model", ["A", "B"])
 def test_models_a_b_volume_at_contact(tmp_path, model):
     h1, h2, R1, R2 = 0.03, 0.05, 0.8 * R, R

@@ -4,7 +4,8 @@ SPEC sections 5-7 and 9; thesis chapter 6, App. D and E. The C++ fix lives in
 ``src/liggghts`` (built into ``build/`` by ``workflow/install.sh native``); this package
 starts LIGGGHTS as a library with the fix registered (:mod:`.runner`), renders inputs
 from ``templates/liggghts`` (:mod:`.inputs`, :mod:`.scenes`) and checks the ``dem:``
-section of the configuration (:func:`check_config`).
+section of the configuration (:func:`check_config`). :mod:`.model_c` runs model C on a static
+pair against its analytical solution and the App. E chain (DNS -> fitted closures -> DEM).
 """
 from __future__ import annotations
 
