@@ -108,6 +108,50 @@ def test_model_c_bridge_equals_analytic(tmp_path, kind, h1, h2, R1, R2):
     assert np.max(np.abs(df.L2.values[live] / s - A2) / A2) < 1e-8
 
 
+@pytest.mark.openfoam
+def test_app_e_chain_dns_closures_dem_reproduce_the_dns(tmp_path):
+    """App. E end to end (Figs. E1-E2): the real interFoam on the two S = 0 scenes (h0+ 0.08 and
+    0.065 on both spheres, R1 = R2; coarse: body-fitted dx/h 0.5, dt+ 0.02, t+ 0..3, about 30 s),
+    the filling model fitted per case and the closures across the two cases (a fixed at the
+    published 0.025, the closures' default), then DEM model C (static pair, real LIGGGHTS) with
+    that closure (wetbridge.dem.model_c.dns_chain). DEM = the analytical solution of the filling
+    ODE from its own initial state to round-off (measured 2.9e-15 and 1.8e-15; allowed 1e-12);
+    DEM against the DNS V_b+ over t+ 1..3 (largest relative deviation): measured 7.1% (0.08)
+    and 6.0% (0.065), from the two-case closure (n fixed at the published 1.5: two cases leave
+    no degree of freedom for it, so its stage-I volume is 6-7% off each case's) and the coarse
+    DNS; allowed 15%."""
+    import shutil as sh
+
+    from wetbridge.dem.model_c import dns_chain
+    from wetbridge.dns.case import initialise_case, render_case, render_mesh_case
+    from wetbridge.dns.extract import write_outputs
+    from wetbridge.dns.run import make_mesh, run_case
+    from wetbridge.dns.scene import Scene
+
+    if sh.which("interFoam") is None:
+        pytest.skip("OpenFOAM not installed")
+    cases = {}
+    for h0 in (0.08, 0.065):
+        s = Scene(name=f"E{h0}", h1=h0, h2=h0, S=0.0, dx_over_h=0.5, dt=0.02, domain=2.0, t_end=3.0, sample_interval=0.1)
+        mesh, case, out = tmp_path / f"mesh{h0}", tmp_path / f"case{h0}", tmp_path / "dns" / s.name
+        render_mesh_case(s, mesh)
+        assert make_mesh(mesh)["mesh_ok"]
+        render_case(s, case)
+        initialise_case(s, case, mesh)
+        assert run_case(case, poll=0.5)["status"] == "ok"
+        write_outputs(case, out)
+        sh.copy(case / "case.json", out / "case.json")
+        sh.copy(case / "run_status.json", out / "status.json")
+        cases[s.name] = out
+    closure, series, summary = dns_chain(cases, tmp_path / "dem")
+    assert closure.a == 0.025 and set(summary) == set(cases)
+    for name, res in summary.items():
+        assert res["t_window_plus"] == [1.0, pytest.approx(3.0)]
+        assert len(series[name]) >= 20 and series[name].V_b_dem.iloc[-1] > 1.2 * series[name].V_b_dem.iloc[0]
+        assert res["max_rel_dem_vs_analytic"] < 1e-12, (name, res)
+        assert res["max_rel_dem_vs_dns"] < 0.15, (name, res)
+
+
 @pytest.mark.parametrize("model", ["A", "B"])
 def test_models_a_b_volume_at_contact(tmp_path, model):
     h1, h2, R1, R2 = 0.03, 0.05, 0.8 * R, R
@@ -122,7 +166,7 @@ def test_models_a_b_volume_at_contact(tmp_path, model):
         h0 = 0.5 * (h1 * R1 + h2 * R2) / R2
         expect = float(closures.published("mono").stage1_volume(h0, 0.0, R1 / R2, check="ignore")) * Reff**3
     assert df.V_b.iloc[-1] == pytest.approx(expect, rel=1e-12)
-    assert df.V_b.iloc[-1] == df.V_b.iloc[1]                   # static model
+    assert df.V_b.iloc[-1] == df.V_b.iloc[1]                   # static model: the value is held, bitwise
     assert df.L1.iloc[-1] + df.L2.iloc[-1] + df.V_b.iloc[-1] == pytest.approx(L1 + L2, rel=1e-14)
 
 
@@ -148,6 +192,87 @@ def test_binary_collision_follows_python(tmp_path, model):
     if model == "C":     # the bridge fills while the particles approach
         assert df.V_b.iloc[-1] > df.V_b.iloc[1]
         assert df.V_b.iloc[-1] / p.R**3 == pytest.approx(vb(df.t.iloc[-1] - dt), rel=1e-6)
+
+
+# ------------------------------------------------------------------ rupture (6.13)
+def _bridge_life(df):
+    """(index of the last sample with the bridge, index of the first without it after that)."""
+    has = df.bridges.values > 0
+    born = int(np.argmax(has))
+    assert has[born], "no bridge formed"
+    gone = born + int(np.argmax(~has[born:]))
+    assert not has[gone], "the bridge never ruptured"
+    return gone - 1, gone
+
+
+@pytest.mark.parametrize("theta", [0.0, 0.5])
+@pytest.mark.parametrize("model", ["A", "B", "C"])
+def test_separating_pair_ruptures_at_the_lian_distance(tmp_path, model, theta):
+    """Two touching spheres separate at constant speed (bridge forces off, so the gap is known
+    exactly): the bridge is still present at the last step with D <= D_rup and gone at the first
+    with D > D_rup, D_rup = forces.rupture_distance(V_b, theta) of the volume the bridge had
+    (model C: still filling), i.e. the rupture happens exactly at D_rup within one step's
+    travel; the bridge liquid goes back to the particles."""
+    h0 = 0.05
+    V_max = forces.bridge_volume_model(model, h0) * R**3         # model C: its long-time volume
+    dt = 0.015 * R * MU / SIGMA
+    u = float(forces.rupture_distance(V_max, theta)) / (1500 * dt)  # D_rup(V_max) in 1500 steps
+    inp = scenes.binary_case(tmp_path, model=model, h1=h0, h2=h0, D0=0.0, u_rel=-u, sigma=SIGMA, mu=MU, dt=dt,
+                             capillary=False, viscous=False, form_gap=2 * u * dt, contact_angle=theta)
+    df = scenes.run_binary(inp, 1700, 1)
+    last, gone = _bridge_life(df)
+    V = df.V_b.values[last]                    # the volume the rupture test of the next step uses
+    d_rup = float(forces.rupture_distance(V, theta))
+    if model == "C":
+        assert V > 1.05 * df.V_b.values[last - 1000]               # filled while separating
+    D = df.D.values
+    assert D[gone] - D[last] == pytest.approx(u * dt, rel=1e-6)   # one step's travel
+    # 1e-9 relative: D from the positions here and in the fix differ by round-off only
+    assert D[last] <= d_rup * (1 + 1e-9), (D[last], d_rup)
+    assert D[gone] > d_rup * (1 - 1e-9), (D[gone], d_rup)
+    L = 2 * scenes.liquid_of(h0, R)
+    assert df.V_b.values[gone] == 0.0
+    assert df.L1.values[gone] + df.L2.values[gone] == pytest.approx(L, rel=1e-13)   # liquid back, round-off
+
+
+@pytest.mark.parametrize("model,h0", [("A", 0.01), ("B", 0.01), ("C", 0.01), ("C", 0.1)])
+def test_binary_collision_through_rupture_follows_python(tmp_path, model, h0):
+    """The whole collision (approach, contact, rebound, separation) against
+    collision.binary_collision: same outcome (h0+ 0.01: the bridge ruptures; 0.1: capture) and,
+    after rupture, the same separation speed and rupture time. The Python model rebounds
+    instantly with e = 0.9; here a stiff spring-dashpot with the same e (dry) and a contact time
+    of 1% of the approach time D_rup/u_t stands in for it, and the bridge forces act during that
+    contact as well: measured 0.10-0.18% on the rupture speed (0.09% at a third of that contact
+    time), so 0.5%. The rupture time is resolved to the sampling (25 steps = 0.8% of D_rup/u_t)."""
+    from wetbridge import collision
+
+    traj, p, vb, d_rup = collision.binary_collision(model, h0, Bo=200.0, BoCa=90.0)
+    D0 = d_rup(0.0)
+    m_eff, e = 0.5 * p.particle_mass, collision.TABLE_6_2["restitution"]
+    c = -math.log(e) / math.pi                           # e = exp(-beta pi / omega_d), beta = c omega_d
+    t_c = 0.01 * D0 / p.v_t
+    wd = math.pi / t_c
+    contact = {"kn": m_eff * wd**2 * (1 + c * c), "gamma_n": 2 * m_eff * c * wd}
+    dt = t_c / 30
+    end = traj.events[-1]                                # rupture or capture
+    assert traj.outcome == end[0] == ("rupture" if h0 == 0.01 else "capture")
+    n = int(1.3 * end[1] / dt)
+    inp = scenes.binary_case(tmp_path, model=model, h1=h0, h2=h0, R1=p.R, R2=p.R, D0=D0 * (1 - 1e-9), u_rel=p.v_t,
+                             sigma=p.sigma, mu=p.mu_l, dt=dt, form_gap=D0, rho_p=p.rho_p, contact=contact)
+    df = scenes.run_binary(inp, n, 25)
+    assert df.D.min() < 0                                # contact happened
+    if traj.outcome == "rupture":
+        last, gone = _bridge_life(df)
+        assert df.bridges.values[gone:].max() == 0 and df.V_b.iloc[-1] == 0.0
+        assert df.t.values[last] <= end[1] + 25 * dt and df.t.values[gone] >= end[1] - 25 * dt
+        assert -df.u_approach.iloc[-1] == pytest.approx(end[3], rel=5e-3)   # free flight after rupture
+    else:                                                # held: the bridge pulls the pair back together
+        assert df.bridges.values[np.flatnonzero(df.bridges.values)[0]:].min() == 1
+        after = df[df.t > traj.event("rebound")[1]]
+        # the widest gap after the rebound is the Python one (v = 0 at the capture), below D_rup;
+        # it integrates the rebound speed's deviation over the whole deceleration: measured -0.50%, so 2%
+        assert after.D.max() == pytest.approx(end[2], rel=2e-2) and after.D.max() < d_rup(end[1])
+        assert df.u_approach.iloc[-1] > 0
 
 
 # ------------------------------------------------------------------ bed: conservation, MPI, restart
