@@ -5,28 +5,49 @@
 #   dem       -> LIGGGHTS fix wet/bridge (models A, B, C) -> binary collisions, beds
 #   convergence -> run time against error of the dns + closures chain (Richardson, Pareto)
 #   stability -> stress test of the dns runs (Re, density ratio, dt+, thin films) -> summary + map
+#
+# The study: a study file given as `--config study=FILE` (read by wetbridge.config: a YAML syntax
+# error names the file and line) or `--configfile FILE` (read by Snakemake) is the whole study,
+# with the schema's defaults for what it leaves out; config.yaml (the demo) is read only when no
+# study file is given. Other `--config key=value` pairs apply on top of either.
 import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(workflow.basedir) / "src"))
 
 from snakemake.exceptions import WorkflowError
-from wetbridge.config import ConfigError, validate
+from snakemake.utils import update_config
+from wetbridge.config import ConfigError, read_study, validate
 
-configfile: str(Path(workflow.basedir) / "config.yaml")  # the default study; --configfile adds to it
+_cli_configfiles = list(getattr(workflow, "overwrite_configfiles", None) or workflow.config_settings.configfiles or [])
+_study_file = config.get("study") if isinstance(config.get("study"), str) else None
+if _study_file is None and not _cli_configfiles:
+
+    configfile: str(Path(workflow.basedir) / "config.yaml")  # the default study (the demo)
+
 
 try:
-    _validated = validate(config)
+    if _study_file is not None:
+        if _cli_configfiles:
+            raise ConfigError([f"study: give the study either as --config study=FILE or as --configfile, "
+                               f"not both (got {_study_file} and {', '.join(map(str, _cli_configfiles))})"])
+        _path = Path(_study_file)
+        if not _path.is_absolute() and not _path.exists():
+            _path = Path(workflow.basedir) / _path  # relative to the working directory, then the repository
+        _raw = read_study(_path)
+        update_config(_raw, {k: v for k, v in config.items() if k != "study"})
+    else:
+        _raw = dict(config)
+    _validated = validate(_raw)
 except ConfigError as exc:
     raise WorkflowError(str(exc)) from None
 config.clear()
 config.update(_validated)
 
-RESULTS = config["study"]["results"]
-SCRIPTS = str(Path(workflow.basedir) / "scripts")  # thin entry points the rules call
 ALL = []  # each rule file appends the targets of its stage
 
 
+include: "workflow/rules/common.smk"
 include: "workflow/rules/analysis.smk"
 include: "workflow/rules/dns.smk"
 include: "workflow/rules/closures.smk"

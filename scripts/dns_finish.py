@@ -21,9 +21,20 @@ COLUMNS = ["t_plus", "V_b_plus", "L_p1_plus", "L_p2_plus", "liquid_total_plus", 
            "neck2_angle_deg", "h_neck1_plus", "h_neck2_plus"]
 
 
+def _case_record(case_dir: Path, status: dict) -> dict:
+    """case.json of the rendered case, or (render failed, file unreadable) the case's name and reason."""
+    try:
+        d = json.loads((case_dir / "case.json").read_text())
+        if isinstance(d, dict):
+            return d
+    except (OSError, ValueError):
+        pass
+    return {"name": case_dir.name, "failed": status.get("reason", "")}
+
+
 def failed(case_dir: Path, outdir: Path, status: dict) -> None:
     write_csv(outdir / "bridge.csv", pd.DataFrame(columns=COLUMNS))
-    write_json(outdir / "case.json", json.loads((case_dir / "case.json").read_text()))
+    write_json(outdir / "case.json", _case_record(case_dir, status))
     fig, ax = plt.subplots(figsize=(5, 2))
     ax.axis("off")
     ax.text(0.5, 0.5, f"{case_dir.name}: FAILED\n{status.get('reason', '')}"[:300], ha="center", va="center", wrap=True)
@@ -31,9 +42,20 @@ def failed(case_dir: Path, outdir: Path, status: dict) -> None:
     write_json(outdir / "status.json", status)
 
 
-if __name__ == "__main__":
-    case_dir, outdir = Path(sys.argv[1]), Path(sys.argv[2])
-    status = json.loads((case_dir / "run_status.json").read_text())
+def run_status(case_dir: Path) -> dict:
+    """run_status.json, or a failed status saying why it cannot be read."""
+    try:
+        st = json.loads((case_dir / "run_status.json").read_text())
+        if isinstance(st, dict):
+            return st
+        raise ValueError("not a JSON object")
+    except (OSError, ValueError) as exc:
+        return {"case": case_dir.name, "status": "failed",
+                "reason": f"run error: run_status.json unreadable: {type(exc).__name__}: {exc}"[:500]}
+
+
+def finish(case_dir: Path, outdir: Path) -> None:
+    status = run_status(case_dir)
     if status.get("status") == "ok":
         # next to this script, not relative to the working directory (snakemake -d <dir> runs elsewhere)
         extract = Path(__file__).resolve().parent / "dns_extract.py"
@@ -43,6 +65,10 @@ if __name__ == "__main__":
         sys.stderr.write(r.stderr)
         if r.returncode == 0:
             write_json(outdir / "status.json", status)
-            raise SystemExit(0)
+            return
         status = {**status, "status": "failed", "reason": "extraction failed: " + (r.stderr.strip().splitlines() or ["?"])[-1]}
     failed(case_dir, outdir, status)
+
+
+if __name__ == "__main__":
+    finish(Path(sys.argv[1]), Path(sys.argv[2]))

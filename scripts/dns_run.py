@@ -8,8 +8,8 @@ from wetbridge.dns.run import failed_status, run_case
 
 if __name__ == "__main__":
     case_dir, settings = sys.argv[1], json.loads(sys.argv[2])
-    init = json.loads((Path(case_dir) / "init.json").read_text())
     try:
+        init = json.loads((Path(case_dir) / "init.json").read_text())  # inside: a corrupt init.json is a failed case
         if "failed" in init:  # an earlier stage failed: record it, do not run
             st = failed_status(case_dir, init["failed"])
         else:

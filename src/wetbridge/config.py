@@ -6,6 +6,12 @@ so that each stage owns its part. After the schema, each stage module may check 
 schema cannot say (e.g. R1 <= R2, S < h0) through a function ``check_config(section)``
 returning a list of messages; see :data:`STAGE_CHECKS`.
 
+Before the schema, every number is checked to be finite (NaN and infinities pass a
+JSON-schema range, since every comparison with NaN is false). Every config string that becomes
+a file name or enters an OpenFOAM or LIGGGHTS file matches :data:`NAME_PATTERN`, a relative
+output folder :data:`RELPATH_PATTERN`; the schema files refer to them as ``#/$defs/name``,
+``#/$defs/name_or_null`` and ``#/$defs/relpath`` (:func:`load_schema` puts them there).
+
 All problems are collected and raised together as one :class:`ConfigError` before any job
 starts.
 """
@@ -13,6 +19,7 @@ from __future__ import annotations
 
 import copy
 import importlib
+import math
 import re
 from pathlib import Path
 
@@ -34,6 +41,29 @@ STAGE_CHECKS = {
 }
 
 
+#: the one pattern for a name that becomes a file or folder name or enters a solver dictionary:
+#: a letter or digit first (no ".", "..", "-x"), then letters, digits and _ . + -, never ".."
+NAME_PATTERN = r"^(?!.*\.\.)[A-Za-z0-9][A-Za-z0-9_.+-]*$"
+_NAME = NAME_PATTERN[1:-1]
+#: a relative folder under the working directory: names of NAME_PATTERN joined by "/"
+RELPATH_PATTERN = rf"^{_NAME}(?:/{_NAME})*$"
+NAME_RULE = "a name: letters, digits and _ . + - (a letter or digit first, no '..')"
+RELPATH_RULE = "a relative folder: names of letters, digits and _ . + - joined by '/' (no '..', not absolute)"
+PATTERN_DEFS = {
+    "name": {"type": "string", "pattern": NAME_PATTERN},
+    "name_or_null": {"type": ["string", "null"], "pattern": NAME_PATTERN},
+    "relpath": {"type": "string", "pattern": RELPATH_PATTERN},
+}
+_RULES = {NAME_PATTERN: NAME_RULE, RELPATH_PATTERN: RELPATH_RULE}
+
+
+def name_problem(key: str, value) -> str | None:
+    """A message naming ``key`` when ``value`` is not a name of :data:`NAME_PATTERN`, else None."""
+    if isinstance(value, str) and re.fullmatch(NAME_PATTERN, value):
+        return None
+    return f"{key}: {value!r} is not allowed; allowed: {NAME_RULE}"
+
+
 class _Loader(yaml.SafeLoader):
     """SafeLoader that also reads ``1e4`` / ``1.0e6`` as numbers (YAML 1.2), as people write them."""
 
@@ -49,6 +79,25 @@ def read_yaml(path: str | Path):
     return yaml.load(Path(path).read_text(encoding="utf-8"), Loader=_Loader)
 
 
+def read_study(path: str | Path) -> dict:
+    """A study file as a dict; a YAML syntax error is a :class:`ConfigError` naming the file and line."""
+    path = Path(path)
+    try:
+        raw = read_yaml(path)
+    except OSError as exc:
+        raise ConfigError([f"{path}: cannot read the study file ({exc.strerror or exc})"]) from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
+        where = f"{path}:{mark.line + 1}:{mark.column + 1}" if mark is not None else str(path)
+        what = " ".join(str(x) for x in (getattr(exc, "context", None), getattr(exc, "problem", None)) if x) or str(exc)
+        raise ConfigError([f"{where}: not valid YAML (line {mark.line + 1 if mark else '?'}): {what}"]) from None
+    if raw is None:
+        return {}
+    if not isinstance(raw, dict):
+        raise ConfigError([f"{path}: a study file is a mapping of sections, got {type(raw).__name__}"])
+    return raw
+
+
 class ConfigError(ValueError):
     """One or more problems in the configuration, each naming its key."""
 
@@ -59,6 +108,7 @@ class ConfigError(ValueError):
 
 def load_schema(schema_dir: Path = SCHEMA_DIR) -> dict:
     schema = read_yaml(schema_dir / "config.schema.yaml")
+    schema.setdefault("$defs", {}).update(copy.deepcopy(PATTERN_DEFS))
     for key, sub in list(schema.get("properties", {}).items()):
         ref = sub.get("$ref", "") if isinstance(sub, dict) else ""
         if ref.endswith(".yaml"):
@@ -73,10 +123,7 @@ def load_schema(schema_dir: Path = SCHEMA_DIR) -> dict:
 
 
 def _path(error) -> str:
-    out = ""
-    for p in error.absolute_path:
-        out += f"[{p}]" if isinstance(p, int) else (f".{p}" if out else str(p))
-    return out or "<top level>"
+    return _key(tuple(error.absolute_path))
 
 
 def _range(schema: dict) -> str:
@@ -118,8 +165,27 @@ def describe(error) -> str:
     if v in ("minItems", "maxItems"):
         return f"{key}: {error.message}; allowed: {v} {s.get(v)}"
     if v == "pattern":
-        return f"{key}: {inst!r} does not match the pattern {s.get('pattern')!r}"
+        rule = _RULES.get(s.get("pattern"), f"the pattern {s.get('pattern')!r}")
+        return f"{key}: {inst!r} does not match the pattern; allowed: {rule}"
     return f"{key}: {error.message}"
+
+
+def _key(path) -> str:
+    out = ""
+    for p in path:
+        out += f"[{p}]" if isinstance(p, int) else (f".{p}" if out else str(p))
+    return out or "<top level>"
+
+
+def non_finite(instance, path=()) -> list[str]:
+    """Messages naming every NaN or infinite number in ``instance`` (nested dicts and lists)."""
+    if isinstance(instance, float) and not math.isfinite(instance):
+        return [f"{_key(path)}: {instance!r} is not a finite number; allowed: a finite number"]
+    if isinstance(instance, dict):
+        return [m for k, v in instance.items() for m in non_finite(v, path + (k,))]
+    if isinstance(instance, list):
+        return [m for i, v in enumerate(instance) for m in non_finite(v, path + (i,))]
+    return []
 
 
 def _fill_defaults(instance, schema):
@@ -142,10 +208,12 @@ def validate(config: dict, schema: dict | None = None, stage_checks: bool = True
     cfg = copy.deepcopy(config) if config is not None else {}
     if not isinstance(cfg, dict):
         raise ConfigError([f"<top level>: the configuration must be a mapping, got {type(cfg).__name__}"])
+    problems = non_finite(cfg)
     _fill_defaults(cfg, schema)
     validator = jsonschema.Draft202012Validator(schema)
     errors = sorted(validator.iter_errors(cfg), key=lambda e: (list(map(str, e.absolute_path)), e.validator))
-    problems = [describe(e) for e in errors]
+    bad = {m.split(":", 1)[0] for m in problems}  # a NaN or infinity is reported once, as such
+    problems += [describe(e) for e in errors if _path(e) not in bad]
     if not problems and stage_checks:
         for section, target in STAGE_CHECKS.items():
             if section not in cfg:
@@ -167,9 +235,4 @@ def validate(config: dict, schema: dict | None = None, stage_checks: bool = True
 
 def load(path: str | Path) -> dict:
     """Read a YAML config file and validate it."""
-    path = Path(path)
-    try:
-        raw = read_yaml(path)
-    except yaml.YAMLError as exc:
-        raise ConfigError([f"{path}: not valid YAML: {exc}"]) from None
-    return validate(raw or {})
+    return validate(read_study(path))

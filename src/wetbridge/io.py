@@ -1,11 +1,23 @@
-"""Atomic result files: a result is either complete or absent, never half-written."""
+"""Atomic result and case files: a file is either complete or absent, never half-written.
+
+Each file is written to a temporary file beside it and renamed onto its name. The file gets the
+permissions of a file created with ``open()`` (0666 less the umask: 0644 under umask 022), not
+the 0600 of :func:`tempfile.mkstemp`, so a colleague can read the results.
+"""
 from __future__ import annotations
 
 import contextlib
 import json
 import os
+import shutil
 import tempfile
 from pathlib import Path
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 @contextlib.contextmanager
@@ -17,7 +29,10 @@ def atomic_path(path: str | os.PathLike):
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part" + path.suffix, dir=path.parent)
-    os.close(fd)
+    try:
+        os.fchmod(fd, 0o666 & ~_umask())  # as open() would create it (mkstemp: 0600)
+    finally:
+        os.close(fd)
     try:
         yield Path(tmp)
         os.replace(tmp, path)
@@ -30,6 +45,29 @@ def atomic_path(path: str | os.PathLike):
 def write_text(path, text: str) -> None:
     with atomic_path(path) as tmp:
         tmp.write_text(text)
+
+
+def copy_file(src, path) -> None:
+    """Copy ``src`` onto ``path`` atomically (content only; permissions as for a new file)."""
+    with atomic_path(path) as tmp:
+        shutil.copyfile(src, tmp)
+
+
+def copy_tree(src, path) -> None:
+    """Copy the folder ``src`` onto ``path``: copied beside it, then renamed (an old ``path`` is
+    removed first), so ``path`` is never a partial copy."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent))
+    try:
+        shutil.copytree(src, tmp, dirs_exist_ok=True)
+        os.chmod(tmp, 0o777 & ~_umask())  # mkdtemp: 0700
+        if path.exists():
+            shutil.rmtree(path)
+        os.replace(tmp, path)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
 
 
 def write_json(path, obj) -> None:

@@ -6,9 +6,10 @@ placeholder; ``$$`` writes a literal ``$`` (OpenFOAM's ``$var`` macros need it).
 """
 from __future__ import annotations
 
-import shutil
 import string
 from pathlib import Path
+
+from .io import copy_file, write_text
 
 REPO = Path(__file__).resolve().parents[2]
 TEMPLATES = REPO / "templates"
@@ -38,8 +39,7 @@ def render_text(text: str, values: dict, name: str = "<string>") -> str:
 
 def render_file(src: str | Path, dst: str | Path, values: dict) -> Path:
     src, dst = Path(src), Path(dst)
-    dst.parent.mkdir(parents=True, exist_ok=True)
-    dst.write_text(render_text(src.read_text(), values, str(src)))
+    write_text(dst, render_text(src.read_text(), values, str(src)))  # atomic (a solver may read it)
     return dst
 
 
@@ -56,7 +56,6 @@ def render_tree(src_dir: str | Path, dst_dir: str | Path, values: dict, suffix: 
             render_file(src, dst, values)
         else:
             dst = dst_dir / rel
-            dst.parent.mkdir(parents=True, exist_ok=True)
-            shutil.copyfile(src, dst)
+            copy_file(src, dst)
         written.append(dst)
     return written

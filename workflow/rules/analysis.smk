@@ -1,12 +1,10 @@
-# Analysis stage (SPEC §4, §7, §8): no external solver, one job per product.
-# Stage module: wetbridge.analysis; product P runs wetbridge.<module>.analysis_P.
-import json
-
-from wetbridge.analysis import PRODUCT_OUTPUTS
+# Analysis stage (thesis ch. 4-6: time scales, bridge geometry, rupture work, collisions): no
+# external solver, one job per product. Stage module: wetbridge.analysis; product P runs
+# wetbridge.<module>.analysis_P (PRODUCT_MODULE), which is what its job depends on.
+from wetbridge.analysis import PRODUCT_MODULE, PRODUCT_OUTPUTS
 
 A = config["analysis"]
 ANALYSIS_DIR = f"{RESULTS}/analysis"
-PY = sys.executable
 
 if A["enabled"]:
     for _p in A["products"]:
@@ -17,11 +15,13 @@ for _product, _files in PRODUCT_OUTPUTS.items():
     rule:
         name:
             f"analysis_{_product}"
+        input:
+            code("run_analysis.py", modules=[PRODUCT_MODULE[_product]]),
         output:
-            [f"{ANALYSIS_DIR}/{f}" for f in _files],
+            reported([f"{ANALYSIS_DIR}/{f}" for f in _files], "analysis.rst", "analysis", _product),
         params:
             product=_product,
-            settings=json.dumps(A.get(_product, {})),
+            settings=canonical(A.get(_product, {})),
         log:
             f"{RESULTS}/logs/analysis/{_product}.log",
         shell:

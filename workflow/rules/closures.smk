@@ -2,15 +2,13 @@
 #   closures_fit_cases: filling-model fit of every DNS case -> case_fits.csv, fit figures (4.10-4.14, 5.8-5.9)
 #   closures_fit_sweep: closures across the sweep -> closures.yaml (closure-file format, read by DEM
 #                       models B and C), comparison.csv, collapse figures (4.8-4.9, 4.15-4.17, 5.6-5.7, 5.10-5.11)
-import json
-
-from snakemake.exceptions import WorkflowError
 from wetbridge.fitting import case_outputs, closure_outputs
 
 C = config["closures"]
 CLOSURES_DIR = f"{RESULTS}/closures"
 CLOSURES_DNS_DIR = f"{RESULTS}/{C['dns_dir']}"
-PY = sys.executable
+# what the fits use of the section (the case list and the folder are the rules' inputs)
+CLOSURE_SETTINGS = canonical({k: v for k, v in C.items() if k not in ("enabled", "cases", "dns_dir")})
 
 
 def _dns_config_cases(dns):
@@ -46,10 +44,12 @@ if C["enabled"]:
         input:
             bridge=expand(f"{CLOSURES_DNS_DIR}/{{case}}/bridge.csv", case=CLOSURE_CASES),
             meta=expand(f"{CLOSURES_DNS_DIR}/{{case}}/case.json", case=CLOSURE_CASES),
+            code=code("closures_fit_cases.py"),
         output:
-            [f"{CLOSURES_DIR}/{f}" for f in case_outputs(C["kind"], CLOSURE_CASES)],
+            reported([f"{CLOSURES_DIR}/{f}" for f in case_outputs(C["kind"], CLOSURE_CASES)], "closures_fits.rst",
+                     "closures", "fits"),
         params:
-            settings=json.dumps(C),
+            settings=CLOSURE_SETTINGS,
             cases=" ".join(CLOSURE_CASES),
         log:
             f"{RESULTS}/logs/closures/fit_cases.log",
@@ -58,13 +58,15 @@ if C["enabled"]:
 
     rule closures_fit_sweep:
         input:
-            f"{CLOSURES_DIR}/case_fits.csv",
+            fits=f"{CLOSURES_DIR}/case_fits.csv",
+            code=code("closures_fit_sweep.py"),
         output:
-            [f"{CLOSURES_DIR}/{f}" for f in closure_outputs(C["kind"])],
+            reported([f"{CLOSURES_DIR}/{f}" for f in closure_outputs(C["kind"])], "closures_sweep.rst", "closures",
+                     "closures"),
         params:
-            settings=json.dumps(C),
+            settings=CLOSURE_SETTINGS,
             study=config["study"]["name"],
         log:
             f"{RESULTS}/logs/closures/fit_sweep.log",
         shell:
-            "{PY:q} {SCRIPTS}/closures_fit_sweep.py {input:q} {CLOSURES_DIR:q} {params.settings:q} {params.study:q} > {log:q} 2>&1"
+            "{PY:q} {SCRIPTS}/closures_fit_sweep.py {input.fits:q} {CLOSURES_DIR:q} {params.settings:q} {params.study:q} > {log:q} 2>&1"

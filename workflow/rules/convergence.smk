@@ -3,9 +3,6 @@
 #   closures stage) -> Richardson extrapolation per quantity, errors, Pareto table, the
 #   recommended setting and the speed-up against the thesis's setup ->
 #   <results>/convergence/{convergence.csv, pareto.csv, pareto.png, recommended.json}
-import json
-
-from snakemake.exceptions import WorkflowError
 from wetbridge.convergence import check_cases, output_files, settings_with_defaults
 
 S_CONVERGENCE = config["convergence"]
@@ -32,10 +29,11 @@ if S_CONVERGENCE["enabled"]:
             meta=[f"{DNS_DIR}/{c}/case.json" for c in _conv_cases],
             status=[f"{DNS_WORK}/{c}/run_status.json" for c in _conv_cases],
             fits=f"{CLOSURES_DIR}/case_fits.csv" if _fitted else [],
+            code=code("convergence_study.py"),
         output:
-            [f"{CONV_DIR}/{f}" for f in output_files()],
+            reported([f"{CONV_DIR}/{f}" for f in output_files()], "convergence.rst", "convergence"),
         params:
-            settings=json.dumps(_conv),
+            settings=canonical(_conv),
             fits=f"{CLOSURES_DIR}/case_fits.csv" if _fitted else "-",
         log:
             f"{RESULTS}/logs/convergence/study.log",

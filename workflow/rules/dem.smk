@@ -3,13 +3,10 @@
 #   dem_binary  binary wet collisions, models A/B/C vs the Python solution of 6.20-6.21
 #   dem_bed     a small wet bed: totals, liquid conservation, VTK snapshots (ParaView)
 # Stage module: wetbridge.dem (study.binary_collisions, study.bed).
-import json
-
 from wetbridge.dem.study import BED_OUTPUTS, binary_outputs
 
 D = config["dem"]
 DEM_DIR = f"{RESULTS}/dem"
-PY = sys.executable
 DEM_BIN = D.get("binary", {})
 DEM_BED = D.get("bed", {})
 DEM_SRC = Path(workflow.basedir) / "src" / "liggghts"
@@ -24,7 +21,7 @@ def _dem_settings(section):
     s = dict(section)
     if s.get("closure") == "fitted":
         s["closure"] = f"{RESULTS}/closures/closures.yaml"
-    return json.dumps(s)
+    return canonical(s)
 
 
 if D["enabled"]:
@@ -35,8 +32,7 @@ if D["enabled"]:
 
 rule dem_build:
     input:
-        [str(DEM_SRC / f) for f in ("CMakeLists.txt", "fix_wet_bridge.cpp", "fix_wet_bridge.h",
-                                    "wet_bridge_kernels.h", "wetbridge_api.cpp", "driver.cpp")],
+        sorted(str(p) for p in DEM_SRC.rglob("*") if p.is_file()),
     output:
         DEM_EXT,
     log:
@@ -49,8 +45,10 @@ rule dem_binary:
     input:
         DEM_EXT,
         _dem_closure_inputs(DEM_BIN),
+        code("dem_binary.py"),
     output:
-        [f"{DEM_DIR}/binary/{f}" for f in binary_outputs(DEM_BIN.get("models", ["A", "B", "C"]))],
+        reported([f"{DEM_DIR}/binary/{f}" for f in binary_outputs(DEM_BIN.get("models", ["A", "B", "C"]))],
+                 "dem_binary.rst", "dem"),
     params:
         settings=_dem_settings(DEM_BIN),
     log:
@@ -63,6 +61,7 @@ rule dem_bed:
     input:
         DEM_EXT,
         _dem_closure_inputs(DEM_BED),
+        code("dem_bed.py"),
     output:
         [f"{DEM_DIR}/bed/{f}" for f in BED_OUTPUTS],
     params:

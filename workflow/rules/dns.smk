@@ -3,19 +3,20 @@
 #   differ only in fluid properties or initial shape) -> dns_initialise (films + ring, alpha per
 #   cell) -> dns_run (interFoam + monitor: rupture / growth / end time) -> dns_extract
 #   (bridge.csv, case.json, bridge.png) ; all cases -> dns_failures (results/dns/failures.csv).
-# A run that fails still writes run_status.json ("failed" + reason), and dns_extract then writes
-# its outputs in a failed form, so the DAG goes on without checkpoints.
-import json
-
+# A stage that fails (render, mesh, initialise, run, extract) still writes its outputs in a failed
+# form ("failed" + reason; scripts/dns_prepare.py, dns_run.py, dns_finish.py) and exits 0: the next
+# stage passes the reason on, the DAG goes on without checkpoints, and failures.csv lists every
+# failed case with its stage and reason. Each job also depends on its code (common.smk: code()).
+from wetbridge.dns.run import SolverUnavailable, interfoam_binary
 from wetbridge.dns.scene import expand_cases
 
 D = config["dns"]
 DNS_DIR = f"{RESULTS}/dns"
 DNS_WORK = f"{DNS_DIR}/work"
 DNS_MESH = f"{DNS_DIR}/meshes"
-PY = sys.executable
 DNS_SCENES = {s.name: s for s in expand_cases(D)} if D["enabled"] else {}
-DNS_RUN_SETTINGS = json.dumps(D.get("run", {}))
+DNS_RUN_SETTINGS = canonical(D.get("run", {}))
+DNS_PREPARE = code("dns_prepare.py")
 
 if DNS_SCENES:
     ALL.extend(f"{DNS_DIR}/{c}/{f}" for c in DNS_SCENES for f in ("bridge.csv", "case.json", "bridge.png"))
@@ -25,22 +26,36 @@ if D["enabled"] and DNS_VERIFY.get("dx_over_h"):
     ALL.append(f"{DNS_DIR}/verification/verification_single_sphere.csv")
 
 wildcard_constraints:
-    case="[A-Za-z0-9_.+-]+",
+    case=NAME,
     mesh="m[0-9a-f]{10}",
 
 
 def _scene_json(name):
-    return json.dumps(DNS_SCENES[name].to_dict())
+    return canonical(DNS_SCENES[name].to_dict())
 
 
 def _mesh_scene(key):
+    """The mesh keys of the scenes with mesh ``key`` (Scene.mesh_dict): only they rerun blockMesh."""
     for s in DNS_SCENES.values():
         if s.mesh_key() == key:
-            return json.dumps(s.to_dict())
+            return canonical({**s.mesh_dict(), "name": key})
     raise ValueError(f"no scene has mesh {key}")
 
 
+def _solver(wildcards):
+    """The native build a run depends on: the patched interFoam of a body-fitted case (when built;
+    config validation reports a missing one)."""
+    if DNS_SCENES[wildcards.case].mesh_type != "bodyfitted":
+        return []
+    try:
+        return [str(interfoam_binary("bodyfitted"))]
+    except SolverUnavailable:
+        return []
+
+
 rule dns_render:
+    input:
+        DNS_PREPARE,
     output:
         f"{DNS_WORK}/{{case}}/case.json",
     params:
@@ -52,6 +67,8 @@ rule dns_render:
 
 
 rule dns_mesh:
+    input:
+        DNS_PREPARE,
     output:
         owner=f"{DNS_MESH}/{{mesh}}/constant/polyMesh/owner",
         info=f"{DNS_MESH}/{{mesh}}/mesh.json",
@@ -67,6 +84,7 @@ rule dns_initialise:
     input:
         case=f"{DNS_WORK}/{{case}}/case.json",
         mesh=lambda w: f"{DNS_MESH}/{DNS_SCENES[w.case].mesh_key()}/constant/polyMesh/owner",
+        code=DNS_PREPARE,
     output:
         f"{DNS_WORK}/{{case}}/init.json",
     params:
@@ -80,6 +98,8 @@ rule dns_initialise:
 rule dns_run:
     input:
         f"{DNS_WORK}/{{case}}/init.json",
+        code("dns_run.py"),
+        _solver,
     output:
         f"{DNS_WORK}/{{case}}/run_status.json",
     params:
@@ -93,10 +113,12 @@ rule dns_run:
 rule dns_extract:
     input:
         f"{DNS_WORK}/{{case}}/run_status.json",
+        code("dns_finish.py"),
     output:
         csv=f"{DNS_DIR}/{{case}}/bridge.csv",
         case=f"{DNS_DIR}/{{case}}/case.json",
-        png=f"{DNS_DIR}/{{case}}/bridge.png",
+        png=report(f"{DNS_DIR}/{{case}}/bridge.png", caption=str(REPORT / "dns_bridge.rst"), category="dns",
+                   subcategory="{case}"),
         status=f"{DNS_DIR}/{{case}}/status.json",
     log:
         f"{RESULTS}/logs/dns/{{case}}.extract.log",
@@ -106,14 +128,17 @@ rule dns_extract:
 
 rule dns_failures:
     input:
-        [f"{DNS_DIR}/{c}/status.json" for c in DNS_SCENES],
+        status=[f"{DNS_DIR}/{c}/status.json" for c in DNS_SCENES],
+        code=code("dns_failures.py"),
     output:
         f"{DNS_DIR}/failures.csv",
     shell:
-        "{PY:q} {SCRIPTS}/dns_failures.py {output:q} {input}"
+        "{PY:q} {SCRIPTS}/dns_failures.py {output:q} {input.status}"
 
 
 rule dns_verification:
+    input:
+        code("dns_verify.py"),
     output:
         f"{DNS_DIR}/verification/verification_single_sphere.csv",
     params:

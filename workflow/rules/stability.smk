@@ -3,13 +3,9 @@
 #   this study's dns stage) -> stability/summary.csv (stable / unstable / diverged / failed, blow-up
 #   time, liquid drift, max|U|, Courant numbers), map.csv (largest stable dt+ per Re x density
 #   ratio), map.png, summary.json.
-import json
-
 S_STABILITY = config["stability"]
-PY = sys.executable
 STABILITY_DIR = f"{RESULTS}/stability"
-STABILITY_THRESHOLDS = json.dumps({k: S_STABILITY[k] for k in
-                                   ("u_stable_max", "liquid_drift_max", "alpha_tol", "reference_dt")})
+STABILITY_THRESHOLDS = canonical(pick(S_STABILITY, ("u_stable_max", "liquid_drift_max", "alpha_tol", "reference_dt")))
 
 
 def _stability_inputs(wildcards):
@@ -26,10 +22,11 @@ if S_STABILITY["enabled"]:
 rule stability_summary:
     input:
         _stability_inputs,
+        code("stability_summary.py"),
     output:
         csv=f"{STABILITY_DIR}/summary.csv",
         map=f"{STABILITY_DIR}/map.csv",
-        png=f"{STABILITY_DIR}/map.png",
+        png=report(f"{STABILITY_DIR}/map.png", caption=str(REPORT / "stability.rst"), category="stability"),
         json=f"{STABILITY_DIR}/summary.json",
     params:
         thr=STABILITY_THRESHOLDS,

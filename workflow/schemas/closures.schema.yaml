@@ -13,11 +13,10 @@ properties:
     description: "DNS case names to fit (results/<dns_dir>/<case>/bridge.csv); empty: all cases of the dns stage"
     type: array
     default: []
-    items: {type: string, pattern: "^[A-Za-z0-9_.+-]+$"}
+    items: {$ref: "#/$defs/name"}
   dns_dir:
     description: "folder of the DNS case results, relative to the study's results folder"
-    type: string
-    minLength: 1
+    $ref: "#/$defs/relpath"
     default: dns
   t_start: {type: number, minimum: 0.0, maximum: 10.0, default: 1.0, description: "end of stage I (t+ = 1, sec. 4.2.4): fit for t+ >= t_start"}
   t_end: {type: [number, "null"], exclusiveMinimum: 0.0, maximum: 100000.0, default: 100.0, description: "last t+ fitted (thesis: t+ < 100, sec. 4.4.3); null: all"}

@@ -25,12 +25,12 @@ properties:
   levels:
     type: array
     default: []
-    items: {type: string, pattern: "^[A-Za-z0-9_.+-]+$"}
+    items: {$ref: "#/$defs/name"}
     description: "DNS case names of the grid levels (same scene and dt, different dx_over_h; at least 3)"
   dt_variants:
     type: array
     default: []
-    items: {type: string, pattern: "^[A-Za-z0-9_.+-]+$"}
+    items: {$ref: "#/$defs/name"}
     description: "DNS case names at the dx_over_h of a level with another dt"
   order_range:
     type: array
@@ -47,15 +47,15 @@ properties:
     default: {}
     description: "the thesis's setup (uniform mesh, dx/h 0.1, dt+ 5e-3, t+ 100): a short run of it, costed per step"
     properties:
-      case: {type: [string, "null"], pattern: "^[A-Za-z0-9_.+-]+$", default: null}
+      case: {$ref: "#/$defs/name_or_null", default: null}
       t_end: {type: number, exclusiveMinimum: 0, maximum: 100000, default: 100.0, description: "t+ the thesis ran to (its cost = steps of this t_end x CPU s per step)"}
       skip_steps: {type: integer, minimum: 0, maximum: 10000, default: 5, description: "start-up steps left out of the CPU s per step"}
-      graded_case: {type: [string, "null"], pattern: "^[A-Za-z0-9_.+-]+$", default: null, description: "a short run of our graded mesh at the thesis's dx/h: its CPU s per step costs ours at equal resolution when no measured setting reaches the thesis setup's error"}
+      graded_case: {$ref: "#/$defs/name_or_null", default: null, description: "a short run of our graded mesh at the thesis's dx/h: its CPU s per step costs ours at equal resolution when no measured setting reaches the thesis setup's error"}
   grading_check:
     type: object
     additionalProperties: false
     default: {}
     description: "graded vs uniform mesh at the same dx/h: max relative V_b(t) difference over the uniform case's window"
     properties:
-      graded: {type: [string, "null"], pattern: "^[A-Za-z0-9_.+-]+$", default: null}
-      uniform: {type: [string, "null"], pattern: "^[A-Za-z0-9_.+-]+$", default: null}
+      graded: {$ref: "#/$defs/name_or_null", default: null}
+      uniform: {$ref: "#/$defs/name_or_null", default: null}

@@ -9,7 +9,7 @@ $defs:
     type: object
     additionalProperties: false
     properties:
-      name: {type: string, pattern: "^[A-Za-z0-9_.+-]+$"}
+      name: {$ref: "#/$defs/name"}
       R1: {type: number, exclusiveMinimum: 0, maximum: 1.0e9}
       R2: {type: number, exclusiveMinimum: 0, maximum: 1.0e9}
       h1: {type: number, exclusiveMinimum: 0, maximum: 0.5, description: "film on particle 1 (less liquid / smaller)"}
@@ -57,6 +57,8 @@ properties:
     items:
       type: object
       description: "a grid: each key a scene key with a list of values (Cartesian product); optional name prefix"
+      properties:
+        name: {$ref: "#/$defs/name"}
   resolution:
     type: object
     additionalProperties: false

@@ -10,7 +10,7 @@ properties:
     type: array
     default: [dns]
     minItems: 1
-    items: {type: string, minLength: 1, pattern: "^[A-Za-z0-9_./-]+$"}
+    items: {$ref: "#/$defs/relpath"}
     description: "folders relative to study.results holding work/<case>/ (the dns stage's layout)"
   u_stable_max:
     type: number

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..io import save_figure, write_csv, write_json
+from ..io import save_figure, write_csv, write_json, write_text
 from . import inputs, scenes
 from .runner import DemError
 
@@ -158,9 +158,7 @@ def bed(settings: dict, outdir) -> dict:
     inp = scenes.bed_case(case, model=s["model"], n_side=(n, n, n), h0=s["h0_plus"], sigma=sig, mu=mu,
                           closure=load_closure(s["closure"]), v_rms=s["v_rms"], dt=s["dt"], periodic=s["periodic"],
                           vtk_every=s["vtk_every"], thermo_every=every)
-    with open(inp, "a") as f:
-        f.write("thermo_modify format float %.17g\n")
-        f.write(f"run {int(s['steps'])}\n")
+    write_text(inp, inp.read_text() + "thermo_modify format float %.17g\n" + f"run {int(s['steps'])}\n")
     t0 = time.perf_counter()
     run_driver(inp.name, cwd=case, nprocs=int(s["nprocs"]))
     wall = time.perf_counter() - t0

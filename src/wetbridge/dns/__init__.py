@@ -5,20 +5,45 @@ a monitor) -> extract (bridge.csv; the post-processing engineer's module).
 """
 from __future__ import annotations
 
+#: what every case of a study states (in dns.defaults or its row / grid): its physics and
+#: numerics; none of them falls back to a silent value (Re may instead come from ``si``)
+REQUIRED_KEYS = ("R1", "R2", "h1", "h2", "S", "Re", "rho_ratio", "mu_ratio", "dx_over_h", "dt", "t_end")
+
+
+def missing_keys(section: dict) -> list[str]:
+    """A message per case row or sweep grid of ``section`` that leaves a :data:`REQUIRED_KEYS` unset."""
+    base = set(section.get("defaults") or {})
+    if (section.get("resolution") or {}).get("from"):
+        base |= {"dx_over_h", "dt"}
+    out = []
+    for where, entries in (("cases", section.get("cases") or []), ("sweeps", section.get("sweeps") or [])):
+        for i, entry in enumerate(entries):
+            given = base | set(entry if isinstance(entry, dict) else {})
+            missing = [k for k in REQUIRED_KEYS if k not in given and not (k == "Re" and "si" in given)]
+            if missing:
+                label = f" ({entry['name']})" if isinstance(entry, dict) and entry.get("name") else ""
+                out.append(f"dns.{where}[{i}]{label}: missing {', '.join(missing)}; every case states "
+                           f"{', '.join(REQUIRED_KEYS)} (in dns.defaults or its row; Re or si)")
+    return out
+
 
 def check_config(section: dict) -> list[str]:
     """Cross-key checks of the ``dns`` section (each scene: R1 <= R2, S >= 0, films, dx/h ...)."""
+    from ..config import name_problem
     from .scene import SceneError, expand_cases
 
     if not section.get("enabled", False) and not (section.get("cases") or section.get("sweeps")):
         return []
+    problems = missing_keys(section)
+    if problems:
+        return problems
     try:
         scenes = expand_cases(section)
     except SceneError as exc:
         return [f"dns: {exc}"]
     except TypeError as exc:
         return [f"dns: {exc}"]
-    problems = []
+    problems = [m for m in (name_problem(f"dns: case name", s.name) for s in scenes) if m]
     if section.get("enabled", False) and not scenes:
         problems.append("dns: enabled but no cases: give dns.cases (a table) or dns.sweeps (grids)")
     from .mesh import MeshError, layout

@@ -22,7 +22,7 @@ import numpy as np
 from scipy import integrate, optimize
 
 from .. import geometry
-from ..io import write_json, write_text
+from ..io import copy_tree, write_json, write_text
 from ..templating import TEMPLATES, render_tree
 from .scene import Scene
 from .run import SolverUnavailable
@@ -587,11 +587,7 @@ def render_mesh_case(scene: Scene, mesh_dir: str | Path) -> dict:
 
 
 def copy_mesh(mesh_dir: str | Path, case_dir: str | Path) -> None:
-    src = Path(mesh_dir) / "constant" / "polyMesh"
-    dst = Path(case_dir) / "constant" / "polyMesh"
-    if dst.exists():
-        shutil.rmtree(dst)
-    shutil.copytree(src, dst)
+    copy_tree(Path(mesh_dir) / "constant" / "polyMesh", Path(case_dir) / "constant" / "polyMesh")
 
 
 def write_alpha(case_dir: Path, alpha: np.ndarray, scene: Scene) -> None:

@@ -34,7 +34,7 @@ import subprocess
 import time
 from pathlib import Path
 
-from ..io import write_json
+from ..io import write_json, write_text
 from ..templating import REPO
 
 STOCK_INTERFOAM = Path("/usr/bin/interFoam")
@@ -260,18 +260,16 @@ def _set_stop(case_dir: Path) -> None:
     cd = case_dir / "system" / "controlDict"
     text = cd.read_text()
     text = re.sub(r"^stopAt\s+\w+;", "stopAt          writeNow;", text, flags=re.M)
-    # in place (an inotify watch follows the inode) and with a fresh time stamp
-    with open(cd, "r+") as fh:
-        fh.seek(0)
-        fh.write(text)
-        fh.truncate()
+    # atomically (interFoam never reads a half-written dictionary), with a fresh time stamp:
+    # the case checks it by time stamp (fileModificationChecking timeStamp), not by inode
+    write_text(cd, text)
     os.utime(cd)
 
 
 def _reset_stop(case_dir: Path) -> None:
     cd = case_dir / "system" / "controlDict"
     text = re.sub(r"^stopAt\s+\w+;", "stopAt          endTime;", cd.read_text(), flags=re.M)
-    cd.write_text(text)
+    write_text(cd, text)
 
 
 def time_dirs(case_dir: Path) -> list[float]:

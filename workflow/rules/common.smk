@@ -1,0 +1,145 @@
+# Shared definitions of the rule files; the Snakefile includes this file first.
+#   PY, SCRIPTS, RESULTS        the interpreter, the entry points, the study's output folder
+#   NAME                        the name pattern of wetbridge.config (wildcard constraints)
+#   canonical(obj)              a rule's params as canonical JSON (sorted keys): restating an
+#                               unchanged value changes nothing, so Snakemake's params trigger
+#                               fires only when a value the rule uses changes
+#   pick(section, keys)         the keys of a section a rule uses (the rest does not rerun it)
+#   code(script, modules=...)   what a rule's result depends on besides its data: the script, every
+#                               wetbridge module it imports (transitively, also inside functions),
+#                               the files of src/wetbridge/data those modules name, the template
+#                               folders they render (TEMPLATES / "<folder>") and the scripts a
+#                               script runs (a scripts/<name>.py it names); declared as inputs, so
+#                               Snakemake's mtime trigger sees an edit
+#   under_results(path)         a path check: the path stays under RESULTS
+import ast
+import functools
+import json
+import re
+import sys
+from pathlib import Path
+
+from snakemake.exceptions import WorkflowError
+from wetbridge.config import NAME_PATTERN
+
+REPO = Path(workflow.basedir)
+SRC = REPO / "src"
+PY = sys.executable
+SCRIPTS = str(REPO / "scripts")
+RESULTS = config["study"]["results"]
+NAME = NAME_PATTERN[1:-1]
+DATA_FILES = sorted(p for p in (SRC / "wetbridge" / "data").iterdir() if p.is_file())
+
+
+def canonical(obj):
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"))
+
+
+def pick(section, keys):
+    return {k: section[k] for k in keys if k in section}
+
+
+def _module_file(name):
+    """src/ file of the module ``name`` (a package's __init__.py), or None outside wetbridge."""
+    if not (name == "wetbridge" or name.startswith("wetbridge.")):
+        return None
+    base = SRC.joinpath(*name.split("."))
+    for f in (base.with_suffix(".py"), base / "__init__.py"):
+        if f.is_file():
+            return f
+    return None
+
+
+def _imports(path):
+    """The wetbridge modules ``path`` imports, at module level or inside a function (relative
+    imports resolved against its package), as (module, explicit): explicit for the modules named
+    by the import, not explicit for their parent packages (which Python imports first)."""
+    tree = ast.parse(path.read_text(), str(path))
+    # the package a relative import starts from (a module's or an __init__.py's folder)
+    pkg = list(path.relative_to(SRC).parts[:-1]) if SRC in path.parents else None
+    named = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            named += [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level and pkg is not None:
+                base = ".".join(pkg[: len(pkg) - node.level + 1] + ([node.module] if node.module else []))
+            else:
+                base = node.module or ""
+            subs = [f"{base}.{a.name}" for a in node.names if _module_file(f"{base}.{a.name}")]
+            named += subs or [base]  # `from pkg import module` names the module, else the package
+    out = []
+    for name in named:
+        parts = name.split(".")
+        out += [(".".join(parts[:i]), False) for i in range(1, len(parts))] + [(name, True)]
+    return out
+
+
+@functools.lru_cache(maxsize=None)
+def _closure(start, modules=()):
+    """Files of the script ``start`` and of what it imports: the imports of every module reached
+    explicitly are followed; a package reached only as a parent (its __init__.py runs first) is
+    a dependency itself, but its own imports (re-exports) are not followed."""
+    start = Path(start)
+    explicit, implicit = {start}, set()
+    todo = [start] + [f for m in modules for f in [_module_file(m)] if f]
+    explicit |= set(todo)
+    implicit |= {f for m in modules for n, _ in _imports_of(m) for f in [_module_file(n)] if f}
+    seen = set()
+    while todo:
+        f = todo.pop()
+        if f in seen:
+            continue
+        seen.add(f)
+        for name, is_explicit in _imports(f):
+            m = _module_file(name)
+            if m is None:
+                continue
+            if is_explicit:
+                explicit.add(m)
+                todo.append(m)
+            else:
+                implicit.add(m)
+        text = f.read_text()
+        for p in Path(SCRIPTS).glob("*.py"):  # a script it runs (named next to it)
+            if p != f and f'"{p.name}"' in text:
+                explicit.add(p)
+                todo.append(p)
+    files = explicit | implicit
+    deps = set(files)
+    for f in explicit:
+        text = f.read_text()
+        deps |= {d for d in DATA_FILES if d.name in text}
+        for folder in re.findall(r'\bTEMPLATES\s*/\s*"([^"]+)"', text):
+            deps |= {p for p in (REPO / "templates" / folder).rglob("*") if p.is_file()}
+    return tuple(sorted(str(p) for p in deps))
+
+
+def _imports_of(name):
+    """(parent package, False) of a module name given to :func:`code`."""
+    parts = name.split(".")
+    return [(".".join(parts[:i]), False) for i in range(1, len(parts))]
+
+
+def code(script, modules=()):
+    """The files a rule's result depends on besides its data (see the header)."""
+    return list(_closure(str(Path(SCRIPTS) / script), tuple(modules)))
+
+
+def under_results(path):
+    """``path`` unchanged if it stays under RESULTS (no '..', not absolute), else a WorkflowError."""
+    p = Path(path)
+    if p.is_absolute() or ".." in p.parts or Path(RESULTS) not in (p, *p.parents):
+        raise WorkflowError(f"{path}: an output path must stay under study.results ({RESULTS})")
+    return str(p)
+
+
+REPORT = REPO / "workflow" / "report"
+FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
+
+
+def reported(files, caption, category, subcategory=None):
+    """``files`` with each figure marked for `snakemake --report` (caption: workflow/report/<caption>)."""
+    extra = {"subcategory": subcategory} if subcategory else {}
+    return [report(f, caption=str(REPORT / caption), category=category, **extra)
+            if Path(f).suffix in FIGURE_SUFFIXES else f for f in files]
