@@ -50,11 +50,17 @@ def _module_file(name):
     return None
 
 
+@functools.lru_cache(maxsize=None)
+def _text(path):
+    return path.read_text()
+
+
+@functools.lru_cache(maxsize=None)
 def _imports(path):
     """The wetbridge modules ``path`` imports, at module level or inside a function (relative
     imports resolved against its package), as (module, explicit): explicit for the modules named
     by the import, not explicit for their parent packages (which Python imports first)."""
-    tree = ast.parse(path.read_text(), str(path))
+    tree = ast.parse(_text(path), str(path))
     # the package a relative import starts from (a module's or an __init__.py's folder)
     pkg = list(path.relative_to(SRC).parts[:-1]) if SRC in path.parents else None
     named = []
@@ -100,7 +106,7 @@ def _closure(start, modules=()):
                 todo.append(m)
             else:
                 implicit.add(m)
-        text = f.read_text()
+        text = _text(f)
         for p in Path(SCRIPTS).glob("*.py"):  # a script it runs (named next to it)
             if p != f and f'"{p.name}"' in text:
                 explicit.add(p)
@@ -108,7 +114,7 @@ def _closure(start, modules=()):
     files = explicit | implicit
     deps = set(files)
     for f in explicit:
-        text = f.read_text()
+        text = _text(f)
         deps |= {d for d in DATA_FILES if d.name in text}
         for folder in re.findall(r'\bTEMPLATES\s*/\s*"([^"]+)"', text):
             deps |= {p for p in (REPO / "templates" / folder).rglob("*") if p.is_file()}
