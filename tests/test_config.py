@@ -56,6 +56,28 @@ MALFORMED = [
     ("studdy", {"name": "x"}, ["<top level>", "unknown key(s) ['studdy']"]),
     ("study.name", "my study!", ["study.name", "pattern"]),
     ("study.results", "", ["study.results"]),
+    # NaN and infinities pass a JSON-schema range (every comparison with NaN is false): refused first
+    ("analysis.geometry.h0_plus_max", float("nan"), ["analysis.geometry.h0_plus_max", "nan is not a finite number"]),
+    ("closures.t_start", float("nan"), ["closures.t_start", "not a finite number"]),
+    ("dem.bed.dt", float("nan"), ["dem.bed.dt", "not a finite number"]),
+    ("dns.run.wall_limit", float("nan"), ["dns.run.wall_limit", "not a finite number"]),
+    ("dns.run.wall_limit", float("inf"), ["dns.run.wall_limit", "inf is not a finite number"]),
+    ("dem.binary.h0_plus", float("-inf"), ["dem.binary.h0_plus", "not a finite number"]),
+    ("analysis.geometry.R_r", [0.5, float("nan")], ["analysis.geometry.R_r[1]", "not a finite number"]),
+    # names that become paths or enter an OpenFOAM / LIGGGHTS file: one pattern
+    ("dns.cases", [{"name": 'inj */ #include "/etc/passwd" /*'}], ["dns.cases[0].name", "allowed: a name"]),
+    ("dns.cases", [{"name": ".."}], ["dns.cases[0].name", "allowed: a name"]),
+    ("dns.cases", [{"name": "a..b"}], ["dns.cases[0].name", "no '..'"]),
+    ("dns.sweeps", [{"name": "../x", "S": [0.0, 0.01]}], ["dns.sweeps[0].name", "allowed: a name"]),
+    ("closures.cases", ["ok", "../dns"], ["closures.cases[1]", "allowed: a name"]),
+    ("closures.dns_dir", "../elsewhere", ["closures.dns_dir", "relative folder"]),
+    ("stability.dns_dirs", ["dns", "/etc"], ["stability.dns_dirs[1]", "relative folder"]),
+    ("convergence.levels", ["dx0.2", "x;y"], ["convergence.levels[1]", "allowed: a name"]),
+    ("study.name", "..", ["study.name", "allowed: a name"]),
+    # the output folder stays under the working directory
+    ("study.results", "../x", ["study.results", "relative folder"]),
+    ("study.results", "/tmp/x", ["study.results", "relative folder"]),
+    ("study.results", "results/../..", ["study.results", "relative folder"]),
 ]
 
 
@@ -83,6 +105,51 @@ def test_yaml_syntax_error_is_reported(tmp_path):
     bad.write_text("analysis: [unclosed\n")
     with pytest.raises(ConfigError, match="not valid YAML"):
         load(bad)
+
+
+def test_yaml_syntax_error_names_file_and_line(tmp_path):
+    bad = tmp_path / "study.yaml"
+    bad.write_text("study:\n  name: x\ndns:\n  enabled: true\n\tcases: []\n")  # a tab on line 5
+    with pytest.raises(ConfigError) as info:
+        load(bad)
+    assert f"{bad}:5:" in str(info.value) and "line 5" in str(info.value)
+
+
+def test_every_physical_key_of_a_case_is_required(default):
+    """A row that leaves h1 out (and dns.defaults without it) is refused, not silently h1 = 0.1."""
+    cfg = copy.deepcopy(default)
+    del cfg["dns"]["defaults"]["R1"]
+    cfg["dns"]["cases"] = [{"name": "no_h1", "R1": 1.0, "h2": 0.1, "S": 0.0},
+                           {"name": "full", "R1": 1.0, "h1": 0.1, "h2": 0.1, "S": 0.0}]
+    cfg["dns"]["sweeps"] = [{"name": "g", "h1": [0.08, 0.1], "h2": 0.1, "S": 0.0}]  # R1 from nowhere
+    with pytest.raises(ConfigError) as info:
+        validate(cfg)
+    msg = str(info.value)
+    assert "dns.cases[0] (no_h1): missing h1;" in msg
+    assert "dns.sweeps[0] (g): missing R1;" in msg
+    assert "cases[1]" not in msg
+
+
+# bad studies given to snakemake: each stops before any job with a message naming the key
+SNAKEMAKE_BAD = [
+    ("dns:\n  enabled: true\n  run: {wall_limit: .nan}\n", "dns.run.wall_limit: nan is not a finite number"),
+    ("dns:\n  cases: [{name: 'inj */ #include \"/etc/passwd\" /*'}]\n", "dns.cases[0].name: 'inj */"),
+    ("study: {name: x, results: ../x}\n", "study.results: '../x' does not match the pattern; allowed: a relative"),
+    ("study:\n  name: x\n results: r\n", "study.yaml:3:"),  # a YAML syntax error: file and line
+]
+
+
+@pytest.mark.parametrize("text,expected", SNAKEMAKE_BAD, ids=["nan", "name", "results", "yaml"])
+def test_snakemake_stops_bad_study_before_any_job(tmp_path, text, expected):
+    path = tmp_path / "study.yaml"
+    path.write_text(text)
+    proc = subprocess.run(
+        [sys.executable, "-m", "snakemake", "-n", "--config", f"study={path}", "-d", str(tmp_path / "wd"),
+         "-s", str(REPO / "Snakefile")], cwd=REPO, capture_output=True, text=True, timeout=300)
+    out = proc.stdout + proc.stderr
+    assert proc.returncode != 0
+    assert expected in out, out[-2000:]
+    assert "Job stats" not in out and "not valid JSON or YAML" not in out
 
 
 def test_snakemake_stops_before_any_job(tmp_path, default):

@@ -60,7 +60,7 @@ def copy_tree(src, path) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent))
     try:
-        shutil.copytree(src, tmp, dirs_exist_ok=True)
+        shutil.copytree(src, tmp, dirs_exist_ok=True, copy_function=shutil.copyfile)  # modes as new files
         os.chmod(tmp, 0o777 & ~_umask())  # mkdtemp: 0700
         if path.exists():
             shutil.rmtree(path)
