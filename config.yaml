@@ -1,5 +1,7 @@
 # wetbridge default study: a small demo of every stage (measured: 1 min 58 s for `make demo` on an idle 2-core machine).
-# Edit one copy of this file per study; `snakemake -n` shows what would run.
+# Used only when no study file is given. A study file (`--config study=FILE` or `--configfile FILE`,
+# e.g. a copy of this file or of workflow/studies/*.yaml) is the whole study with the schema
+# defaults: nothing of this file is merged into it. `.venv/bin/snakemake -n` shows what would run.
 # Every key is checked against workflow/schemas/ before any job starts.
 study:
   name: demo

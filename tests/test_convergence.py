@@ -5,6 +5,7 @@ import math
 import os
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pandas as pd
@@ -219,7 +220,8 @@ def test_rule_runs_on_files_in_the_real_formats(tmp_path):
         "study": {"name": "conv-test", "results": "res"},
         "analysis": {"enabled": False}, "dem": {"enabled": False},
         "dns": {"enabled": True, "verification": {"dx_over_h": []},
-                "defaults": {"h1": 0.07, "h2": 0.1, "S": 0.0, "mesh_type": "bodyfitted", "t_end": 20.0, "dt": 0.005},
+                "defaults": {"R1": 1.0, "R2": 1.0, "h1": 0.07, "h2": 0.1, "S": 0.0, "Re": 1.0, "rho_ratio": 100.0,
+                             "mu_ratio": 50.0, "mesh_type": "bodyfitted", "t_end": 20.0, "dt": 0.005},
                 "cases": [{"name": "L1", "dx_over_h": 0.33}, {"name": "L2", "dx_over_h": 0.25}, {"name": "L3", "dx_over_h": 0.2},
                           {"name": "T1", "dx_over_h": 0.25, "dt": 0.01},
                           {"name": "thesis", "dx_over_h": 0.1, "mesh_grading": "uniform", "t_end": 0.2},
@@ -238,7 +240,7 @@ def test_rule_runs_on_files_in_the_real_formats(tmp_path):
     shift = {"L1": c * 0.33**p_true, "L2": c * 0.25**p_true, "L3": c * 0.2**p_true, "T1": c * 0.25**p_true * 1.01}
     cells = {"L1": 6696, "L2": 11000, "L3": 18032, "T1": 11000, "thesis": 262000, "G": 70000}
     per_step = {"L1": 0.06, "L2": 0.1, "L3": 0.17, "T1": 0.1, "thesis": 2.5, "G": 0.5}
-    T0 = 1.7e9
+    T0 = time.time()  # results newer than the code they depend on (Snakefile: code() inputs)
     for name, sc in scenes.items():
         work, out = tmp_path / "res/dns/work" / name, tmp_path / "res/dns" / name
         meta = {**sc.to_dict(), "solver": {"t_ref": 1.0, "deltaT": sc.dt, "endTime": sc.t_end}}

@@ -26,7 +26,8 @@
 # 8.60 CPU s per step (259,450 cells) vs our graded mesh at dx/h1 0.1 1.49 (70,678 cells): x5.8 per
 # step, x2 from dt+ 1e-2 -> x11.6 per simulated t+ at the same film resolution (its modelled error
 # 2.4% rests partly on the p = 1 fallback).
-# Run: snakemake --cores 2 --profile workflow/profiles/local --configfile workflow/studies/convergence.yaml
+# This file is the whole study (with the schema defaults; config.yaml is not read).
+# Run: .venv/bin/snakemake --cores 2 --profile workflow/profiles/local --config study=workflow/studies/convergence.yaml
 study:
   name: convergence
   results: results/convergence
@@ -37,7 +38,8 @@ analysis:
 dns:
   enabled: true
   defaults: {R1: 1.0, R2: 1.0, h1: 0.07, h2: 0.10, S: 0.0, Re: 1.0, rho_ratio: 100.0, mu_ratio: 50.0,
-             initial_shape: cylinder, mesh_type: bodyfitted, dx_over_h: 0.25, t_end: 50.0, dt: 1.0e-2}
+             initial_shape: cylinder, mesh_type: bodyfitted, mesh_grading: graded, dx_over_h: 0.25, t_end: 50.0,
+             dt: 1.0e-2}
   cases:
     - {name: dx0.33, dx_over_h: 0.33}
     - {name: dx0.25, dx_over_h: 0.25}
@@ -53,7 +55,7 @@ dns:
     # graded vs uniform at the same film resolution, over a short window (V_b(t) difference)
     - {name: uniform_dx0.33, dx_over_h: 0.33, mesh_grading: uniform, t_end: 2.0}
   sweeps: []
-  verification: {dx_over_h: []}   # no single-sphere check here (config.yaml's would be merged in)
+  verification: {dx_over_h: []}   # no single-sphere check here
   run:
     wall_alpha_dry: 0.05     # stop on film rupture (as the default study)
     growth_tol: 0.0          # no early stop: every level runs to t_end, so the series compare

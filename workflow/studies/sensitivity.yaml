@@ -4,6 +4,8 @@
 # cylinder +20% radius / circular arc (Figs. 4.23-4.24). Each case is fitted on its own
 # (a free): compare phi_m1, phi_m2, a, V_b0+ in results/sensitivity/closures/case_fits.csv.
 # The sweep-level closures are not identifiable from one geometry; closures.yaml says so.
+# This file is the whole study (with the schema defaults; config.yaml is not read).
+# Run: .venv/bin/snakemake --cores 2 --profile workflow/profiles/local --config study=workflow/studies/sensitivity.yaml
 study:
   name: sensitivity
   results: results/sensitivity
@@ -14,7 +16,14 @@ analysis:
 dns:
   enabled: true
   defaults: {R1: 1.0, R2: 1.0, h1: 0.04, h2: 0.08, S: 0.02, Re: 1.0, rho_ratio: 100.0, mu_ratio: 50.0,
-             initial_shape: cylinder, dx_over_h: 0.12, t_end: 200.0, dt: 0.005}
+             initial_shape: cylinder, mesh_type: bodyfitted, mesh_grading: graded, dx_over_h: 0.12,
+             t_end: 200.0, dt: 0.005}
+  cases: []                    # only the grids below
+  verification: {dx_over_h: []}
+  run:
+    wall_alpha_dry: 0.05       # stop on film rupture (Fig. 4.19: dx/h1 0.17 ruptures near t+ 175)
+    growth_tol: 0.0            # every case runs to t+ 200 or rupture
+    wall_limit: 1.728e+5       # s per run (two days): t+ 200 at dx = 0.0048
   sweeps:
     - {name: grid, dx_over_h: [0.17, 0.12]}                                   # Fig. 4.19
     - {name: re, Re: [1.0, 100.0, 10000.0]}                                  # Figs. 4.20-4.21

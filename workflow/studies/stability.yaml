@@ -6,7 +6,8 @@
 # (cheap, 1.7k cells; dt+ 0.3 and 1 at density ratio 1000); the Cartesian stair-step mesh checks
 # the map's corners at two dt+; the thin film (29k / 46k cells) runs a short ladder at Re = 1 and
 # the stiffest corner.
-# Run: .venv/bin/snakemake --cores 1 --profile workflow/profiles/local --configfile workflow/studies/stability.yaml
+# This file is the whole study (with the schema defaults; config.yaml is not read).
+# Run: .venv/bin/snakemake --cores 1 --profile workflow/profiles/local --config study=workflow/studies/stability.yaml
 # Results: results/stability/stability/{summary.csv, map.csv, map.png}; per case results/stability/dns/.
 # Measured (one core, machine shared by 4-5 engineers): 96 cases, interFoam CPU (ExecutionTime)
 # 621 s in total (the first 88 took 57 min wall). 94 stable, 2 unstable (thin film, Cartesian,
@@ -25,8 +26,8 @@ dns:
   enabled: true
   defaults: {R1: 1.0, R2: 1.0, h1: 0.1, h2: 0.1, S: 0.01, Re: 1.0, rho_ratio: 100.0, mu_ratio: 50.0,
              initial_shape: cylinder, dx_over_h: 0.33, t_end: 1.0, dt: 0.005, symmetric: true,
-             mesh_type: bodyfitted}
-  cases: []                   # (replaces the default config's demo cases)
+             mesh_type: bodyfitted, mesh_grading: graded}
+  cases: []                   # only the grids below
   verification: {dx_over_h: []}
   sweeps:
     # the map: Re x density ratio x dt+ ladder, body-fitted mesh (patched interFoam)

@@ -2,7 +2,10 @@
 # over film heights h+ 0.04-0.1 with h1 != h2 and half gaps S+ 0-0.045 (S+/h0+ < 0.7), fitted
 # to the filling model (4.6-4.7) and collapsed into the closures 4.14-4.22 (Figs. 4.8-4.17).
 # Heavy: 28 interFoam runs to t+ = 100 at dx/h1 = 0.12 (the resolution that avoids spurious
-# film rupture, sec. 4.4.3). Run: snakemake --cores 2 --configfile workflow/studies/thesis-ch4.yaml
+# film rupture, sec. 4.4.3), ~4-9 h of one core each (convergence study: ~160 CPU s per t+ at dx/h1 0.12
+# and dt+ 5e-3 for h1+ 0.07; thinner films have more cells). This file is the whole study (with the
+# schema defaults; config.yaml is not read).
+# Run: .venv/bin/snakemake --cores 2 --profile workflow/profiles/local --config study=workflow/studies/thesis-ch4.yaml
 study:
   name: thesis-ch4
   results: results/thesis-ch4
@@ -13,7 +16,12 @@ analysis:
 dns:
   enabled: true
   defaults: {R1: 1.0, R2: 1.0, Re: 1.0, rho_ratio: 100.0, mu_ratio: 50.0, initial_shape: cylinder,
-             dx_over_h: 0.12, t_end: 100.0, dt: 0.005}
+             mesh_type: bodyfitted, mesh_grading: graded, dx_over_h: 0.12, t_end: 100.0, dt: 0.005}
+  verification: {dx_over_h: []}
+  run:
+    wall_alpha_dry: 0.05       # stop on film rupture
+    growth_tol: 0.0            # every case runs to t+ 100
+    wall_limit: 8.64e+4        # s per run (one day): the longest cases need ~9 h of one core
   cases:
     # the fitted cases shown in Figs. 4.10, 4.11, 4.13, 4.14 (h1/h2 of 4.14 chosen for its h0+) and 4.19
     - {name: fig4_10, h1: 0.07, h2: 0.10, S: 0.0}

@@ -13,7 +13,8 @@
 # the same 1 <= t+ <= 50) the fits give a = 0.049/0.044/0.048 and 0.506/0.394, 0.550/0.503,
 # 0.429/0.395 (R^2 0.98), but a and phi_m then drift with the fit window (README, convergence).
 # Fluid: Re = 1, rho_l/rho_g = 100, mu_l/mu_g = 50 as in thesis-ch4.yaml (Table 4.1).
-# Run: snakemake --cores 2 --profile workflow/profiles/local --configfile workflow/studies/thesis-figs.yaml
+# This file is the whole study (with the schema defaults; config.yaml is not read).
+# Run: .venv/bin/snakemake --cores 2 --profile workflow/profiles/local --config study=workflow/studies/thesis-figs.yaml
 study:
   name: thesis-figs
   results: results/thesis-figs
@@ -24,12 +25,12 @@ analysis:
 dns:
   enabled: true
   defaults: {R1: 1.0, R2: 1.0, Re: 1.0, rho_ratio: 100.0, mu_ratio: 50.0, initial_shape: cylinder,
-             mesh_type: bodyfitted, dx_over_h: 0.25, t_end: 50.0, dt: 1.0e-2}
+             mesh_type: bodyfitted, mesh_grading: graded, dx_over_h: 0.25, t_end: 50.0, dt: 1.0e-2}
   cases:
     - {name: fig4_10, h1: 0.07, h2: 0.10, S: 0.0}     # thesis phi_m1 0.49, phi_m2 0.38
     - {name: fig4_11, h1: 0.09, h2: 0.10, S: 0.0}     # thesis 0.45 / 0.43
     - {name: fig4_13, h1: 0.09, h2: 0.10, S: 0.045}   # thesis 0.42 / 0.39
-  verification: {dx_over_h: []}   # no single-sphere check here (config.yaml's would be merged in)
+  verification: {dx_over_h: []}   # no single-sphere check here
   run:
     wall_alpha_dry: 0.05     # stop on film rupture (as the default study)
     wall_limit: 1.0e+4       # s per run: ~700 CPU s per case at this grid (convergence study)
