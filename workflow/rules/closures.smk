@@ -6,7 +6,7 @@ from wetbridge.fitting import case_outputs, closure_outputs
 
 C = config["closures"]
 CLOSURES_DIR = f"{RESULTS}/closures"
-CLOSURES_DNS_DIR = f"{RESULTS}/{C['dns_dir']}"
+CLOSURES_DNS_DIR = under_results(f"{RESULTS}/{C['dns_dir']}")
 # what the fits use of the section (the case list and the folder are the rules' inputs)
 CLOSURE_SETTINGS = canonical({k: v for k, v in C.items() if k not in ("enabled", "cases", "dns_dir")})
 

@@ -15,6 +15,8 @@ DNS_DIR = f"{RESULTS}/dns"
 DNS_WORK = f"{DNS_DIR}/work"
 DNS_MESH = f"{DNS_DIR}/meshes"
 DNS_SCENES = {s.name: s for s in expand_cases(D)} if D["enabled"] else {}
+for _c in DNS_SCENES:  # each case's folders stay under the results (names: wetbridge.config.NAME_PATTERN)
+    under_results(f"{DNS_DIR}/{_c}")
 DNS_RUN_SETTINGS = canonical(D.get("run", {}))
 DNS_PREPARE = code("dns_prepare.py")
 

@@ -30,7 +30,7 @@ rule stability_summary:
         json=f"{STABILITY_DIR}/summary.json",
     params:
         thr=STABILITY_THRESHOLDS,
-        dirs=" ".join(f"{RESULTS}/{d}" for d in S_STABILITY["dns_dirs"]),
+        dirs=" ".join(under_results(f"{RESULTS}/{d}") for d in S_STABILITY["dns_dirs"]),
     log:
         f"{RESULTS}/logs/stability/summary.log",
     shell:
