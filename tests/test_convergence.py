@@ -240,7 +240,7 @@ def test_rule_runs_on_files_in_the_real_formats(tmp_path):
     shift = {"L1": c * 0.33**p_true, "L2": c * 0.25**p_true, "L3": c * 0.2**p_true, "T1": c * 0.25**p_true * 1.01}
     cells = {"L1": 6696, "L2": 11000, "L3": 18032, "T1": 11000, "thesis": 262000, "G": 70000}
     per_step = {"L1": 0.06, "L2": 0.1, "L3": 0.17, "T1": 0.1, "thesis": 2.5, "G": 0.5}
-    T0 = time.time()  # results newer than the code they depend on (Snakefile: code() inputs)
+    T0 = time.time() - 60  # newer than the code they depend on (common.smk: code()), none in the future
     for name, sc in scenes.items():
         work, out = tmp_path / "res/dns/work" / name, tmp_path / "res/dns" / name
         meta = {**sc.to_dict(), "solver": {"t_ref": 1.0, "deltaT": sc.dt, "endTime": sc.t_end}}

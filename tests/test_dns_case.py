@@ -56,6 +56,11 @@ def _cfg(dns):
     return {"analysis": {"enabled": False}, "dns": dns}
 
 
+#: the keys every case of a study states (wetbridge.dns.REQUIRED_KEYS), for config-level tests
+STATED = {"R1": 1.0, "R2": 1.0, "h1": 0.1, "h2": 0.1, "S": 0.0, "Re": 1.0, "rho_ratio": 100.0, "mu_ratio": 50.0,
+          "dx_over_h": 0.33, "dt": 0.005, "t_end": 2.0}
+
+
 def test_si_scene_renders_its_dimensionless_twin(tmp_path):
     """Dynamic similarity: an SI scene (glycerol-like liquid, R2 = 0.5 mm, R1 = 0.65 R2) and the
     dimensionless scene with the same Re (sigma R_eff rho_l / mu_l^2, R_eff in metres), ratios
@@ -108,10 +113,10 @@ def test_config_unknown_key_message():
 
 
 def test_config_cross_key_checks():
-    probs = check_config({"enabled": True, "defaults": {"R1": 1.0, "R2": 0.8}, "cases": [{"name": "a"}]})
+    probs = check_config({"enabled": True, "defaults": {**STATED, "R1": 1.0, "R2": 0.8}, "cases": [{"name": "a"}]})
     assert probs and "R1" in probs[0]
     with pytest.raises(ConfigError) as e:
-        validate(_cfg({"enabled": True, "cases": [{"name": "a", "S": 0.09, "h1": 0.05, "h2": 0.1}]}))
+        validate(_cfg({"enabled": True, "defaults": STATED, "cases": [{"name": "a", "S": 0.09, "h1": 0.05, "h2": 0.1}]}))
     assert "films do not touch" in str(e.value)
     assert check_config({"enabled": True}) and "no cases" in check_config({"enabled": True})[0]
     assert check_config({"enabled": False}) == []
@@ -397,7 +402,7 @@ def test_resolution_from_a_recommended_json_sets_the_defaults_dx_and_dt(tmp_path
     rec = tmp_path / "recommended.json"
     rec.write_text(json.dumps({"tolerance": 0.02, "status": "ok", "setting": {"case": "dx0.2", "dx_over_h": 0.2, "dt": 0.01}}))
     section = {"enabled": True, "resolution": {"from": str(rec)},
-               "defaults": {"h1": 0.07, "h2": 0.1, "S": 0.0, "dx_over_h": 0.33, "dt": 0.005},
+               "defaults": {**STATED, "h1": 0.07, "h2": 0.1, "S": 0.0, "dx_over_h": 0.33, "dt": 0.005},
                "cases": [{"name": "a"}, {"name": "b", "dx_over_h": 0.25}]}
     a, b = expand_cases(section)
     assert (a.dx_over_h, a.dt) == (0.2, 0.01)
