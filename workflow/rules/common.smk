@@ -6,11 +6,14 @@
 #                               fires only when a value the rule uses changes
 #   pick(section, keys)         the keys of a section a rule uses (the rest does not rerun it)
 #   code(script, modules=...)   what a rule's result depends on besides its data: the script, every
-#                               wetbridge module it imports (transitively, also inside functions),
-#                               the files of src/wetbridge/data those modules name, the template
+#                               wetbridge module it imports (transitively, also inside functions;
+#                               a parent package's __init__.py itself, not its re-exports), the
+#                               files of src/wetbridge/data those modules name, the template
 #                               folders they render (TEMPLATES / "<folder>") and the scripts a
 #                               script runs (a scripts/<name>.py it names); declared as inputs, so
-#                               Snakemake's mtime trigger sees an edit
+#                               Snakemake's mtime trigger sees an edit. The native build is an
+#                               input where it is used (dns.smk: the patched interFoam; dem.smk:
+#                               the LIGGGHTS extension, itself built from src/liggghts)
 #   under_results(path)         a path check: the path stays under RESULTS
 import ast
 import functools
