@@ -121,9 +121,11 @@ def test_divergence_is_recorded_and_turned_into_failed_outputs(tmp_path):
 def test_killed_run_resumes_from_last_written_time(tmp_path):
     s, case = prepare(tmp_path, "resume", **{**TINY, "t_end": 2.0, "write_interval": 0.1})
     st = run_case(case, wall_limit=2.5, poll=0.2)
-    assert st["status"] == "failed" and "wall time" in st["reason"]
+    assert st["status"] == "interrupted" and "wall time" in st["reason"]     # not a result: resumable
+    assert not (case / "run_status.json").exists() and (case / "run_interrupted.json").exists()
     t_kill = st["t_last_written_plus"]
     assert 0 < t_kill < 2.0
+    assert t_kill == pytest.approx(st["t_reached_plus"], abs=0.011)   # stopAt writeNow: fields at the stop
     st2 = run_case(case, poll=0.5)
     assert st2["status"] == "ok"
     assert st2["resumed_from_t_plus"] == pytest.approx(t_kill)
@@ -428,7 +430,8 @@ def test_dry_wall_in_the_initial_field_is_a_fault_not_a_rupture(tmp_path):
 
 
 def test_run_killed_from_outside_is_not_a_divergence(tmp_path):
-    """SIGTERM to interFoam (a user or the batch system) is recorded as stopped by a signal."""
+    """SIGTERM to interFoam (a user or the batch system) is an interruption named by its signal, not a
+    divergence and not a result."""
     import os
     import signal
     import threading
@@ -454,4 +457,5 @@ def test_run_killed_from_outside_is_not_a_divergence(tmp_path):
     os.kill(pid, signal.SIGTERM)
     th.join(60)
     st = out["st"]
-    assert st["status"] == "failed" and "signal 15" in st["reason"] and "diverged" not in st["reason"], st
+    assert st["status"] == "interrupted" and "SIGTERM" in st["reason"] and "diverged" not in st["reason"], st
+    assert not (case / "run_status.json").exists()

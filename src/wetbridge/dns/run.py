@@ -19,21 +19,31 @@ build/openfoam/bin/interFoam made by workflow/openfoam/patch_interfoam.sh (Debia
 miscomputes fvc::reconstruct on non-rectangular cells, see that script). Its path and sha256
 are recorded in case.json (solver.binary, solver.binary_sha256) and run_status.json.
 
-A run that diverges (solver exit code != 0, a floating point exception, NaN) or exceeds its wall
-time limit is recorded as ``failed`` with the reason; :func:`run_case` never raises for solver
-problems, so that a sweep continues (the Snakemake rule always gets its outputs). A run killed
-half-way resumes from its last written time (``startFrom latestTime``).
+A run that diverges (solver exit code != 0, a floating point exception, NaN), crashes or stops
+with a FOAM FATAL error is recorded as ``failed`` with the reason; :func:`run_case` never raises
+for solver problems, so that a sweep continues (the Snakemake rule gets its outputs).
+
+An interruption is not a result: interFoam killed from outside (SIGKILL, SIGTERM, ...), a signal
+to the driver, its parent (or the snakemake above it) dying, or the wall time limit. The
+solver is stopped with its fields written where it still can be, ``run_interrupted.json``
+records why, no run_status.json is left, and scripts/dns_run.py exits non-zero: the job fails,
+and the same command resumes the case from its last written time (``startFrom latestTime``).
+Restart points are written every ``restart_every`` CPU seconds (SIGUSR1, ``writeNowSignal``).
+One run per case folder (wetbridge.procs.FolderLock); interFoam dies with its driver.
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
 import re
+import signal
 import subprocess
 import time
 from pathlib import Path
 
+from .. import procs
 from ..io import write_json
 from ..templating import REPO
 
@@ -215,17 +225,22 @@ def alpha_extremes(text: str) -> tuple[float, float, float] | None:
     return worst
 
 
-def _alpha_bounds(logfile: Path, pos: int) -> tuple[int, tuple[float, float, float] | None]:
-    """:func:`alpha_extremes` of what the solver logged after byte ``pos`` (complete lines only),
-    and the new position."""
+_LAST_TIME = re.compile(r"^Time = ([-+\d.eE]+)\s*$", re.M)
+
+
+def _log_news(logfile: Path, pos: int) -> tuple[int, tuple[float, float, float] | None, float | None]:
+    """What the solver logged after byte ``pos`` (complete lines only): the new position,
+    :func:`alpha_extremes` of it and the last ``Time =`` in it (None if none)."""
     try:
         with open(logfile, "rb") as fh:
             fh.seek(pos)
             chunk = fh.read()
     except FileNotFoundError:
-        return pos, None
+        return pos, None, None
     end = chunk.rfind(b"\n") + 1
-    return pos + end, alpha_extremes(chunk[:end].decode(errors="replace"))
+    text = chunk[:end].decode(errors="replace")
+    times = _LAST_TIME.findall(text[-20000:])
+    return pos + end, alpha_extremes(text), (float(times[-1]) if times else None)
 
 
 def _early_dry_wall(case_dir: Path, t_max: float, dry: float):
@@ -285,10 +300,66 @@ def time_dirs(case_dir: Path) -> list[float]:
     return sorted(out)
 
 
+RESTART_SIGNAL = signal.SIGUSR1  # interFoam writes its fields at the end of the next step (writeNowSignal)
+INTERRUPTED_RECORD = "run_interrupted.json"
+
+
+def _ensure_write_now_signal(case_dir: Path) -> None:
+    """``writeNowSignal`` in the case's OptimisationSwitches (cases rendered before it existed get
+    it here): without it SIGUSR1 would end interFoam instead of making it write its fields."""
+    cd = case_dir / "system" / "controlDict"
+    text = cd.read_text()
+    if re.search(r"^\s*writeNowSignal\s", text, flags=re.M):
+        return
+    line = f"    writeNowSignal {int(RESTART_SIGNAL)};  // the run monitor's restart points (SIGUSR1)\n"
+    m = re.search(r"^OptimisationSwitches\s*\{\s*\n", text, flags=re.M)
+    text = (text[:m.end()] + line + text[m.end():]) if m else (text + "\nOptimisationSwitches\n{\n" + line + "}\n")
+    from ..io import write_text
+
+    write_text(cd, text)
+
+
+def _align_writes(case_dir: Path, scene: dict, t_start: float) -> None:
+    """Make the end time a write time of this run. interFoam counts ``adjustableRunTime`` write
+    times from the time it starts at; a run resumed from a restart point off the rendered grid
+    (a signal write, a stop) would otherwise not write its end, and extending t_end or rerunning
+    the case would repeat its last part. The interval becomes (t_end - t_start) / n, n the
+    smallest count not coarser than the scene's write_interval (0: the whole run)."""
+    t_ref, t_end = scene["solver"]["t_ref"], scene["solver"]["endTime"]
+    span = t_end - t_start
+    if span <= 0:
+        return
+    wi = float(scene.get("write_interval") or 0.0) * t_ref or t_end
+    n = max(1, math.ceil(span / wi - 1e-9))
+    cd = case_dir / "system" / "controlDict"
+    text = cd.read_text()
+    new = re.sub(r"^writeInterval\s+[^;]+;", f"writeInterval   {span / n!r};", text, count=1, flags=re.M)
+    if new != text:
+        from ..io import write_text
+
+        write_text(cd, new)
+
+
+def _stop_and_wait(proc, case_dir: Path, grace: float) -> None:
+    """Ask interFoam to write its fields and stop (stopAt writeNow); kill it after ``grace`` s."""
+    try:
+        _set_stop(case_dir)
+        t = time.time()
+        while proc.poll() is None and time.time() - t < grace:
+            time.sleep(0.2)
+            if time.time() - t > 2.0 and int(time.time() - t) % 3 == 0:  # missed while starting: repeat
+                _set_stop(case_dir)
+    finally:
+        if proc.poll() is None:
+            procs.kill_group(proc)
+        proc.wait()
+
+
 def run_case(case_dir: str | Path, wall_alpha_dry: float = 0.05, growth_tol: float = 0.0,
              growth_window: float = 5.0, wall_limit: float | None = None, poll: float = 1.0,
              check_every: float = 5.0, solver: str | Path | None = None, u_blowup: float = 1.0e3,
-             alpha_bound_tol: float = 0.5) -> dict:
+             alpha_bound_tol: float = 0.5, restart_every: float = 300.0, progress_every: float = 60.0,
+             stop_grace: float = 30.0) -> dict:
     """Run interFoam in ``case_dir`` under the monitor; writes and returns run_status.json.
 
     A wall alpha below -0.5, a max |U| above ``u_blowup`` (dimensionless velocities are
@@ -296,14 +367,43 @@ def run_case(case_dir: str | Path, wall_alpha_dry: float = 0.05, growth_tol: flo
     ``Min(alpha.water)`` / ``Max(alpha.water)`` the solver logs every step; MULES keeps them
     within ~1e-6 of [0, 1] in a healthy run) stops the run as diverged. ``solver`` overrides the executable chosen by :func:`interfoam_binary` (tests only: e.g. the
     stock interFoam on a body-fitted mesh, to show the defect).
+
+    Restart points: every ``restart_every`` CPU seconds of the solver (0: none) the monitor makes
+    interFoam write its fields (SIGUSR1, ``writeNowSignal``); ``purgeWrite`` keeps the last two
+    written times (the extractor reads the sampled data in postProcessing/, not the fields).
+    A progress line (case, t+ of t_end, CPU s, time left) goes to stdout every
+    ``progress_every`` s.
+
+    Interruptions are not results: a signal from outside to the solver (SIGKILL, SIGTERM, ...),
+    SIGTERM/SIGHUP/SIGINT to this process, the death of its parent or of the snakemake above it,
+    or ``wall_limit`` (wall seconds of this run) stop the solver (with ``stopAt writeNow`` when it
+    still runs, killed after ``stop_grace`` s) and return status ``interrupted``: no
+    run_status.json (an old one is removed), run_interrupted.json instead; the next run resumes
+    from the last written fields. Deterministic failures (divergence, a FOAM FATAL error, a crash
+    by SIGSEGV/SIGFPE/SIGABRT) are recorded as ``failed`` in run_status.json.
+
+    The folder belongs to one run at a time: a live owner (.wetbridge.lock) raises
+    :class:`wetbridge.procs.FolderBusy` naming its PID. interFoam runs in its own process group
+    and dies with this process (PR_SET_PDEATHSIG).
     """
     case_dir = Path(case_dir)
+    with procs.FolderLock(case_dir, what="interFoam run (wetbridge.dns.run)") as lock:
+        return _run_locked(case_dir, lock, wall_alpha_dry=wall_alpha_dry, growth_tol=growth_tol,
+                           growth_window=growth_window, wall_limit=wall_limit, poll=poll, check_every=check_every,
+                           solver=solver, u_blowup=u_blowup, alpha_bound_tol=alpha_bound_tol,
+                           restart_every=restart_every, progress_every=progress_every, stop_grace=stop_grace)
+
+
+def _run_locked(case_dir: Path, lock, *, wall_alpha_dry, growth_tol, growth_window, wall_limit, poll, check_every,
+                solver, u_blowup, alpha_bound_tol, restart_every, progress_every, stop_grace) -> dict:
     scene = json.loads((case_dir / "case.json").read_text())
     t_ref = scene["solver"]["t_ref"]
     t_end = scene["solver"]["endTime"]
     times = time_dirs(case_dir)
     resumed_from = max(times) if times and max(times) > 0 else None
     _reset_stop(case_dir)
+    _ensure_write_now_signal(case_dir)
+    _align_writes(case_dir, scene, resumed_from or 0.0)
     status = {"case": scene.get("name"), "status": "running", "reason": "", "resumed_from_t_plus":
               (resumed_from / t_ref if resumed_from else None), "stop": None}
     try:
@@ -317,8 +417,12 @@ def run_case(case_dir: str | Path, wall_alpha_dry: float = 0.05, growth_tol: flo
     t0 = time.time()
     logfile = case_dir / "log.interFoam"
     offset = logfile.stat().st_size if logfile.exists() else 0
+    cpu_before = cpu_seconds(logfile.read_text(errors="replace")) if offset else 0.0
+    cpu_before = 0.0 if math.isnan(cpu_before) else cpu_before
+    watch = procs.AncestorWatch()
     log = open(logfile, "a")
-    proc = subprocess.Popen([str(binary)], cwd=case_dir, env=foam_env(), stdout=log, stderr=subprocess.STDOUT)
+    proc = procs.spawn([str(binary)], cwd=case_dir, env=foam_env(), stdout=log, stderr=subprocess.STDOUT)
+    lock.add(proc.pid, role="interFoam")
     extract_case = None
     try:
         import pandas as pd
@@ -334,86 +438,108 @@ def run_case(case_dir: str | Path, wall_alpha_dry: float = 0.05, growth_tol: flo
     stop_set_at = 0.0
     log_pos = offset
     stop = None
+    t_now = resumed_from or 0.0
+    progress = procs.Progress(status["case"] or case_dir.name, "t+", t_end / t_ref, start=t_now / t_ref,
+                              every=progress_every)
+    cpu_at_restart = 0.0
+
+    def solver_cpu():
+        return procs.group_cpu_seconds(proc.pid) if proc.poll() is None else 0.0
+
     try:
-        while proc.poll() is None:
-            time.sleep(poll)
-            if wall_limit and time.time() - t0 > wall_limit:
-                proc.kill()
-                proc.wait()
-                stop = ("failed", f"wall time limit {wall_limit:.0f} s exceeded")
-                break
-            if stop is not None:
-                # a change made while the solver was still starting may be missed: repeat it
-                if stop[0] == "ok" and time.time() - stop_set_at > 2.0:
-                    _set_stop(case_dir)
-                    stop_set_at = time.time()
-                continue
-            # blow-up: unbounded alpha on a wall or velocities far beyond any capillary scale
-            bad = [f"alpha.water {a:.3g} on {p} at t+ = {t / t_ref:.4g}" for p, (t, a) in wall_alpha_min(case_dir).items()
-                   if not (a > -0.5)]
-            um = _last_value(list((case_dir / "postProcessing").glob("wbUmax/*/fieldMinMax.dat")), column=4)
-            if um is not None and not (um[1] < u_blowup):
-                bad.append(f"max |U| {um[1]:.3g} at t+ = {um[0] / t_ref:.4g}")
-            log_pos, bounds = _alpha_bounds(logfile, log_pos)
-            if bounds and not (-alpha_bound_tol <= bounds[1] and bounds[2] <= 1.0 + alpha_bound_tol):
-                bad.append(f"alpha.water out of bounds [{bounds[1]:.3g}, {bounds[2]:.3g}] at t+ = {bounds[0] / t_ref:.4g}")
-            if bad:
-                proc.kill()
-                proc.wait()
-                stop = ("failed", "interFoam diverged (" + "; ".join(bad) + ")")
-                break
-            # a wall dry within the first steps was dry in the initial field: a fault, not a rupture
-            if not init_checked and resumed_from is None:
-                init_checked, dry0 = _early_dry_wall(case_dir, t_init_check, wall_alpha_dry)
-                if dry0:
-                    patch, t, a = dry0
-                    proc.kill()
-                    proc.wait()
-                    stop = ("failed", f"initial field: dry wall on {patch} within the first steps "
-                                      f"(t+ = {t / t_ref:.4g}, min alpha {a:.3g}); not a rupture")
-                    break
-            # a dry wall cell anywhere (robust on stair-stepped walls only for a low threshold)
-            for patch, (t, a) in wall_alpha_min(case_dir).items():
-                if a < wall_alpha_dry and t > 0:
-                    stop = ("ok", f"film rupture on {patch} at t+ = {t / t_ref:.4g} (dry wall, min alpha {a:.3g})")
-                    status["stop"] = "rupture"
-                    status["rupture_t_plus"] = t / t_ref
-                    _set_stop(case_dir)
-                    stop_set_at = time.time()
-                    break
-            # the extractor's neck thickness (rupture) and the bridge growth, every check_every s
-            if stop is None and extract_case and time.time() - last_check > check_every:
-                last_check = time.time()
-                after = float(df["t_plus"].iloc[-1]) if df is not None else None
-                try:
-                    new, det = extract_case(case_dir, return_details=True, after_t_plus=after)
-                except Exception:  # partial output: try again later
-                    continue
-                if len(new):
-                    df = new if df is None else pd.concat([df, new], ignore_index=True)
-                if df is None:
-                    continue
-                if det.get("rupture_time_plus") is not None:
-                    tr = det["rupture_time_plus"]
-                    stop = ("ok", f"film rupture on particle {det.get('ruptured_particle')} at t+ = {tr:.4g}")
-                    status.update(stop="rupture", rupture_t_plus=tr)
-                    _set_stop(case_dir)
-                    stop_set_at = time.time()
-                elif growth_tol > 0 and len(df) > 3 and df["t_plus"].iloc[-1] > growth_window:
-                    late = df[df["t_plus"] >= df["t_plus"].iloc[-1] - growth_window]
-                    rate = (late["V_b_plus"].iloc[-1] - late["V_b_plus"].iloc[0]) / (
-                        late["t_plus"].iloc[-1] - late["t_plus"].iloc[0])
-                    if abs(rate) < growth_tol:
-                        stop = ("ok", f"bridge growth {rate:.3g} < {growth_tol} per t+")
-                        status["stop"] = "growth"
-                        status["growth_stop_t_plus"] = float(df["t_plus"].iloc[-1])
+        with procs.interruptible():
+            while proc.poll() is None:
+                time.sleep(poll)
+                gone = watch.dead()
+                if gone:
+                    raise procs.Interrupted(gone)
+                if wall_limit and time.time() - t0 > wall_limit:
+                    raise procs.Interrupted(f"wall time limit {wall_limit:.0f} s exceeded")
+                cpu = solver_cpu()
+                if restart_every and cpu - cpu_at_restart >= restart_every and stop is None:
+                    cpu_at_restart = cpu
+                    with contextlib.suppress(ProcessLookupError):
+                        os.kill(proc.pid, RESTART_SIGNAL)
+                if stop is not None:
+                    # a change made while the solver was still starting may be missed: repeat it
+                    if stop[0] == "ok" and time.time() - stop_set_at > 2.0:
                         _set_stop(case_dir)
                         stop_set_at = time.time()
+                    continue
+                # blow-up: unbounded alpha on a wall or velocities far beyond any capillary scale
+                bad = [f"alpha.water {a:.3g} on {p} at t+ = {t / t_ref:.4g}" for p, (t, a) in wall_alpha_min(case_dir).items()
+                       if not (a > -0.5)]
+                um = _last_value(list((case_dir / "postProcessing").glob("wbUmax/*/fieldMinMax.dat")), column=4)
+                if um is not None and not (um[1] < u_blowup):
+                    bad.append(f"max |U| {um[1]:.3g} at t+ = {um[0] / t_ref:.4g}")
+                log_pos, bounds, t_log = _log_news(logfile, log_pos)
+                t_now = t_log if t_log is not None else t_now
+                progress.maybe(t_now / t_ref, lambda: cpu_before + cpu)
+                if bounds and not (-alpha_bound_tol <= bounds[1] and bounds[2] <= 1.0 + alpha_bound_tol):
+                    bad.append(f"alpha.water out of bounds [{bounds[1]:.3g}, {bounds[2]:.3g}] at t+ = {bounds[0] / t_ref:.4g}")
+                if bad:
+                    procs.kill_group(proc)
+                    proc.wait()
+                    stop = ("failed", "interFoam diverged (" + "; ".join(bad) + ")")
+                    break
+                # a wall dry within the first steps was dry in the initial field: a fault, not a rupture
+                if not init_checked and resumed_from is None:
+                    init_checked, dry0 = _early_dry_wall(case_dir, t_init_check, wall_alpha_dry)
+                    if dry0:
+                        patch, t, a = dry0
+                        procs.kill_group(proc)
+                        proc.wait()
+                        stop = ("failed", f"initial field: dry wall on {patch} within the first steps "
+                                          f"(t+ = {t / t_ref:.4g}, min alpha {a:.3g}); not a rupture")
+                        break
+                # a dry wall cell anywhere (robust on stair-stepped walls only for a low threshold)
+                for patch, (t, a) in wall_alpha_min(case_dir).items():
+                    if a < wall_alpha_dry and t > 0:
+                        stop = ("ok", f"film rupture on {patch} at t+ = {t / t_ref:.4g} (dry wall, min alpha {a:.3g})")
+                        status["stop"] = "rupture"
+                        status["rupture_t_plus"] = t / t_ref
+                        _set_stop(case_dir)
+                        stop_set_at = time.time()
+                        break
+                # the extractor's neck thickness (rupture) and the bridge growth, every check_every s
+                if stop is None and extract_case and time.time() - last_check > check_every:
+                    last_check = time.time()
+                    after = float(df["t_plus"].iloc[-1]) if df is not None else None
+                    try:
+                        new, det = extract_case(case_dir, return_details=True, after_t_plus=after)
+                    except Exception:  # partial output: try again later
+                        continue
+                    if len(new):
+                        df = new if df is None else pd.concat([df, new], ignore_index=True)
+                    if df is None:
+                        continue
+                    if det.get("rupture_time_plus") is not None:
+                        tr = det["rupture_time_plus"]
+                        stop = ("ok", f"film rupture on particle {det.get('ruptured_particle')} at t+ = {tr:.4g}")
+                        status.update(stop="rupture", rupture_t_plus=tr)
+                        _set_stop(case_dir)
+                        stop_set_at = time.time()
+                    elif growth_tol > 0 and len(df) > 3 and df["t_plus"].iloc[-1] > growth_window:
+                        late = df[df["t_plus"] >= df["t_plus"].iloc[-1] - growth_window]
+                        rate = (late["V_b_plus"].iloc[-1] - late["V_b_plus"].iloc[0]) / (
+                            late["t_plus"].iloc[-1] - late["t_plus"].iloc[0])
+                        if abs(rate) < growth_tol:
+                            stop = ("ok", f"bridge growth {rate:.3g} < {growth_tol} per t+")
+                            status["stop"] = "growth"
+                            status["growth_stop_t_plus"] = float(df["t_plus"].iloc[-1])
+                            _set_stop(case_dir)
+                            stop_set_at = time.time()
+    except procs.Interrupted as exc:
+        stop = ("interrupted", exc.reason)
+        print(f"{status['case']}: {exc.reason}; stopping interFoam (PID {proc.pid}) with its fields written",
+              flush=True)
+        _stop_and_wait(proc, case_dir, stop_grace)
     finally:
         if proc.poll() is None:
-            proc.kill()
+            procs.kill_group(proc)
             proc.wait()
         log.close()
+        _reset_stop(case_dir)
     rc = proc.returncode
     with open(logfile, "rb") as fh:  # this run's part of the (appended) log
         fh.seek(offset)
@@ -424,11 +550,16 @@ def run_case(case_dir: str | Path, wall_alpha_dry: float = 0.05, growth_tol: flo
     status["t_last_written_plus"] = t_last / t_ref
     m = re.findall(r"^Time = ([\d.eE+-]+)", tail, flags=re.M)
     status["t_reached_plus"] = float(m[-1]) / t_ref if m else 0.0
-    if stop and stop[0] == "failed":
+    where = f"at t+ = {status['t_reached_plus']:.4g}, fields written at t+ = {status['t_last_written_plus']:.4g}"
+    if stop and stop[0] == "interrupted":
+        status.update(status="interrupted", reason=f"{stop[1]} ({where}); run again to resume")
+    elif stop and stop[0] == "failed":
         status.update(status="failed", reason=stop[1])
+    elif procs.is_interruption(rc) and "sigFpe::sigHandler" not in tail:
+        status.update(status="interrupted", reason=f"interFoam stopped by {procs.signal_name(rc)} ({where}; killed "
+                      "from outside: not a divergence); run again to resume")
     elif rc is not None and rc < 0 and "sigFpe::sigHandler" not in tail:
-        status.update(status="failed", reason=f"interFoam stopped by signal {-rc} at t+ = {status['t_reached_plus']:.4g} "
-                      "(killed from outside: not a divergence; run again to resume)")
+        status.update(status="failed", reason=f"interFoam crashed ({procs.signal_name(rc)}) at t+ = {status['t_reached_plus']:.4g}")
     elif rc != 0 and "FOAM FATAL" in tail and "sigFpe::sigHandler" not in tail:
         # an input/setup error (e.g. a field file of another mesh), not a blow-up of the solution
         fatal = tail[tail.rindex("FOAM FATAL"):].splitlines()
@@ -444,6 +575,14 @@ def run_case(case_dir: str | Path, wall_alpha_dry: float = 0.05, growth_tol: flo
         status["reason"] = stop[1] if stop else "end time reached"
         if not stop:
             status["stop"] = "end"
+    if status["status"] == "interrupted":
+        with contextlib.suppress(FileNotFoundError):
+            (case_dir / "run_status.json").unlink()
+        write_json(case_dir / INTERRUPTED_RECORD, status)
+        print(f"{status['case']}: interrupted: {status['reason']}", flush=True)
+        return status
+    with contextlib.suppress(FileNotFoundError):
+        (case_dir / INTERRUPTED_RECORD).unlink()
     write_json(case_dir / "run_status.json", status)
     return status
 
