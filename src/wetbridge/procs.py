@@ -15,7 +15,8 @@ Used by the DNS monitor (wetbridge.dns.run) and the LIGGGHTS runs (wetbridge.dem
   in the main thread, so the driver stops its solver and records nothing as a result.
 * :class:`AncestorWatch` -- the driver's parent and the snakemake process above it (if any):
   when one of them dies (snakemake killed with SIGKILL leaves its jobs running otherwise),
-  ``dead()`` says which, and the driver stops as interrupted.
+  ``dead()`` says which, and the driver stops as interrupted; :class:`Guard` checks that and a
+  wall time limit.
 * :func:`signal_name`, :func:`group_cpu_seconds`, :class:`Progress`.
 """
 from __future__ import annotations
@@ -260,6 +261,22 @@ class AncestorWatch:
                 name = "snakemake" if "snakemake" in cmd else cmd.split(" ")[0].rsplit("/", 1)[-1] or "parent"
                 return f"the driver's parent {name} (PID {pid}) died"
         return None
+
+
+class Guard:
+    """What interrupts a run besides signals: ``check()`` raises :class:`Interrupted` when the
+    driver's parent (or the snakemake above it, :class:`AncestorWatch`) has died or when
+    ``wall_limit`` seconds have passed since the guard was made."""
+
+    def __init__(self, wall_limit: float | None = None):
+        self.watch, self.wall_limit, self.t0 = AncestorWatch(), wall_limit, time.time()
+
+    def check(self) -> None:
+        gone = self.watch.dead()
+        if gone:
+            raise Interrupted(gone)
+        if self.wall_limit and time.time() - self.t0 > self.wall_limit:
+            raise Interrupted(f"wall time limit {self.wall_limit:.0f} s exceeded")
 
 
 def fmt_seconds(s: float) -> str:

@@ -45,4 +45,5 @@ properties:
       nprocs: {type: integer, minimum: 1, maximum: 64, default: 1}
       vtk_every: {type: integer, minimum: 0, maximum: 100000000, default: 1000}
       periodic: {type: boolean, default: true}
+      restart_every: {type: integer, minimum: 0, maximum: 100000000, default: 0, description: "steps between restart files (0: steps/20); an interrupted run resumes from the last one"}
       closure: {type: string, default: published}

@@ -81,5 +81,6 @@ properties:
       check_every: {type: number, minimum: 0.5, maximum: 600, default: 5.0}
       growth_tol: {type: number, minimum: 0, maximum: 1, default: 0.0}
       growth_window: {type: number, exclusiveMinimum: 0, maximum: 1000, default: 5.0}
-      wall_limit: {type: number, exclusiveMinimum: 0, maximum: 1.0e6, default: 1800}
+      wall_limit: {type: number, exclusiveMinimum: 0, maximum: 1.0e6, default: 1800, description: "wall seconds per job: the run stops with its fields written and the job fails (an interruption, not a result); the same command continues it for another wall_limit"}
       poll: {type: number, minimum: 0.1, maximum: 60, default: 1.0}
+      restart_every: {type: number, minimum: 0, maximum: 1.0e6, default: 300, description: "CPU seconds of interFoam between restart points (its fields written, the last two kept; 0: none): a killed run resumes from the last one"}

@@ -8,19 +8,29 @@ per-atom output (surface liquid, bridge liquid, bridges). This is the path a CFD
 coupling uses to exchange per-atom arrays with a gas solver.
 
 :func:`run_driver` runs an input script with the ``build/wetbridge-liggghts`` executable,
-optionally under ``mpirun -np N``.
+optionally under ``mpirun -np N``; :func:`run_chunked` runs a long one in chunks with atomic
+restart files, progress lines and resume (the API the bed and CFD-DEM runs use).
 """
 from __future__ import annotations
 
+import contextlib
 import ctypes
+import hashlib
+import json
 import locale
+import math
 import os
+import re
 import shutil
 import subprocess
+import threading
+import time
 from pathlib import Path
 
 import numpy as np
 
+from .. import procs
+from ..procs import FolderBusy  # noqa: F401  (raised by run_driver / run_chunked)
 from ..templating import REPO
 
 BUILD = Path(os.environ.get("WETBRIDGE_BUILD", REPO / "build"))
@@ -236,8 +246,25 @@ def cxx_kernels():
 
 
 # ---------------------------------------------------------------- MPI driver
-def run_driver(input_file, cwd=None, nprocs: int = 1, log="log.liggghts", timeout: float = 3600.0):
-    """Run ``wetbridge-liggghts -in input_file`` (under mpirun when nprocs > 1); returns stdout."""
+RESTART = "restart.liggghts"
+RUN_STATE = "run_state.json"
+RUN_INPUT = "in.wetbridge-run"
+FRESH, END = "# wetbridge: fresh", "# wetbridge: end"
+_CHUNK = re.compile(r"^wetbridge-chunk (\d+)\s*$", re.M)
+
+
+class RunInterrupted(DemError):
+    """A LIGGGHTS run stopped from outside (a signal to LIGGGHTS or to its Python driver, the death
+    of the driver's parent or of the snakemake above it, a time limit): not a result. Run the same
+    command again: :func:`run_chunked` resumes from the last restart file. ``signal``: the
+    signal's name (or None), ``step``: the last step seen (or None)."""
+
+    def __init__(self, message: str, signal: str | None = None, step: int | None = None):
+        super().__init__(message)
+        self.signal, self.step = signal, step
+
+
+def _driver_command(input_file, nprocs: int, log) -> list[str]:
     _require_extension()
     if nprocs < 1:
         raise DemError(f"nprocs must be >= 1, got {nprocs}")
@@ -247,9 +274,292 @@ def run_driver(input_file, cwd=None, nprocs: int = 1, log="log.liggghts", timeou
         if not mpirun:
             raise DemError("mpirun not found (package openmpi-bin)")
         cmd = [mpirun, "--oversubscribe", "-np", str(nprocs)] + cmd
-    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1", OMPI_MCA_rmaps_base_oversubscribe="1")
-    res = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env)
-    if res.returncode != 0 or "ERROR" in res.stdout:
-        tail = "\n".join((res.stdout + res.stderr).splitlines()[-20:])
-        raise DemError(f"LIGGGHTS failed ({' '.join(cmd)}):\n{tail}")
-    return res.stdout
+    return cmd
+
+
+class _Output(threading.Thread):
+    """Collects the driver's stdout; ``step`` is the latest step it printed (thermo rows, the
+    chunk lines of :func:`run_chunked`), ``first_step`` the first thermo row's."""
+
+    def __init__(self, stream):
+        super().__init__(daemon=True)
+        self.stream, self.lines, self.step, self.first_step = stream, [], None, None
+
+    def run(self):
+        thermo = False
+        for line in self.stream:
+            self.lines.append(line)
+            parts = line.split()
+            if parts[:1] == ["Step"]:
+                thermo = True
+                continue
+            if thermo and parts and parts[0].isdigit():
+                self.step = int(parts[0])
+                if self.first_step is None:
+                    self.first_step = self.step
+                continue
+            thermo = False
+            m = _CHUNK.match(line)
+            if m:
+                self.step = int(m.group(1))
+
+    def text(self) -> str:
+        return "".join(self.lines)
+
+
+def _launch(cmd, cwd, lock, *, timeout=None, label="", steps=None, start_step=0, progress=None,
+            progress_every=60.0, poll=0.5):
+    """Run ``cmd`` (the driver, or mpirun and the driver) in ``cwd`` in its own process group, dying
+    with this process; returns (returncode, stdout, cpu_s, wall_s, reader). Raises
+    :class:`RunInterrupted` (the group killed) on a signal to this process, a dead parent or
+    ``timeout``."""
+    import resource
+
+    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
+               OMPI_MCA_rmaps_base_oversubscribe="1")
+    ru0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    guard = procs.Guard(timeout)
+    t0 = time.time()
+    proc = procs.spawn(cmd, cwd=cwd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                       errors="replace")
+    lock.add(proc.pid, role="LIGGGHTS")
+    out = _Output(proc.stdout)
+    out.start()
+    bar = procs.Progress(label, "step", steps, start=start_step, every=progress_every, out=progress) if (
+        progress and steps) else None
+    try:
+        with procs.interruptible():
+            while proc.poll() is None:
+                time.sleep(poll)
+                guard.check()  # a dead parent / snakemake, the time limit
+                if bar is not None:
+                    bar.maybe(out.step if out.step is not None else start_step,
+                              lambda: procs.group_cpu_seconds(proc.pid))
+    except procs.Interrupted as exc:
+        procs.kill_group(proc)
+        proc.wait()
+        out.join(5)
+        raise RunInterrupted(f"LIGGGHTS run in {cwd} interrupted: {exc.reason} (at step {out.step}); "
+                             "run the same command again to resume",
+                             signal=procs.signal_name(exc.signum) if exc.signum else None, step=out.step) from None
+    finally:
+        if proc.poll() is None:
+            procs.kill_group(proc)
+            proc.wait()
+    out.join(10)
+    ru1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (ru1.ru_utime - ru0.ru_utime) + (ru1.ru_stime - ru0.ru_stime)
+    return proc.returncode, out.text(), cpu, time.time() - t0, out
+
+
+def _check(cmd, rc: int, stdout: str, log_path: Path | None, step=None) -> None:
+    """Raise for a failed driver run: :class:`RunInterrupted` when a signal from outside ended it,
+    :class:`DemError` otherwise; the message names the signal and ends with the output's tail
+    (stdout, else the LIGGGHTS log: a killed process's buffered stdout is lost)."""
+    if rc == 0 and "ERROR" not in stdout:
+        return
+    text = stdout
+    if not text.strip() and log_path is not None and log_path.exists():
+        text = log_path.read_text(errors="replace")
+    tail = "\n".join(text.splitlines()[-20:]) or "(no output)"
+    if rc is not None and rc < 0:
+        name = procs.signal_name(rc)
+        how = (f"killed by {name} (a signal from outside: run the same command again to resume)"
+               if procs.is_interruption(rc) else f"crashed with {name}")
+        msg = f"LIGGGHTS failed ({' '.join(cmd)}): {how}; last step {step}\n{tail}"
+        if procs.is_interruption(rc):
+            raise RunInterrupted(msg, signal=name, step=step)
+        raise DemError(msg)
+    raise DemError(f"LIGGGHTS failed ({' '.join(cmd)}): exit code {rc}\n{tail}")
+
+
+def run_driver(input_file, cwd=None, nprocs: int = 1, log="log.liggghts", timeout: float = 3600.0):
+    """Run ``wetbridge-liggghts -in input_file`` (under mpirun when nprocs > 1); returns stdout.
+
+    One run per folder (``cwd``: :class:`wetbridge.procs.FolderLock`, :class:`FolderBusy` naming
+    the PID of a live owner); the driver runs in its own process group and dies with this process.
+    Raises :class:`DemError` when LIGGGHTS fails (an ERROR line, a non-zero exit, a crash: the
+    signal is named) and :class:`RunInterrupted` when it was killed from outside or ``timeout``
+    (wall s) passed."""
+    cmd = _driver_command(input_file, nprocs, log)
+    folder = Path(cwd or ".")
+    with procs.FolderLock(folder, what="LIGGGHTS run (wetbridge.dem.runner)") as lock:
+        rc, stdout, _, _, out = _launch(cmd, folder, lock, timeout=timeout)
+    _check(cmd, rc, stdout, folder / str(log), out.step)
+    return stdout
+
+
+def _sha256(text: str) -> str:
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def resume_script(text: str, restart: str = RESTART) -> str:
+    """The input of a resumed run: the first ``# wetbridge: fresh`` ... ``# wetbridge: end``
+    block replaced by ``read_restart <restart>``, the later blocks dropped."""
+    out, inside, blocks = [], False, 0
+    for line in text.splitlines():
+        key = line.strip()
+        if key == FRESH:
+            if inside:
+                raise DemError(f"input script: {FRESH!r} inside a fresh block (missing {END!r})")
+            inside = True
+            blocks += 1
+            if blocks == 1:
+                out.append(f"read_restart {restart}")
+            continue
+        if key == END:
+            if not inside:
+                raise DemError(f"input script: {END!r} without {FRESH!r}")
+            inside = False
+            continue
+        if not inside:
+            out.append(line)
+    if inside:
+        raise DemError(f"input script: a {FRESH!r} block without {END!r}")
+    if not blocks:
+        raise DemError(f"input script has no {FRESH!r} ... {END!r} block: run_chunked cannot resume it "
+                       "(wrap the lines that create the box and the atoms in those marker lines)")
+    return "\n".join(out) + "\n"
+
+
+def _last_chunk(log_path: Path) -> int | None:
+    try:
+        found = _CHUNK.findall(log_path.read_text(errors="replace"))
+    except FileNotFoundError:
+        return None
+    return int(found[-1]) if found else None
+
+
+def run_chunked(input_file, steps: int, cwd=None, restart_every: int | None = None, nprocs: int = 1,
+                log: str = "log.liggghts", label: str | None = None, progress=None,
+                progress_every: float = 60.0, timeout: float | None = None) -> dict:
+    """Run the LIGGGHTS case ``input_file`` to step ``steps`` in chunks of ``restart_every``
+    steps, writing a restart file after each chunk, and resume from the last one when called
+    again after an interruption. Used by the bed runs (wetbridge.dem.study.bed) and CFD-DEM.
+
+    The input script (one file for the fresh start and every resume) has no ``run`` command;
+    the lines that create the system (``create_box``, ``create_atoms``, ``read_data``, ``set``,
+    ``velocity``) stand between marker lines ``# wetbridge: fresh`` and ``# wetbridge: end``. On
+    a resume the first such block becomes ``read_restart restart.liggghts`` and later blocks are
+    dropped (:func:`resume_script`); everything else (settings before the first block; pair
+    style, fixes with the same ids -- LIGGGHTS restores a fix's per-atom state, e.g. fix
+    wet/bridge's liquid and bridges, by id --, timestep, thermo, dumps after it) runs in both.
+
+    The helper writes ``<cwd>/in.wetbridge-run``: ``log <log> append``, the (resume) script,
+    ``thermo_modify flush yes`` and ``run <steps> upto every <restart_every>`` whose commands write
+    ``restart.tmp``, rename it to ``restart.liggghts`` (atomic: a kill never leaves a half file;
+    one after the final step too) and print ``wetbridge-chunk <step>``. A resumed run prints
+    ``wetbridge-resume <step>`` first; :func:`thermo_series` joins the log's segments.
+
+    A run resumes when ``restart.liggghts`` exists, ``run_state.json`` records the same input
+    script (sha256) and the last chunk is not beyond ``steps``; otherwise it starts afresh (the
+    old log, restart and state removed). A larger ``steps`` later continues a finished run.
+
+    ``restart_every``: steps per chunk (None: ceil(steps / 20)); ``nprocs`` > 1: mpirun;
+    ``label``: case name in the progress lines (default the folder's name); ``progress``:
+    callable(str) for the progress lines (default: print to stdout, flushed), one at least every
+    ``progress_every`` s: ``progress <label>: step <n> of <steps> (p%), CPU <s> s, elapsed <t>,
+    left ~<t>``; ``timeout``: wall seconds of this call.
+
+    Returns {"steps", "resumed_from" (step or None), "restart" (path), "log" (path), "cpu_s"
+    (CPU s of this call, all ranks), "wall_s", "stdout"}. Raises :class:`RunInterrupted` (killed
+    from outside, a dead parent, the timeout: resumable, not a result), :class:`DemError` (a
+    LIGGGHTS error or crash: deterministic), :class:`FolderBusy` (a live run owns the folder;
+    the message names its PID).
+    """
+    input_file = Path(input_file)
+    folder = Path(cwd) if cwd is not None else (input_file.parent if input_file.parent != Path("") else Path("."))
+    src = input_file if input_file.is_absolute() else folder / input_file
+    steps = int(steps)
+    if steps < 0:
+        raise DemError(f"steps must be >= 0, got {steps}")
+    every = int(restart_every) if restart_every else max(1, math.ceil(steps / 20))
+    if every < 1:
+        raise DemError(f"restart_every must be >= 1 step, got {restart_every}")
+    text = src.read_text()
+    if re.search(r"^\s*run\s", text, flags=re.M):
+        raise DemError(f"{src}: the input script has a `run` command; run_chunked appends the runs itself")
+    resume_text = resume_script(text)  # checks the markers before anything runs
+    label = label or folder.resolve().name
+    cmd = _driver_command(RUN_INPUT, nprocs, "none")
+    log_path = folder / log
+    with procs.FolderLock(folder, what="LIGGGHTS run (wetbridge.dem.runner.run_chunked)") as lock:
+        try:
+            state = json.loads((folder / RUN_STATE).read_text())
+        except (OSError, ValueError):
+            state = {}
+        last = _last_chunk(log_path)
+        resume = ((folder / RESTART).is_file() and state.get("input_sha256") == _sha256(text)
+                  and last is not None and last <= steps)
+        if not resume:
+            for name in (RESTART, "restart.tmp", log, RUN_STATE):
+                with contextlib.suppress(FileNotFoundError):
+                    (folder / name).unlink()
+        from ..io import write_json, write_text
+
+        write_json(folder / RUN_STATE, {"input": str(src), "input_sha256": _sha256(text), "steps": steps,
+                                        "restart_every": every})
+        head = [f"log {log} append"] + ([f'print "wetbridge-resume {last}"'] if resume else [])
+        tail = ["thermo_modify flush yes", "variable wbstep equal step",
+                f'run {steps} upto every {every} "write_restart restart.tmp" "shell mv restart.tmp {RESTART}" '
+                "\"print 'wetbridge-chunk ${wbstep}'\""]
+        write_text(folder / RUN_INPUT, "\n".join(head) + "\n" + (resume_text if resume else text).rstrip("\n")
+                   + "\n" + "\n".join(tail) + "\n")
+        out = progress or (lambda line: print(line, flush=True))
+        if resume:
+            out(f"progress {label}: resuming from the restart file at step {last} of {steps}")
+        rc, stdout, cpu, wall, reader = _launch(cmd, folder, lock, timeout=timeout, label=label, steps=steps,
+                                                start_step=last if resume else 0, progress=out,
+                                                progress_every=progress_every)
+    _check(cmd, rc, stdout, log_path, reader.step)
+    out(f"progress {label}: step {steps} of {steps} (100.0%), CPU {cpu:.1f} s, elapsed "
+        f"{procs.fmt_seconds(wall)}, done")
+    return {"steps": steps, "resumed_from": (reader.first_step if resume else None),
+            "restart": str(folder / RESTART), "log": str(log_path), "cpu_s": cpu, "wall_s": wall, "stdout": stdout}
+
+
+def thermo_series(log_text: str, cumulative=()) -> "pd.DataFrame":
+    """The thermo rows of a LIGGGHTS log as one series over all its runs and resumed segments:
+    columns from the ``Step ...`` header (the last header's names), for each step the row printed
+    last (a run repeats its first step; a resumed run repeats steps after its restart point).
+    ``cumulative``: header names of counters that restart from 0 at a resume (fix wet/bridge's
+    formed / ruptured / lost, headed ``wb[4]`` ... ``wb[6]``: not in LIGGGHTS restart files); after
+    each ``wetbridge-resume`` line they are offset by their value at the resume step before it."""
+    import pandas as pd
+
+    rows: dict[int, list[float]] = {}
+    cols: list[str] | None = None
+    thermo, pending, offset = False, False, {}
+    for line in log_text.splitlines():
+        parts = line.split()
+        if line.startswith("wetbridge-resume"):
+            pending = True
+            continue
+        if parts[:1] == ["Step"]:
+            cols, thermo = parts, True
+            continue
+        if not thermo or not parts or len(parts) != len(cols):
+            thermo = False
+            continue
+        try:
+            vals = [float(x) for x in parts]
+        except ValueError:
+            thermo = False
+            continue
+        step = int(vals[0])
+        if pending:  # first row after a resume: the counters restarted
+            pending = False
+            before = rows.get(step)
+            offset = {}
+            for c in cumulative:
+                if c in cols and before is not None:
+                    k = cols.index(c)
+                    offset[k] = before[k] - vals[k]
+        for k, d in offset.items():
+            vals[k] += d
+        for s in [s for s in rows if s > step]:  # a resumed run redoes the steps after its restart
+            del rows[s]
+        rows[step] = vals
+    if cols is None:
+        raise DemError("no thermo output in the LIGGGHTS log")
+    return pd.DataFrame([rows[s] for s in sorted(rows)], columns=cols)

@@ -17,7 +17,7 @@ import pandas as pd
 
 from ..io import save_figure, write_csv, write_json
 from . import inputs, scenes
-from .runner import DemError
+from .runner import DemError, run_chunked, thermo_series
 
 BINARY_DEFAULTS = {"models": ["A", "B", "C"], "h0_plus": 0.1, "Bo": 200.0, "BoCa": 90.0,
                    "steps_per_crossing": 3000, "max_crossings": 12.0, "vtk_every": 0, "closure": "published"}
@@ -119,35 +119,29 @@ def _figure(frames, path):
 # ---------------------------------------------------------------- small wet bed
 BED_DEFAULTS = {"enabled": False, "model": "C", "n_side": 10, "h0_plus": 0.05, "Bo": 1.0, "BoCa": 1.0,
                 "v_rms": 0.5, "dt": 1.0e-6, "steps": 5000, "nprocs": 1, "vtk_every": 1000, "periodic": True,
-                "closure": "published"}
+                "closure": "published", "restart_every": 0}
 BED_OUTPUTS = ["bed_totals.csv", "bed_summary.json"]
 
 
+BED_COLUMNS = ["step", "atoms", "ke", "surface_liquid", "bridge_liquid", "bridges", "formed", "ruptured", "lost"]
+
+
 def _thermo(log_text: str) -> pd.DataFrame:
-    lines = log_text.splitlines()
-    head = [i for i, l in enumerate(lines) if l.split()[:2] == ["Step", "Atoms"]]
-    if not head:
-        raise DemError("no thermo output in the LIGGGHTS log")
-    cols = lines[head[-1]].split()
-    rows = []
-    for l in lines[head[-1] + 1:]:
-        parts = l.split()
-        if len(parts) != len(cols):
-            break
-        try:
-            rows.append([float(x) for x in parts])
-        except ValueError:
-            break
-    names = ["step", "atoms", "ke", "surface_liquid", "bridge_liquid", "bridges", "formed", "ruptured", "lost"]
-    return pd.DataFrame(rows, columns=names[: len(cols)])
+    """The bed's thermo series over all chunks and resumed segments (fix wet/bridge's counters
+    formed / ruptured / lost continued across resumes)."""
+    df = thermo_series(log_text, cumulative=("wb[4]", "wb[5]", "wb[6]"))
+    df.columns = BED_COLUMNS[: len(df.columns)]
+    return df
 
 
 def bed(settings: dict, outdir) -> dict:
     """Small wet bed (cubic lattice, random velocities) with fix wet/bridge; VTK snapshots in
-    ``outdir/case/post`` (ParaView: legacy VTK reader), totals over time, liquid conservation."""
-    import time
+    ``outdir/case/post`` (ParaView: legacy VTK reader), totals over time, liquid conservation.
 
-    from .runner import run_driver
+    Run by :func:`wetbridge.dem.runner.run_chunked`: a restart file every ``restart_every``
+    steps (0: steps / 20), a progress line at least once a minute on stdout (the rule's log), and
+    a run interrupted from outside (:class:`wetbridge.dem.runner.RunInterrupted`, raised) resumes
+    from its last restart file when called again with the same settings."""
 
     s = {**BED_DEFAULTS, **(settings or {})}
     outdir = Path(outdir)
@@ -160,16 +154,16 @@ def bed(settings: dict, outdir) -> dict:
                           vtk_every=s["vtk_every"], thermo_every=every)
     with open(inp, "a") as f:
         f.write("thermo_modify format float %.17g\n")
-        f.write(f"run {int(s['steps'])}\n")
-    t0 = time.perf_counter()
-    run_driver(inp.name, cwd=case, nprocs=int(s["nprocs"]))
-    wall = time.perf_counter() - t0
+    res = run_chunked(inp.name, int(s["steps"]), cwd=case, restart_every=int(s["restart_every"]) or None,
+                      nprocs=int(s["nprocs"]), label=f"dem bed ({n}^3 particles, model {s['model']})")
+    wall = res["wall_s"]
     df = _thermo((case / "log.liggghts").read_text())
     total = df.surface_liquid + df.bridge_liquid
     drift = float(np.max(np.abs(total - total.iloc[0])) / total.iloc[0])
     natoms = n**3
     summary = {
-        "settings": s, "atoms": natoms, "wall_s": wall, "particle_steps_per_s": natoms * s["steps"] / wall,
+        "settings": s, "atoms": natoms, "wall_s": wall, "cpu_s": res["cpu_s"], "resumed_from_step": res["resumed_from"],
+        "particle_steps_per_s": natoms * (s["steps"] - (res["resumed_from"] or 0)) / wall,  # this call's steps
         "liquid_drift_rel": drift, "bridges_final": float(df.bridges.iloc[-1]),
         "bridges_per_particle": 2.0 * float(df.bridges.iloc[-1]) / natoms,
         "formed": float(df.formed.iloc[-1]), "ruptured": float(df.ruptured.iloc[-1]),

@@ -419,7 +419,7 @@ def _run_locked(case_dir: Path, lock, *, wall_alpha_dry, growth_tol, growth_wind
     offset = logfile.stat().st_size if logfile.exists() else 0
     cpu_before = cpu_seconds(logfile.read_text(errors="replace")) if offset else 0.0
     cpu_before = 0.0 if math.isnan(cpu_before) else cpu_before
-    watch = procs.AncestorWatch()
+    guard = procs.Guard(wall_limit)
     log = open(logfile, "a")
     proc = procs.spawn([str(binary)], cwd=case_dir, env=foam_env(), stdout=log, stderr=subprocess.STDOUT)
     lock.add(proc.pid, role="interFoam")
@@ -450,11 +450,7 @@ def _run_locked(case_dir: Path, lock, *, wall_alpha_dry, growth_tol, growth_wind
         with procs.interruptible():
             while proc.poll() is None:
                 time.sleep(poll)
-                gone = watch.dead()
-                if gone:
-                    raise procs.Interrupted(gone)
-                if wall_limit and time.time() - t0 > wall_limit:
-                    raise procs.Interrupted(f"wall time limit {wall_limit:.0f} s exceeded")
+                guard.check()  # a dead parent / snakemake, the wall limit
                 cpu = solver_cpu()
                 if restart_every and cpu - cpu_at_restart >= restart_every and stop is None:
                     cpu_at_restart = cpu
