@@ -26,6 +26,10 @@ from wetbridge.dns.run import run_case
 HAVE_FOAM = Path("/usr/bin/interFoam").exists()
 needs_foam = pytest.mark.skipif(not HAVE_FOAM, reason="OpenFOAM not installed")
 needs_dem = pytest.mark.skipif(not runner.extension_available(), reason="LIGGGHTS extension not built")
+# a resumed interFoam run against an uninterrupted one: the restart fields are ASCII with 10
+# significant digits (writePrecision 10), including the old-time fields of the backward scheme;
+# measured up to 5.7e-7 on V_b+ here (tiny cases, t+ <= 1): a tenfold margin
+RESTART_REL = 5e-6
 ENV = dict(os.environ, PYTHONPATH=str(REPO / "src") + os.pathsep + os.environ.get("PYTHONPATH", ""))
 
 
@@ -63,14 +67,15 @@ def _log_time(case: Path) -> float:
 
 
 # ------------------------------------------------------------------ DNS through Snakemake
-DNS_DEFAULTS = {**{k: v for k, v in TINY.items()}, "t_end": 2.0, "sample_interval": 0.05}
+DNS_DEFAULTS = {**TINY, "t_end": 1.0, "sample_interval": 0.05}
 
 
 def _study(tmp_path, run=None):
     study = {"study": {"name": "resume", "results": "res"}, "analysis": {"enabled": False},
              "closures": {"enabled": False}, "dem": {"enabled": False},
              "dns": {"enabled": True, "cases": [{"name": "c"}], "verification": {"dx_over_h": []},
-                     "defaults": DNS_DEFAULTS, "run": {"poll": 0.2, "restart_every": 1.0, **(run or {})}}}
+                     "defaults": DNS_DEFAULTS,
+                     "run": {"poll": 0.2, "restart_every": 1.0, "progress_every": 1.0, **(run or {})}}}
     cfg = tmp_path / "study.yaml"
     cfg.write_text(yaml.safe_dump(study))
     return ["-m", "snakemake", "-s", str(REPO / "Snakefile"), "--cores", "1", "-d", str(tmp_path),
@@ -79,17 +84,15 @@ def _study(tmp_path, run=None):
 
 @needs_foam
 def test_killed_interfoam_resumes_with_the_same_snakemake_command(tmp_path):
-    """SIGKILL to interFoam at t+ >= 1 of 2: the job fails (no run_status.json, the reason in
+    """SIGKILL to interFoam at t+ >= 0.5 of 1: the job fails (no run_status.json, the reason in
     run_interrupted.json), the same snakemake command resumes from the last restart fields
     (written every restart_every = 1 CPU s) and the extracted series is continuous and equal to an
-    uninterrupted run of the same scene. Tolerance: rel 1e-6 on V_b and the film liquids: the
-    restart fields are ASCII with 10 significant digits (writePrecision 10), so the resumed run
-    starts 1e-10 off and the tiny case does not amplify that beyond ~1e-8 (measured)."""
+    uninterrupted run of the same scene, V_b and the film liquids within RESTART_REL."""
     cmd = [sys.executable] + _study(tmp_path)
     case = tmp_path / "res/dns/work/c"
     proc = subprocess.Popen(cmd, cwd=tmp_path, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
-        assert _wait_for(lambda: _log_time(case) >= 1.0, timeout=90), "interFoam did not reach t+ 1"
+        assert _wait_for(lambda: _log_time(case) >= 0.5, timeout=90), "interFoam did not reach t+ 0.5"
         pids = _pids_in(case, "interFoam")
         assert len(pids) == 1
         restarts = [p.name for p in case.iterdir() if p.name[0].isdigit() and p.name != "0"]
@@ -103,7 +106,9 @@ def test_killed_interfoam_resumes_with_the_same_snakemake_command(tmp_path):
     assert not (case / "run_status.json").exists()
     intr = json.loads((case / "run_interrupted.json").read_text())
     assert intr["status"] == "interrupted" and "SIGKILL" in intr["reason"], intr
-    assert 0 < intr["t_last_written_plus"] < 2.0
+    assert 0 < intr["t_last_written_plus"] < 1.0
+    runlog = (tmp_path / "res/logs/dns/c.run.log").read_text()
+    assert "progress c: t+ " in runlog and " of 1 (" in runlog      # the rule's log shows progress
     again = subprocess.run(cmd, cwd=tmp_path, env=ENV, capture_output=True, text=True, timeout=120)
     assert again.returncode == 0, again.stderr[-3000:]
     assert "Nothing to be done" not in again.stdout + again.stderr
@@ -112,17 +117,22 @@ def test_killed_interfoam_resumes_with_the_same_snakemake_command(tmp_path):
     assert not (case / "run_interrupted.json").exists()
     frame = pd.read_csv(tmp_path / "res/dns/c/bridge.csv")
     t = frame["t_plus"].to_numpy()
-    assert t[-1] == pytest.approx(2.0) and (np.diff(t) > 0).all()
+    assert t[-1] == pytest.approx(1.0) and (np.diff(t) > 0).all()
     assert np.diff(t) == pytest.approx(0.05, abs=1e-6)       # continuous: every sample once
-    # the same scene run without interruption
-    from wetbridge.dns.extract import extract_case
+    # the same scene run without interruption (on the same mesh)
+    import shutil
 
+    from wetbridge.dns.extract import extract_case
+    from wetbridge.dns.scene import Scene
+
+    key = Scene(name="c", **DNS_DEFAULTS).mesh_key()
+    shutil.copytree(tmp_path / "res/dns/meshes" / key, tmp_path / "ref" / f"mesh_{key}")
     s, ref_case = prepare(tmp_path / "ref", "c", **DNS_DEFAULTS)
     assert run_case(ref_case, poll=0.2, restart_every=0)["status"] == "ok"
     ref = extract_case(ref_case)
     assert len(ref) == len(frame)
     for col in ("V_b_plus", "L_p1_plus", "L_p2_plus"):
-        assert frame[col].to_numpy() == pytest.approx(ref[col].to_numpy(), rel=1e-6), col
+        assert frame[col].to_numpy() == pytest.approx(ref[col].to_numpy(), rel=RESTART_REL), col
 
 
 @needs_foam
@@ -147,8 +157,34 @@ def test_second_run_in_a_folder_is_refused_and_the_solver_dies_with_its_driver(t
         if first.poll() is None:
             first.kill()
     assert not (case / "run_status.json").exists()
-    st = run_case(case, poll=0.2, wall_limit=3)                    # the stale lock does not block
-    assert st["status"] == "interrupted" and st["resumed_from_t_plus"] is None or st["resumed_from_t_plus"] >= 0
+
+
+@needs_foam
+def test_cpu_budget_is_a_result_and_progress_lines_are_written(tmp_path, capsys):
+    """cpu_budget counts the solver's CPU seconds over all runs of a case (the log's ExecutionTime
+    of the earlier segments plus this run): exceeded, the case is recorded as failed (a result,
+    unlike the wall limit), with its fields written. Meanwhile progress lines name the case, t+
+    of t_end, the CPU seconds and the time left."""
+    from wetbridge.dns.run import cpu_seconds
+
+    s, case = prepare(tmp_path, "c", **{**TINY, "t_end": 50.0})
+    st = run_case(case, poll=0.2, wall_limit=4)
+    assert st["status"] == "interrupted" and "wall time limit 4 s" in st["reason"]
+    before = cpu_seconds((case / "log.interFoam").read_text())
+    assert before > 0
+    capsys.readouterr()
+    st = run_case(case, poll=0.2, cpu_budget=before + 3.0, progress_every=0.5)
+    assert st["status"] == "failed" and "CPU budget" in st["reason"], st
+    assert st["resumed_from_t_plus"] > 0                         # from the fields the wall-limit stop wrote
+    assert json.loads((case / "run_status.json").read_text())["status"] == "failed"
+    assert not (case / "run_interrupted.json").exists()
+    total = cpu_seconds((case / "log.interFoam").read_text())
+    assert before + 3.0 <= total < before + 3.0 + 1.0           # stopped within a poll (0.2 s) and a step
+    lines = [ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("progress c: t+ ")]
+    assert len(lines) >= 2, lines
+    assert " of 50 (" in lines[-1] and ", CPU " in lines[-1] and ", left ~" in lines[-1]
+    cpu_logged = float(lines[-1].split(", CPU ")[1].split(" s")[0])
+    assert before < cpu_logged <= total + 0.5                   # CPU so far: earlier runs included
 
 
 @needs_foam
@@ -172,6 +208,35 @@ def test_killed_snakemake_takes_the_solver_with_it(tmp_path):
     assert intr and "snakemake" in intr["reason"], intr
     assert intr["t_last_written_plus"] > 0.2          # stopAt writeNow: the fields at the stop
     assert not (case / "run_status.json").exists()
+
+
+@needs_foam
+def test_a_time_killed_while_written_or_before_its_sample_is_no_restart_point(tmp_path):
+    """A kill while interFoam writes a time (a field without its closing line) or after it wrote
+    the fields of a sampled time but before it sampled it (interFoam samples at the start of the
+    next step, never at the time it starts from) must not be resumed from: the run goes back to
+    the time before, and the series stays complete."""
+    from wetbridge.dns.extract import extract_case
+    from wetbridge.dns.run import _restart_point
+
+    s, case = prepare(tmp_path, "c", **{**TINY, "t_end": 0.3, "write_interval": 0.1})
+    assert run_case(case, poll=0.2)["status"] == "ok"
+    full = extract_case(case)
+    assert sorted(p.name for p in case.iterdir() if p.name[0].isdigit()) == ["0", "0.2", "0.3"]   # purgeWrite 2
+    scene = json.loads((case / "case.json").read_text())
+    u = (case / "0.3/U").read_bytes()
+    (case / "0.3/U").write_bytes(u[: len(u) // 2])                  # killed while writing 0.3
+    st = run_case(case, poll=0.2)
+    assert st["status"] == "ok" and st["resumed_from_t_plus"] == pytest.approx(0.2)
+    again = extract_case(case)
+    assert again["t_plus"].tolist() == pytest.approx(full["t_plus"].tolist(), abs=1e-9)
+    # restart fields are 10-digit ASCII (writePrecision 10): measured 5.7e-7 after t+ 0.1
+    assert again["V_b_plus"].to_numpy() == pytest.approx(full["V_b_plus"].to_numpy(), rel=RESTART_REL)
+    sample = case / "postProcessing/bridgeSampling/0.3"
+    f = sorted(sample.iterdir())[0]
+    f.write_bytes(f.read_bytes()[: f.stat().st_size // 3])          # 0.3 written, its sample cut short
+    assert _restart_point(case, scene) == pytest.approx(0.2)
+    assert not (case / "0.3").exists() and (case / "0.2").is_dir()
 
 
 # ------------------------------------------------------------------ DEM

@@ -83,4 +83,6 @@ properties:
       growth_window: {type: number, exclusiveMinimum: 0, maximum: 1000, default: 5.0}
       wall_limit: {type: number, exclusiveMinimum: 0, maximum: 1.0e6, default: 1800, description: "wall seconds per job: the run stops with its fields written and the job fails (an interruption, not a result); the same command continues it for another wall_limit"}
       poll: {type: number, minimum: 0.1, maximum: 60, default: 1.0}
+      cpu_budget: {type: number, minimum: 0, maximum: 1.0e7, default: 0, description: "interFoam CPU seconds per case over all its runs (0: none); beyond: recorded as failed (a result, unlike wall_limit)"}
+      progress_every: {type: number, minimum: 1, maximum: 3600, default: 60, description: "seconds between progress lines in the run's log"}
       restart_every: {type: number, minimum: 0, maximum: 1.0e6, default: 300, description: "CPU seconds of interFoam between restart points (its fields written, the last two kept; 0: none): a killed run resumes from the last one"}

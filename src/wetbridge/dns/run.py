@@ -226,21 +226,24 @@ def alpha_extremes(text: str) -> tuple[float, float, float] | None:
 
 
 _LAST_TIME = re.compile(r"^Time = ([-+\d.eE]+)\s*$", re.M)
+_LAST_CPU = re.compile(r"^ExecutionTime = ([-+\d.eE]+) s", re.M)
 
 
-def _log_news(logfile: Path, pos: int) -> tuple[int, tuple[float, float, float] | None, float | None]:
+def _log_news(logfile: Path, pos: int):
     """What the solver logged after byte ``pos`` (complete lines only): the new position,
-    :func:`alpha_extremes` of it and the last ``Time =`` in it (None if none)."""
+    :func:`alpha_extremes` of it, the last ``Time =`` and the last ``ExecutionTime`` (the
+    solver's CPU s in this run) in it (None if none)."""
     try:
         with open(logfile, "rb") as fh:
             fh.seek(pos)
             chunk = fh.read()
     except FileNotFoundError:
-        return pos, None, None
+        return pos, None, None, None
     end = chunk.rfind(b"\n") + 1
     text = chunk[:end].decode(errors="replace")
-    times = _LAST_TIME.findall(text[-20000:])
-    return pos + end, alpha_extremes(text), (float(times[-1]) if times else None)
+    times, cpus = _LAST_TIME.findall(text[-20000:]), _LAST_CPU.findall(text[-20000:])
+    return (pos + end, alpha_extremes(text), (float(times[-1]) if times else None),
+            (float(cpus[-1]) if cpus else None))
 
 
 def _early_dry_wall(case_dir: Path, t_max: float, dry: float):
@@ -289,15 +292,20 @@ def _reset_stop(case_dir: Path) -> None:
     cd.write_text(text)
 
 
-def time_dirs(case_dir: Path) -> list[float]:
+def _time_names(case_dir: Path) -> list[tuple[float, str]]:
+    """(time, directory name) of the time directories of a case, in time order."""
     out = []
     for p in Path(case_dir).iterdir():
         if p.is_dir():
             try:
-                out.append(float(p.name))
+                out.append((float(p.name), p.name))
             except ValueError:
                 pass
     return sorted(out)
+
+
+def time_dirs(case_dir: Path) -> list[float]:
+    return [t for t, _ in _time_names(case_dir)]
 
 
 RESTART_SIGNAL = signal.SIGUSR1  # interFoam writes its fields at the end of the next step (writeNowSignal)
@@ -340,6 +348,76 @@ def _align_writes(case_dir: Path, scene: dict, t_start: float) -> None:
         write_text(cd, new)
 
 
+FOAM_FOOTER = b"// ************************************************************************* //"
+SAMPLE_DIR = "bridgeSampling"  # wetbridge.dns.sampling.SET_NAME (not imported: the monitor runs without it)
+
+
+def _lines(path: Path) -> int:
+    with open(path, "rb") as fh:
+        return sum(1 for _ in fh)
+
+
+def _restart_problem(case_dir: Path, name: str, t: float, sample_every: float) -> str | None:
+    """Why time directory ``name`` cannot be a restart point, or None.
+
+    A process killed while writing leaves a field without its closing line (or none at all); a
+    process killed after writing the fields of a sampled time but before sampling it (interFoam
+    samples at the start of the next step, and never at the time it starts from) leaves a hole in
+    the series: that time is no restart point either (the run goes back to the one before)."""
+    d = case_dir / name
+    for f in ["uniform/time"] + [p.name for p in (case_dir / "0").iterdir() if p.is_file()]:
+        try:
+            with open(d / f, "rb") as fh:
+                fh.seek(max(0, fh.seek(0, os.SEEK_END) - 200))
+                if FOAM_FOOTER not in fh.read():
+                    return f"{f} incomplete"
+        except FileNotFoundError:
+            return f"{f} missing"
+    root = case_dir / "postProcessing" / SAMPLE_DIR
+    if sample_every <= 0 or not root.is_dir():
+        return None
+    k = t / sample_every
+    if abs(k - round(k)) > 1e-6 * max(1.0, k):
+        return None  # not a sampled time
+    sampled = {}
+    for p in root.iterdir():
+        try:
+            sampled[float(p.name)] = p
+        except ValueError:
+            pass
+    tol = 1e-6 * sample_every
+    before = [u for u in sampled if t - 1.5 * sample_every < u < t - tol]
+    if not before:
+        return None  # not a point of this series (e.g. a run of another scene): leave it to the solver
+    here = [p for u, p in sampled.items() if abs(u - t) <= tol]
+    if not here:
+        return "its sample is missing"
+    ref = sampled[max(before)]
+    for f in ref.iterdir():
+        if not (here[0] / f.name).is_file() or _lines(here[0] / f.name) != _lines(f):
+            return f"its sample {f.name} is incomplete"
+    return None
+
+
+def _restart_point(case_dir: Path, scene: dict) -> float | None:
+    """The latest time directory > 0 usable as a restart point (None: start from 0/); later,
+    unusable ones (a run killed while writing them) are removed, so that interFoam's
+    ``startFrom latestTime`` takes the usable one."""
+    import shutil
+
+    t_ref = scene["solver"]["t_ref"]
+    every = float(scene.get("sample_interval") or 0.0) * t_ref
+    for t, name in reversed(_time_names(case_dir)):
+        if t <= 0:
+            return None
+        why = _restart_problem(case_dir, name, t, every)
+        if why is None:
+            return t
+        print(f"{scene.get('name')}: time {name} is no restart point ({why}); removed", flush=True)
+        shutil.rmtree(case_dir / name)
+    return None
+
+
 def _stop_and_wait(proc, case_dir: Path, grace: float) -> None:
     """Ask interFoam to write its fields and stop (stopAt writeNow); kill it after ``grace`` s."""
     try:
@@ -359,7 +437,7 @@ def run_case(case_dir: str | Path, wall_alpha_dry: float = 0.05, growth_tol: flo
              growth_window: float = 5.0, wall_limit: float | None = None, poll: float = 1.0,
              check_every: float = 5.0, solver: str | Path | None = None, u_blowup: float = 1.0e3,
              alpha_bound_tol: float = 0.5, restart_every: float = 300.0, progress_every: float = 60.0,
-             stop_grace: float = 30.0) -> dict:
+             stop_grace: float = 30.0, cpu_budget: float = 0.0) -> dict:
     """Run interFoam in ``case_dir`` under the monitor; writes and returns run_status.json.
 
     A wall alpha below -0.5, a max |U| above ``u_blowup`` (dimensionless velocities are
@@ -368,7 +446,7 @@ def run_case(case_dir: str | Path, wall_alpha_dry: float = 0.05, growth_tol: flo
     within ~1e-6 of [0, 1] in a healthy run) stops the run as diverged. ``solver`` overrides the executable chosen by :func:`interfoam_binary` (tests only: e.g. the
     stock interFoam on a body-fitted mesh, to show the defect).
 
-    Restart points: every ``restart_every`` CPU seconds of the solver (0: none) the monitor makes
+    Restart points: every ``restart_every`` CPU seconds of the solver (its ExecutionTime; 0: none) the monitor makes
     interFoam write its fields (SIGUSR1, ``writeNowSignal``); ``purgeWrite`` keeps the last two
     written times (the extractor reads the sampled data in postProcessing/, not the fields).
     A progress line (case, t+ of t_end, CPU s, time left) goes to stdout every
@@ -376,11 +454,14 @@ def run_case(case_dir: str | Path, wall_alpha_dry: float = 0.05, growth_tol: flo
 
     Interruptions are not results: a signal from outside to the solver (SIGKILL, SIGTERM, ...),
     SIGTERM/SIGHUP/SIGINT to this process, the death of its parent or of the snakemake above it,
-    or ``wall_limit`` (wall seconds of this run) stop the solver (with ``stopAt writeNow`` when it
+    or ``wall_limit`` (wall seconds of this job: its run time depends on the machine's load)
+    stop the solver (with ``stopAt writeNow`` when it
     still runs, killed after ``stop_grace`` s) and return status ``interrupted``: no
     run_status.json (an old one is removed), run_interrupted.json instead; the next run resumes
     from the last written fields. Deterministic failures (divergence, a FOAM FATAL error, a crash
-    by SIGSEGV/SIGFPE/SIGABRT) are recorded as ``failed`` in run_status.json.
+    by SIGSEGV/SIGFPE/SIGABRT) are recorded as ``failed`` in run_status.json, and so is a case
+    whose solver CPU seconds over all its runs (the log's ExecutionTime per segment plus this run)
+    exceed ``cpu_budget`` (0: no budget): a property of the case, not of the moment it ran.
 
     The folder belongs to one run at a time: a live owner (.wetbridge.lock) raises
     :class:`wetbridge.procs.FolderBusy` naming its PID. interFoam runs in its own process group
@@ -391,16 +472,16 @@ def run_case(case_dir: str | Path, wall_alpha_dry: float = 0.05, growth_tol: flo
         return _run_locked(case_dir, lock, wall_alpha_dry=wall_alpha_dry, growth_tol=growth_tol,
                            growth_window=growth_window, wall_limit=wall_limit, poll=poll, check_every=check_every,
                            solver=solver, u_blowup=u_blowup, alpha_bound_tol=alpha_bound_tol,
-                           restart_every=restart_every, progress_every=progress_every, stop_grace=stop_grace)
+                           restart_every=restart_every, progress_every=progress_every, stop_grace=stop_grace,
+                           cpu_budget=cpu_budget)
 
 
 def _run_locked(case_dir: Path, lock, *, wall_alpha_dry, growth_tol, growth_window, wall_limit, poll, check_every,
-                solver, u_blowup, alpha_bound_tol, restart_every, progress_every, stop_grace) -> dict:
+                solver, u_blowup, alpha_bound_tol, restart_every, progress_every, stop_grace, cpu_budget) -> dict:
     scene = json.loads((case_dir / "case.json").read_text())
     t_ref = scene["solver"]["t_ref"]
     t_end = scene["solver"]["endTime"]
-    times = time_dirs(case_dir)
-    resumed_from = max(times) if times and max(times) > 0 else None
+    resumed_from = _restart_point(case_dir, scene)
     _reset_stop(case_dir)
     _ensure_write_now_signal(case_dir)
     _align_writes(case_dir, scene, resumed_from or 0.0)
@@ -441,17 +522,21 @@ def _run_locked(case_dir: Path, lock, *, wall_alpha_dry, growth_tol, growth_wind
     t_now = resumed_from or 0.0
     progress = procs.Progress(status["case"] or case_dir.name, "t+", t_end / t_ref, start=t_now / t_ref,
                               every=progress_every)
-    cpu_at_restart = 0.0
-
-    def solver_cpu():
-        return procs.group_cpu_seconds(proc.pid) if proc.poll() is None else 0.0
+    cpu_at_restart = cpu = 0.0
 
     try:
         with procs.interruptible():
             while proc.poll() is None:
                 time.sleep(poll)
                 guard.check()  # a dead parent / snakemake, the wall limit
-                cpu = solver_cpu()
+                log_pos, bounds, t_log, cpu_log = _log_news(logfile, log_pos)
+                t_now = t_log if t_log is not None else t_now
+                cpu = cpu_log if cpu_log is not None else cpu  # ExecutionTime: as the earlier runs are counted
+                if cpu_budget and cpu_before + cpu > cpu_budget and stop is None:
+                    stop = ("failed", f"CPU budget {cpu_budget:.0f} s exceeded ({cpu_before + cpu:.0f} CPU s over "
+                                      f"all runs of the case, at t+ = {t_now / t_ref:.4g})")
+                    _stop_and_wait(proc, case_dir, stop_grace)
+                    break
                 if restart_every and cpu - cpu_at_restart >= restart_every and stop is None:
                     cpu_at_restart = cpu
                     with contextlib.suppress(ProcessLookupError):
@@ -468,9 +553,7 @@ def _run_locked(case_dir: Path, lock, *, wall_alpha_dry, growth_tol, growth_wind
                 um = _last_value(list((case_dir / "postProcessing").glob("wbUmax/*/fieldMinMax.dat")), column=4)
                 if um is not None and not (um[1] < u_blowup):
                     bad.append(f"max |U| {um[1]:.3g} at t+ = {um[0] / t_ref:.4g}")
-                log_pos, bounds, t_log = _log_news(logfile, log_pos)
-                t_now = t_log if t_log is not None else t_now
-                progress.maybe(t_now / t_ref, lambda: cpu_before + cpu)
+                progress.maybe(t_now / t_ref, cpu_before + cpu)
                 if bounds and not (-alpha_bound_tol <= bounds[1] and bounds[2] <= 1.0 + alpha_bound_tol):
                     bad.append(f"alpha.water out of bounds [{bounds[1]:.3g}, {bounds[2]:.3g}] at t+ = {bounds[0] / t_ref:.4g}")
                 if bad:
