@@ -77,7 +77,10 @@ dns:
     check_every: 5.0          #   a neck thinner than half a cell in wetbridge.dns.extract
     growth_tol: 0.0           # stop when |dV_b+/dt+| < growth_tol over growth_window (0: off)
     growth_window: 5.0
-    wall_limit: 900           # seconds per run before it is recorded as failed
+    wall_limit: 900           # wall s per job: then stopped with its fields written, the job fails and
+                              #   the same command continues it (an interruption, not a result)
+    restart_every: 300        # CPU s of interFoam between restart fields (0: none; the last two kept)
+    # cpu_budget: 0           # CPU s per case over all its runs; beyond: recorded as failed (0: none)
 
 # Closures (thesis 4.4, 5.4): the filling model (4.6-4.7) fitted to each DNS case for t+ >= 1
 # (phi_m1, phi_m2; the stage-I volume V_b0+ = V_b+(t+ = 1)), then the closures across the cases
@@ -118,3 +121,4 @@ dem:
     v_rms: 0.5                # m/s, initial random velocities
     steps: 5000               # dt = 1e-6 s (Table 6.2)
     vtk_every: 1000           # results/dem/bed/case/post/bed_*.vtk
+    # restart_every: 0        # steps between restart files (0: steps/20); a killed run resumes from the last one

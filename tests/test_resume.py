@@ -287,9 +287,13 @@ def test_killed_dem_run_names_the_signal_and_resumes_to_the_same_state(tmp_path)
     last = runner._last_chunk(case / "log.liggghts")
     assert 4000 <= last < 12000
     lines = []
-    r1 = runner.run_chunked(inp.name, 12000, cwd=case, restart_every=1000, progress=lines.append)
+    r1 = runner.run_chunked(inp.name, 12000, cwd=case, restart_every=1000, progress=lines.append,
+                            progress_every=0.1)
     assert r1["resumed_from"] == last
-    assert any(f"resuming from the restart file at step {last}" in ln for ln in lines)
+    assert lines[0] == f"progress killed: resuming from the restart file at step {last} of 12000"
+    periodic = [ln for ln in lines[1:-1] if ln.startswith("progress killed: step ")]
+    assert periodic and all(" of 12000 (" in ln and ", CPU " in ln and ", left ~" in ln for ln in periodic), lines
+    assert lines[-1].startswith("progress killed: step 12000 of 12000 (100.0%)")
     a, b = _dump(case / "final.dump")[-216:], _dump(ref / "final.dump")[-216:]
     assert a[:, 7].sum() > 100 and np.array_equal(a[:, 7], b[:, 7])
     assert np.abs(a[:, 1:4] - b[:, 1:4]).max() <= 1e-9 * np.abs(b[:, 1:4]).max()

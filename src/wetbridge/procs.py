@@ -221,13 +221,20 @@ def interruptible():
             signal.signal(s, h)
 
 
-def _ppid_cmd(pid: int) -> tuple[int, str] | None:
+def _ppid_cmd(pid: int) -> tuple[int, list[str]] | None:
     try:
         text = Path(f"/proc/{pid}/stat").read_text()
-        cmd = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        argv = Path(f"/proc/{pid}/cmdline").read_bytes().decode(errors="replace").split("\0")
     except OSError:
         return None
-    return int(text[text.rindex(")") + 2:].split()[1]), cmd
+    return int(text[text.rindex(")") + 2:].split()[1]), argv
+
+
+def _is_snakemake(argv: list[str]) -> bool:
+    """``snakemake ...``, ``python .../bin/snakemake ...`` or ``python -m snakemake ...``."""
+    head = argv[:3]
+    return any(a.rsplit("/", 1)[-1] == "snakemake" for a in head) or (
+        "-m" in head and argv[head.index("-m") + 1:head.index("-m") + 2] == ["snakemake"])
 
 
 class AncestorWatch:
@@ -247,18 +254,15 @@ class AncestorWatch:
             if info is None:
                 break
             chain.append((pid, start_time(pid), info[1]))
-            if "snakemake" in info[1]:
+            if _is_snakemake(info[1]):
                 break
             pid = info[0]
-        if chain and "snakemake" in chain[-1][2]:
-            self.watch = chain
-        else:
-            self.watch = chain[:1]
+        self.watch = chain if chain and _is_snakemake(chain[-1][2]) else chain[:1]
 
     def dead(self) -> str | None:
-        for pid, st, cmd in self.watch:
+        for pid, st, argv in self.watch:
             if not alive(pid, st):
-                name = "snakemake" if "snakemake" in cmd else cmd.split(" ")[0].rsplit("/", 1)[-1] or "parent"
+                name = "snakemake" if _is_snakemake(argv) else (argv[0].rsplit("/", 1)[-1] or "parent")
                 return f"the driver's parent {name} (PID {pid}) died"
         return None
 

@@ -8,10 +8,11 @@ section of the configuration (:func:`check_config`).
 """
 from __future__ import annotations
 
-from .runner import DemError, ExtensionMissing, Liggghts, cxx_kernels, extension_available, run_driver
+from .runner import (DemError, ExtensionMissing, FolderBusy, Liggghts, RunInterrupted, cxx_kernels,
+                     extension_available, run_chunked, run_driver)
 
-__all__ = ["DemError", "ExtensionMissing", "Liggghts", "check_config", "cxx_kernels", "extension_available",
-           "run_driver"]
+__all__ = ["DemError", "ExtensionMissing", "FolderBusy", "Liggghts", "RunInterrupted", "check_config", "cxx_kernels",
+           "extension_available", "run_chunked", "run_driver"]
 
 
 def check_config(section: dict) -> list[str]:

@@ -308,7 +308,7 @@ class _Output(threading.Thread):
 
 
 def _launch(cmd, cwd, lock, *, timeout=None, label="", steps=None, start_step=0, progress=None,
-            progress_every=60.0, poll=0.5):
+            progress_every=60.0):
     """Run ``cmd`` (the driver, or mpirun and the driver) in ``cwd`` in its own process group, dying
     with this process; returns (returncode, stdout, cpu_s, wall_s, reader). Raises
     :class:`RunInterrupted` (the group killed) on a signal to this process, a dead parent or
@@ -327,6 +327,7 @@ def _launch(cmd, cwd, lock, *, timeout=None, label="", steps=None, start_step=0,
     out.start()
     bar = procs.Progress(label, "step", steps, start=start_step, every=progress_every, out=progress) if (
         progress and steps) else None
+    poll = min(0.5, 0.5 * progress_every)
     try:
         with procs.interruptible():
             while proc.poll() is None:
