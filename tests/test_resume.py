@@ -357,3 +357,28 @@ def test_signal_names_and_kinds():
     assert procs.signal_name(-9) == "SIGKILL" and procs.signal_name(15) == "SIGTERM"
     assert procs.is_interruption(-9) and procs.is_interruption(-15)
     assert not procs.is_interruption(-11) and not procs.is_interruption(1) and not procs.is_interruption(0)
+
+
+def test_folder_lock_refuses_a_live_owner_and_takes_over_a_dead_one(tmp_path):
+    """The lock names the live owner's PID (also a second lock in the same process); a lock whose
+    owner is gone, or whose PID now belongs to another process (other start time), is taken over."""
+    with procs.FolderLock(tmp_path, what="test") as lock:
+        with pytest.raises(procs.FolderBusy, match=f"PID {os.getpid()} "):
+            procs.FolderLock(tmp_path).acquire()
+        child = subprocess.Popen(["sleep", "30"])
+        try:
+            lock.add(child.pid, role="solver")
+            rec = json.loads((tmp_path / procs.LOCK_NAME).read_text())
+            assert [o["pid"] for o in rec["owners"]] == [os.getpid(), child.pid]
+            assert rec["owners"][1]["start_time"] == procs.start_time(child.pid)
+        finally:
+            child.kill()
+            child.wait()
+    assert not (tmp_path / procs.LOCK_NAME).exists()
+    dead = subprocess.Popen(["true"])
+    dead.wait()
+    recycled = {"pid": os.getpid(), "start_time": procs.start_time(os.getpid()) - 1, "role": "driver"}
+    (tmp_path / procs.LOCK_NAME).write_text(json.dumps({"host": __import__("socket").gethostname(), "owners": [
+        {"pid": dead.pid, "start_time": 1, "role": "driver"}, recycled]}))
+    with procs.FolderLock(tmp_path):
+        pass

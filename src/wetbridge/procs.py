@@ -108,16 +108,10 @@ class FolderLock:
         return {"host": socket.gethostname(), "what": self.what, "started_at": time.strftime("%Y-%m-%dT%H:%M:%S"),
                 "owners": self.owners}
 
-    def _write(self, exclusive: bool) -> None:
-        data = json.dumps(self._record(), indent=1).encode()
-        if exclusive:
-            fd = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
-            with os.fdopen(fd, "wb") as fh:
-                fh.write(data)
-        else:
-            tmp = self.path.with_name(f"{LOCK_NAME}.{os.getpid()}")
-            tmp.write_bytes(data)
-            os.replace(tmp, self.path)
+    def _write(self) -> None:
+        tmp = self.path.with_name(f"{LOCK_NAME}.{os.getpid()}")
+        tmp.write_text(json.dumps(self._record(), indent=1))
+        os.replace(tmp, self.path)
 
     def live_owner(self) -> dict | None:
         """The first live owner recorded in the lock file (None if none or no file)."""
@@ -128,32 +122,31 @@ class FolderLock:
         if rec.get("host") not in (None, socket.gethostname()):
             return {"pid": None, "host": rec.get("host"), "what": rec.get("what")}
         for o in rec.get("owners", []):
-            if o.get("pid") != os.getpid() and alive(int(o["pid"]), o.get("start_time")):
+            if alive(int(o["pid"]), o.get("start_time")):
                 return {**o, "what": rec.get("what"), "since": rec.get("started_at")}
         return None
 
     def acquire(self) -> "FolderLock":
+        import fcntl
+
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.owners = [{"pid": os.getpid(), "start_time": start_time(os.getpid()), "role": "driver"}]
-        for _ in range(3):
-            try:
-                self._write(exclusive=True)
-                return self
-            except FileExistsError:
-                pass
+        # check and take under an flock, so that two runs starting at once cannot both take over
+        # a stale lock (the guard file is held only for these few lines)
+        with open(self.path.with_name(LOCK_NAME + ".guard"), "a") as guard:
+            fcntl.flock(guard, fcntl.LOCK_EX)
             owner = self.live_owner()
             if owner is not None:
                 who = f"PID {owner['pid']}" if owner.get("pid") else f"host {owner.get('host')}"
                 raise FolderBusy(f"{self.path.parent} is in use by {who} ({owner.get('role', owner.get('what'))}"
                                  f"{', since ' + owner['since'] if owner.get('since') else ''}); "
                                  f"stop that process or wait for it; remove {self.path} only if it is not running")
-            with contextlib.suppress(FileNotFoundError):   # the owners are gone: a killed run
-                self.path.unlink()
-        raise FolderBusy(f"{self.path.parent}: could not take the lock {self.path}")
+            self._write()  # no lock file, or its owners are gone (a killed run): take it over
+        return self
 
     def add(self, pid: int, role: str = "solver") -> None:
         self.owners.append({"pid": pid, "start_time": start_time(pid), "role": role})
-        self._write(exclusive=False)
+        self._write()
 
     def release(self) -> None:
         with contextlib.suppress(OSError, ValueError):
@@ -168,9 +161,11 @@ class FolderLock:
         self.release()
 
 
+_PRCTL = ctypes.CDLL(None, use_errno=True).prctl  # resolved here: no dlopen between fork and exec
+
+
 def _die_with_parent():  # runs in the child between fork and exec
-    libc = ctypes.CDLL(None, use_errno=True)
-    libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    _PRCTL(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
 
 
 def spawn(cmd, **popen_kw) -> subprocess.Popen:
