@@ -455,6 +455,10 @@ def run_chunked(input_file, steps: int, cwd=None, restart_every: int | None = No
     A run resumes when ``restart.liggghts`` exists, ``run_state.json`` records the same input
     script (sha256) and the last chunk is not beyond ``steps``; otherwise it starts afresh (the
     old log, restart and state removed). A larger ``steps`` later continues a finished run.
+    Dumps with a ``*`` pattern are rewritten from the restart step on; a single-file dump is
+    reopened (truncated) by the resumed run. Both runs write their restart files at the same
+    steps; the resumed one reads its state back from the file, which can differ from the
+    uninterrupted run at round-off (bitwise equal on the beds of tests/test_resume.py).
 
     ``restart_every``: steps per chunk (None: ceil(steps / 20)); ``nprocs`` > 1: mpirun;
     ``label``: case name in the progress lines (default the folder's name); ``progress``:
@@ -465,8 +469,8 @@ def run_chunked(input_file, steps: int, cwd=None, restart_every: int | None = No
     Returns {"steps", "resumed_from" (step or None), "restart" (path), "log" (path), "cpu_s"
     (CPU s of this call, all ranks), "wall_s", "stdout"}. Raises :class:`RunInterrupted` (killed
     from outside, a dead parent, the timeout: resumable, not a result), :class:`DemError` (a
-    LIGGGHTS error or crash: deterministic), :class:`FolderBusy` (a live run owns the folder;
-    the message names its PID).
+    LIGGGHTS error or crash: deterministic), :class:`FolderBusy` (wetbridge.procs, a
+    RuntimeError, not a DemError: a live run owns the folder; the message names its PID).
     """
     input_file = Path(input_file)
     folder = Path(cwd) if cwd is not None else (input_file.parent if input_file.parent != Path("") else Path("."))
