@@ -92,6 +92,9 @@ if __name__ == "__main__":
                 s = Scene(name=f"single_{mesh_type}_dxh{dxh:g}", single=True, h2=H, dx_over_h=dxh, t_end=a.t_end,
                           domain=2.5, write_interval=a.t_end, mesh_type=mesh_type)
                 case, init, st = run_scene(s, work, poll=0.5)
+                if st["status"] == "interrupted":  # not a result: no outputs, the job fails
+                    print(f"dns_verify: {st['reason']}", file=sys.stderr)
+                    raise SystemExit(3)
                 rows.append(measure(case, init, st, mesh_type, dxh, a.t_end))
                 print(json.dumps(rows[-1]), file=sys.stderr)
     df = pd.DataFrame([{k: v for k, v in r.items() if k != "dp_probes"} for r in rows])
