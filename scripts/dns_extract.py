@@ -1,7 +1,7 @@
 """Thin entry point: dns_extract.py CASE_DIR OUTDIR [--summary FILE] [--copy-case-json]
 [--neck-tol CELLS] [--rupture-tol CELLS].
 
-Writes OUTDIR/bridge.csv and OUTDIR/bridge.png (wetbridge.dns.extract.write_outputs) and
+Writes OUTDIR/bridge.csv and OUTDIR/bridge.png (wetbridge.dns.outputs.write_outputs) and
 prints the summary (rupture time, conservation error, samples) as JSON.
 """
 import argparse
@@ -9,7 +9,7 @@ import json
 import sys
 from pathlib import Path
 
-from wetbridge.dns.extract import write_outputs
+from wetbridge.dns.outputs import write_outputs
 from wetbridge.io import write_json
 
 if __name__ == "__main__":

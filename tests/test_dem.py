@@ -124,7 +124,7 @@ def test_app_e_chain_dns_closures_dem_reproduce_the_dns(tmp_path):
 
     from wetbridge.dem.model_c import dns_chain
     from wetbridge.dns.case import initialise_case, render_case, render_mesh_case
-    from wetbridge.dns.extract import write_outputs
+    from wetbridge.dns.outputs import write_outputs
     from wetbridge.dns.run import make_mesh, run_case
     from wetbridge.dns.scene import Scene
 

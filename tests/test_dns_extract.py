@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from wetbridge.dns import extract, sampling
+from wetbridge.dns import extract, outputs, sampling
 
 WEDGE = 2.0
 
@@ -473,7 +473,7 @@ def test_rupture_detected_and_later_data_discarded(tmp_path):
     # first sample with h_neck = h1 - depth < 0.5 dx (or dry)
     t_rup = min(t for t, d in depth_of.items() if h1 - d < 0.5 * dx)
     case, _ = write_case(tmp_path / "r", scene, bodies)
-    summary = extract.write_outputs(case, tmp_path / "out")
+    summary = outputs.write_outputs(case, tmp_path / "out")
     df = extract.extract_case(case)
     assert summary["rupture_time_plus"] == pytest.approx(t_rup)
     assert summary["ruptured_particle"] == 1

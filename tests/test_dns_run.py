@@ -14,6 +14,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from test_dns_case import STATED
 
 from wetbridge.dns.case import initialise_case, render_case, render_mesh_case
 from wetbridge.dns.run import make_mesh, read_dat, run_case
@@ -373,9 +374,9 @@ def test_bodyfitted_refused_without_the_patched_solver(tmp_path, monkeypatch):
     from wetbridge.dns import check_config
 
     monkeypatch.setenv("WETBRIDGE_PATCHED_INTERFOAM", str(STOCK_INTERFOAM))  # not patched
-    probs = check_config({"enabled": True, "cases": [{"name": "bf", "mesh_type": "bodyfitted"}]})
+    probs = check_config({"enabled": True, "defaults": STATED, "cases": [{"name": "bf", "mesh_type": "bodyfitted"}]})
     assert len(probs) == 1 and "mesh_type bodyfitted needs the patched interFoam" in probs[0]
-    assert check_config({"enabled": True, "cases": [{"name": "c", "mesh_type": "cartesian"}]}) == []
+    assert check_config({"enabled": True, "defaults": STATED, "cases": [{"name": "c", "mesh_type": "cartesian"}]}) == []
     s, case = prepare(tmp_path, "bf", **BODYFIT, t_end=0.05)
     st = run_case(case)
     assert st["status"] == "failed" and "needs the patched interFoam" in st["reason"]

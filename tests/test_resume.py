@@ -17,6 +17,7 @@ import yaml
 
 from conftest import REPO
 from test_dem import _dump
+from test_dns_case import STATED
 from test_dns_run import TINY, prepare
 
 from wetbridge import procs
@@ -67,7 +68,7 @@ def _log_time(case: Path) -> float:
 
 
 # ------------------------------------------------------------------ DNS through Snakemake
-DNS_DEFAULTS = {**TINY, "t_end": 1.0, "sample_interval": 0.05}
+DNS_DEFAULTS = {**STATED, **TINY, "dt": 5.0e-3, "t_end": 1.0, "sample_interval": 0.05}
 
 
 def _study(tmp_path, run=None):

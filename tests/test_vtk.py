@@ -17,7 +17,7 @@ from wetbridge.vtkio import WET_BRIDGE_FIELDS, read_series
 @pytest.mark.openfoam
 @pytest.mark.skipif(shutil.which("interFoam") is None, reason="OpenFOAM not installed")
 def test_dns_interface_series_reads_back(tmp_path):
-    from wetbridge.dns.extract import write_outputs
+    from wetbridge.dns.outputs import write_outputs
     from wetbridge.dns.run import run_scene
     from wetbridge.dns.scene import Scene
 

@@ -256,5 +256,8 @@ def test_code_and_data_edits_rerun_exactly_their_dependents(tmp_path):
     assert plan_after() == {}
     assert plan_after("src/wetbridge/fitting.py") == {"closures_fit_cases": 1, "closures_fit_sweep": 1, "all": 1}
     assert plan_after("src/wetbridge/data/timescale_tables.csv") == {"analysis_timescales": 1, "all": 1}
-    assert plan_after("src/wetbridge/data/published_closures.yaml") == {"closures_fit_cases": 1,
+    # the published closures: the fits, and bridge.png of each case (it draws their prediction,
+    # wetbridge.dns.outputs), not the meshes or the runs
+    assert plan_after("src/wetbridge/data/published_closures.yaml") == {"dns_extract": 2, "dns_failures": 1,
+                                                                         "closures_fit_cases": 1,
                                                                          "closures_fit_sweep": 1, "all": 1}
