@@ -33,6 +33,7 @@ include: "workflow/rules/closures.smk"
 include: "workflow/rules/dem.smk"
 include: "workflow/rules/convergence.smk"
 include: "workflow/rules/stability.smk"
+include: "workflow/rules/cfddem.smk"
 
 
 rule all:

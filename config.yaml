@@ -118,3 +118,19 @@ dem:
     v_rms: 0.5                # m/s, initial random velocities
     steps: 5000               # dt = 1e-6 s (Table 6.2)
     vtk_every: 1000           # results/dem/bed/case/post/bed_*.vtk
+
+# CFD-DEM (thesis ch. 6, Tables 6.1-6.2): a wet fluidized bed in a fully periodic box, LIGGGHTS with
+# fix wet/bridge and the gas phase fix wetbridge/gas (Beetstra drag, mean pressure gradient balancing
+# the weight). Keys left out take the Table 6.2 values (workflow/schemas/cfddem.schema.yaml); times in
+# t_ref = v_t/g = 0.051 s. results/cfddem/<run>/: slip.csv, liquid.csv, snapshot.png, slip.png,
+# summary.json, case/post/*.vtk. Demo: one small coupled run (see its comment for the cost).
+cfddem:
+  enabled: true
+  defaults:
+    box: [16, 64, 16]         # in d_p (Table 6.2: 55 x 221 x 55 d_p = 8 x 32 x 8 mm)
+    box_unit: d_p
+    cells: [4, 16, 4]         # 4 d_p per cell (Table 6.2: 3.1 d_p)
+  runs:
+    - {name: demo_C_Bo10, model: C, Bo: 10.0, BoCa: 10.0, h0_plus: 0.036, t_end: 0.5, sample_every: 0.01,
+       vtk_every: 0.25, v_rms: 0.05}
+  sweeps: []                  # grids, e.g. {name: bo, model: [A, C], Bo: [1.0, 10.0, 100.0]}

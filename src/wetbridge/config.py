@@ -31,6 +31,7 @@ STAGE_CHECKS = {
     "dem": "wetbridge.dem:check_config",
     "convergence": "wetbridge.convergence:check_config",
     "stability": "wetbridge.stability:check_config",
+    "cfddem": "wetbridge.cfddem:check_config",
 }
 
 

@@ -16,3 +16,4 @@ properties:
   dem: {$ref: dem.schema.yaml}
   convergence: {$ref: convergence.schema.yaml}
   stability: {$ref: stability.schema.yaml}
+  cfddem: {$ref: cfddem.schema.yaml}

@@ -1,0 +1,188 @@
+"""Outputs of a CFD-DEM run (``results/cfddem/<run>/``) from its case folder.
+
+* ``slip.csv``: the time series of the run, one row every ``sample_every`` t_ref: t [s], t/t_ref,
+  the domain-averaged slip velocity along gravity (gas-volume-weighted interstitial gas velocity
+  minus mass-weighted particle velocity, projected on -g: positive for settling particles) in m/s
+  and over v_t, both phase velocities, bridges per particle (2 bridges/N), surface and bridge
+  liquid totals (m^3) and their sum, bridges formed/ruptured/lost so far, the total momentum of
+  gas + particles and its scale, the gas and coupling CPU seconds.
+* ``liquid.csv``: the liquid partition of the final state by bridges per particle (particles,
+  surface liquid, bridge liquid held by them).
+* ``snapshot.png`` (like Fig. 6.5: a slice of the bed, particles coloured by their bridges and by
+  their surface liquid; dry runs by the vertical velocity), ``slip.png`` (slip/v_t and bridges per
+  particle against t/t_ref).
+* ``summary.json``: the run, derived values, the final/late-time averages, conservation checks
+  and the VTK files (particles with their liquid: ``case/post/particles_<step>.vtk``; gas field
+  on its grid: ``case/post/gas_<step>.vtk``; both legacy VTK, ParaView's legacy reader).
+"""
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ..io import pyplot, save_figure, write_csv, write_json
+from .case import SERIES_RAW
+from .scene import CfdDemError, Run
+
+_SEG = re.compile(r"^series\.(\d+)\.dat$")
+
+
+def read_series(case) -> pd.DataFrame:
+    """The raw series of all segments of a case: rows of a segment after the start of the next
+    one (steps run after the restart that the next segment resumed from) are dropped."""
+    case = Path(case)
+    segs = sorted((int(m.group(1)), p) for p in case.iterdir() if (m := _SEG.match(p.name)))
+    frames = []
+    for i, (start, path) in enumerate(segs):
+        rows = [l.split() for l in path.read_text().splitlines() if l.strip() and not l.startswith("#")]
+        rows = [r for r in rows if len(r) == len(SERIES_RAW)]   # a line cut by a kill is skipped
+        df = pd.DataFrame(np.array(rows, dtype=float).reshape(-1, len(SERIES_RAW)), columns=SERIES_RAW)
+        end = segs[i + 1][0] if i + 1 < len(segs) else np.inf
+        frames.append(df[(df.step > start) & (df.step <= end)])
+    if not frames:
+        raise CfdDemError(f"cfddem: no series file in {case}")
+    out = pd.concat(frames, ignore_index=True)
+    return out.drop_duplicates("step", keep="last").sort_values("step").reset_index(drop=True)
+
+
+def slip_table(raw: pd.DataFrame, run: Run) -> pd.DataFrame:
+    n = run.n_particles
+    t = raw.step * run.dt_p
+    df = pd.DataFrame({
+        "step": raw.step.astype(int), "t_s": t, "t_over_tref": t / run.t_ref,
+        "slip_m_s": raw.slip, "slip_over_vt": raw.slip / run.v_t,
+        "u_gas_x": raw.u_gx, "u_gas_y": raw.u_gy, "u_gas_z": raw.u_gz,
+        "v_part_x": raw.v_px, "v_part_y": raw.v_py, "v_part_z": raw.v_pz,
+        "bridges_per_particle": 2.0 * raw.bridges / n,
+        "surface_liquid_m3": raw.surface_liquid, "bridge_liquid_m3": raw.bridge_liquid,
+        "total_liquid_m3": raw.surface_liquid + raw.bridge_liquid,
+        "bridges_formed": raw.formed, "bridges_ruptured": raw.ruptured, "bridges_lost": raw.lost,
+        "momentum_x": raw.mom_x, "momentum_y": raw.mom_y, "momentum_z": raw.mom_z, "momentum_scale": raw.mom_scale,
+        "gas_cpu_s": raw.gas_cpu_s, "coupling_cpu_s": raw.coupling_cpu_s,
+    })
+    return df
+
+
+def read_dump(path) -> tuple[int, pd.DataFrame]:
+    """Last snapshot of a LIGGGHTS custom dump: (step, atoms table)."""
+    lines = Path(path).read_text().splitlines()
+    heads = [i for i, l in enumerate(lines) if l.startswith("ITEM: TIMESTEP")]
+    if not heads:
+        raise CfdDemError(f"cfddem: no snapshot in {path}")
+    h = heads[-1]
+    step = int(lines[h + 1])
+    n = int(lines[h + 3])
+    cols_line = next(i for i in range(h, len(lines)) if lines[i].startswith("ITEM: ATOMS"))
+    cols = lines[cols_line].split()[2:]
+    data = np.array([l.split() for l in lines[cols_line + 1: cols_line + 1 + n]], dtype=float)
+    if data.shape != (n, len(cols)):
+        raise CfdDemError(f"cfddem: the last snapshot of {path} is incomplete")
+    return step, pd.DataFrame(data, columns=cols)
+
+
+def liquid_partition(atoms: pd.DataFrame, run: Run) -> pd.DataFrame:
+    if not run.wet:
+        return pd.DataFrame({"bridges": [0], "particles": [len(atoms)], "surface_liquid_m3": [0.0],
+                             "bridge_liquid_m3": [0.0]})
+    k = atoms["f_wb[3]"].round().astype(int)
+    g = atoms.groupby(k)
+    return pd.DataFrame({"bridges": g.size().index, "particles": g.size().values,
+                         "surface_liquid_m3": g["f_wb[1]"].sum().values, "bridge_liquid_m3": g["f_wb[2]"].sum().values})
+
+
+def snapshot_figure(atoms: pd.DataFrame, run: Run, step: int, path) -> None:
+    """A slab |z - L_z/2| < 2 d_p of the bed seen along z (as Fig. 6.5)."""
+    plt = pyplot()
+    box = run.box_m
+    slab = atoms[np.abs(atoms.z - 0.5 * box[2]) < 2.0 * run.d_p]
+    if run.wet:
+        panels = [("f_wb[3]", "bridges per particle", "viridis"),
+                  ("f_wb[1]", "surface liquid / initial film liquid", "Blues")]
+    else:
+        panels = [("vy", "v_y / v_t", "coolwarm")]
+    aspect = box[1] / box[0]
+    fig, axes = plt.subplots(1, len(panels), figsize=(2.4 * len(panels) + 1.5, min(2.4 * aspect, 9.0) + 0.8),
+                             squeeze=False)
+    # marker area in points^2 that draws a particle at its size (approximately, at this figure size)
+    for ax, (col, label, cmap) in zip(axes[0], panels):
+        vals = slab[col].to_numpy()
+        if col == "f_wb[1]":
+            from ..scaling import film_to_liquid
+
+            vals = vals / float(film_to_liquid(run.h0_plus, 0.5 * run.d_p))
+        elif col == "vy":
+            vals = vals / run.v_t
+        ax.set_xlim(0, box[0] * 1e3)
+        ax.set_ylim(0, box[1] * 1e3)
+        ax.set_aspect("equal")
+        fig.canvas.draw()
+        bbox = ax.get_window_extent()
+        pts_per_m = bbox.width / fig.dpi * 72.0 / (box[0] * 1e3)
+        size = (run.d_p * 1e3 * pts_per_m) ** 2
+        sc = ax.scatter(slab.x * 1e3, slab.y * 1e3, c=vals, s=max(size, 0.5), cmap=cmap, linewidths=0)
+        fig.colorbar(sc, ax=ax, label=label, shrink=0.8)
+        ax.set_xlabel("x [mm]")
+        ax.set_ylabel("y [mm] (gravity -y)")
+    fig.suptitle(f"{run.name}: model {run.model}, Bo {run.Bo:g}, BoCa {run.BoCa:g}, h0+ {run.h0_plus:g}\n"
+                 f"t/t_ref = {step * run.dt_p / run.t_ref:.3g}, slab |z - L_z/2| < 2 d_p", fontsize=8)
+    fig.tight_layout()
+    save_figure(fig, path)
+
+
+def slip_figure(df: pd.DataFrame, run: Run, path) -> None:
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(6.0, 3.6))
+    ax.plot(df.t_over_tref, df.slip_over_vt, color="C0")
+    ax.set_xlabel("t / t_ref (t_ref = v_t/g)")
+    ax.set_ylabel("slip velocity / v_t", color="C0")
+    if run.wet:
+        ax2 = ax.twinx()
+        ax2.plot(df.t_over_tref, df.bridges_per_particle, color="C1")
+        ax2.set_ylabel("bridges per particle", color="C1")
+    ax.set_title(f"{run.name}: model {run.model}, Bo {run.Bo:g}, BoCa {run.BoCa:g}, N {run.n_particles}", fontsize=9)
+    fig.tight_layout()
+    save_figure(fig, path)
+
+
+def _latest(post: Path, pattern: str, outdir: Path) -> str | None:
+    files = sorted(post.glob(pattern), key=lambda p: int(re.findall(r"(\d+)\.vtk$", p.name)[0]))
+    return str(files[-1].relative_to(outdir)) if files else None
+
+
+def write_outputs(case, outdir, run: Run, timing: dict) -> dict:
+    case, outdir = Path(case), Path(outdir)
+    from ..scaling import film_to_liquid
+
+    df = slip_table(read_series(case), run)
+    step, atoms = read_dump(case / "post" / "final.dump")
+    if step != run.n_steps:
+        raise CfdDemError(f"cfddem {run.name}: the final dump is at step {step}, not {run.n_steps}")
+    part = liquid_partition(atoms, run)
+    n_wet = int((atoms.type == 1).sum()) if run.wet else 0
+    liquid0 = n_wet * float(film_to_liquid(run.h0_plus, 0.5 * run.d_p))
+    late = df[df.t_over_tref >= 0.5 * df.t_over_tref.iloc[-1]]
+    mom = np.sqrt(df.momentum_x**2 + df.momentum_y**2 + df.momentum_z**2)
+    summary = {
+        "run": run.to_dict(), "derived": run.derived(), "steps": int(df.step.iloc[-1]),
+        "t_over_tref_end": float(df.t_over_tref.iloc[-1]), "timing": timing,
+        "slip_over_vt_final": float(df.slip_over_vt.iloc[-1]),
+        "slip_over_vt_late_mean": float(late.slip_over_vt.mean()),
+        "bridges_per_particle_final": float(df.bridges_per_particle.iloc[-1]),
+        "wet_particles": n_wet, "liquid_initial_m3": liquid0,
+        "liquid_drift_rel_max": float(np.max(np.abs(df.total_liquid_m3 - liquid0)) / liquid0) if liquid0 else 0.0,
+        "bridge_liquid_fraction_final": float(df.bridge_liquid_m3.iloc[-1] / df.total_liquid_m3.iloc[-1])
+        if liquid0 else 0.0,
+        "momentum_over_scale_max": float(np.max(mom / df.momentum_scale)) if run.gas else None,
+        "gas_cpu_s": float(df.gas_cpu_s.iloc[-1]), "coupling_cpu_s": float(df.coupling_cpu_s.iloc[-1]),
+        "vtk_particles": _latest(case / "post", "particles_[0-9]*.vtk", outdir),
+        "vtk_gas": _latest(case / "post", "gas_*.vtk", outdir) if run.gas else None,
+    }
+    write_csv(outdir / "slip.csv", df)
+    write_csv(outdir / "liquid.csv", part)
+    snapshot_figure(atoms, run, step, outdir / "snapshot.png")
+    slip_figure(df, run, outdir / "slip.png")
+    write_json(outdir / "summary.json", summary)
+    return summary

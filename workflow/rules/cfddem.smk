@@ -1,0 +1,59 @@
+# cfddem stage (thesis ch. 6, Tables 6.1-6.2): wet fluidized beds in a fully periodic box, CFD-DEM with
+# LIGGGHTS (fix wet/bridge + fix wetbridge/gas, built into build/ by dem_build).
+#   cfddem_run      one run: results/cfddem/<run>/case (LIGGGHTS case, restart files; a killed run
+#                   resumes from the last one) -> slip.csv, liquid.csv, snapshot.png, slip.png, summary.json
+#   cfddem_summary  results/cfddem/summary.csv, one row per run
+# Stage module: wetbridge.cfddem (run_stage, summary_table).
+import json
+
+from wetbridge.cfddem import OUTPUTS as CFDDEM_OUTPUTS
+from wetbridge.cfddem import expand_runs
+from wetbridge.cfddem.scene import NAME_PATTERN as CFDDEM_NAME
+
+C = config.get("cfddem", {"enabled": False})
+CFDDEM_DIR = f"{RESULTS}/cfddem"
+CFDDEM_RUNS = {r.name: r for r in expand_runs(C)} if C.get("enabled") else {}
+CFDDEM_PY = sys.executable
+CFDDEM_EXT = [str(Path(workflow.basedir) / "build" / f) for f in ("libwetbridge_liggghts.so", "wetbridge-liggghts")]
+
+if CFDDEM_RUNS:
+    ALL.extend(f"{CFDDEM_DIR}/{r}/{f}" for r in CFDDEM_RUNS for f in CFDDEM_OUTPUTS)
+    ALL.append(f"{CFDDEM_DIR}/summary.csv")
+
+
+def _cfddem_run_json(name):
+    d = CFDDEM_RUNS[name].to_dict()
+    if d["closure"] == "fitted":
+        d["closure"] = f"{RESULTS}/closures/closures.yaml"
+    return json.dumps(d)
+
+
+def _cfddem_closure_input(w):
+    r = CFDDEM_RUNS[w.run]
+    return [f"{RESULTS}/closures/closures.yaml"] if r.closure == "fitted" and r.model in ("B", "C") else []
+
+
+rule cfddem_run:
+    input:
+        CFDDEM_EXT,
+        _cfddem_closure_input,
+    output:
+        [f"{CFDDEM_DIR}/{{run}}/{f}" for f in CFDDEM_OUTPUTS],
+    wildcard_constraints:
+        run=CFDDEM_NAME,
+    params:
+        run=lambda w: _cfddem_run_json(w.run),
+    threads: lambda w: CFDDEM_RUNS[w.run].nprocs
+    log:
+        f"{RESULTS}/logs/cfddem/{{run}}.log",
+    shell:
+        "{CFDDEM_PY:q} -u {SCRIPTS}/cfddem_run.py run {CFDDEM_DIR}/{wildcards.run} {params.run:q} > {log:q} 2>&1"
+
+
+rule cfddem_summary:
+    input:
+        [f"{CFDDEM_DIR}/{r}/summary.json" for r in CFDDEM_RUNS],
+    output:
+        f"{CFDDEM_DIR}/summary.csv",
+    shell:
+        "{CFDDEM_PY:q} {SCRIPTS}/cfddem_run.py summary {output:q} {input}"
