@@ -107,8 +107,10 @@ def _serial(case: Path, run: Run, start: int, inp: Path, progress: Progress) -> 
         step, first, sps = start, True, None
         last_restart = time.perf_counter()
         while step < run.n_steps:
-            n = _chunk(run, sps, run.n_steps - step, CHUNK_TARGET_S)
+            n = _chunk(run, sps, run.n_steps - step, min(CHUNK_TARGET_S, run.restart_every_s))
             t0 = time.perf_counter()
+            # a full setup (pre yes) after a write_restart: `run pre no` after write_restart in a run
+            # resumed from a restart file stops fix wet/bridge ("bridge count and entries disagree")
             lmp.command(f"run {n}" if first else f"run {n} pre no post no")
             dt = time.perf_counter() - t0
             # the first chunk includes the setup: it does not set the speed alone
@@ -119,6 +121,7 @@ def _serial(case: Path, run: Run, start: int, inp: Path, progress: Progress) -> 
                 lmp.command("write_restart restart/.tmp.restart")
                 _publish_restart(case, step)
                 last_restart = time.perf_counter()
+                first = True
             progress(step, force=step >= run.n_steps)
 
 
