@@ -8,12 +8,15 @@
 #include <map>
 #include <string>
 #include <cstring>
+#include <mpi.h>
 
 #include "lammps.h"
 #include "modify.h"
 #include "fix.h"
 #include "fix_wet_bridge.h"
 #include "wet_bridge_kernels.h"
+#include "fix_wetbridge_gas.h"
+#include "cfd_kernels.h"
 
 using namespace LAMMPS_NS;
 
@@ -27,6 +30,14 @@ template struct Steal<&Modify::fix_map>;
 FixMapPtr fix_map_member(FixMapTag);
 
 Fix *create_wet_bridge(LAMMPS *lmp, int narg, char **arg) { return new FixWetBridge(lmp, narg, arg); }
+Fix *create_wetbridge_gas(LAMMPS *lmp, int narg, char **arg) { return new FixWetbridgeGas(lmp, narg, arg); }
+
+FixWetbridgeGas *find_gas(void *ptr, const char *id) {
+  LAMMPS *lmp = static_cast<LAMMPS *>(ptr);
+  int ifix = lmp->modify->find_fix(id);
+  if (ifix < 0) return NULL;
+  return dynamic_cast<FixWetbridgeGas *>(lmp->modify->fix[ifix]);
+}
 
 FixWetBridge *find_fix(void *ptr, const char *id) {
   LAMMPS *lmp = static_cast<LAMMPS *>(ptr);
@@ -43,6 +54,7 @@ int wetbridge_register(void *ptr) {
   LAMMPS *lmp = static_cast<LAMMPS *>(ptr);
   std::map<std::string, Creator> *map = lmp->modify->*fix_map_member(FixMapTag());
   (*map)["wet/bridge"] = &create_wet_bridge;
+  (*map)["wetbridge/gas"] = &create_wetbridge_gas;
   return 0;
 }
 
@@ -59,6 +71,35 @@ int wetbridge_totals(void *ptr, const char *id, double *out6) {
   f->totals(out6);
   return 0;
 }
+
+/* fix wetbridge/gas: grid size, lower corner and cell size; 0, or -1 if no such fix */
+int wetbridge_gas_grid(void *ptr, const char *id, int *n3, double *lo3, double *h3) {
+  FixWetbridgeGas *f = find_gas(ptr, id);
+  if (!f) return -1;
+  n3[0] = f->nx; n3[1] = f->ny; n3[2] = f->nz;
+  for (int d = 0; d < 3; ++d) { lo3[d] = f->lo[d]; h3[d] = f->h[d]; }
+  return 0;
+}
+
+/* fix wetbridge/gas: a replicated grid field ("eps", "ux", "uy", "uz", "p"), NX*NY*NZ values,
+   x fastest; NULL if unknown */
+double *wetbridge_gas_field(void *ptr, const char *id, const char *name) {
+  FixWetbridgeGas *f = find_gas(ptr, id);
+  return f ? f->field(name) : NULL;
+}
+
+/* fix wetbridge/gas: write the gas field as legacy VTK now (call on every rank; rank 0 writes) */
+int wetbridge_gas_write_vtk(void *ptr, const char *id, const char *path) {
+  FixWetbridgeGas *f = find_gas(ptr, id);
+  if (!f) return -1;
+  int me = 0;
+  MPI_Comm_rank(static_cast<LAMMPS *>(ptr)->world, &me);
+  if (me == 0) f->write_vtk(path);
+  return 0;
+}
+
+/* drag kernel: Beetstra F(phi, Re) (cfd_kernels.h) */
+double wetbridge_k_beetstra(double phi, double Re) { return wetbridge::beetstra_F(phi, Re); }
 
 /* kernels, one point each (see wet_bridge_kernels.h) */
 double wetbridge_k_rupture_distance(double V, double theta) { return wetbridge::rupture_distance(V, theta); }

@@ -1,0 +1,654 @@
+/* ----------------------------------------------------------------------
+   fix wetbridge/gas: the gas phase of a fully periodic CFD-DEM box inside LIGGGHTS 3.8
+   (wetbridge project; M. Wu, PhD thesis TU Graz 2017, chapter 6, Table 6.1).
+
+   Syntax
+     fix ID group wetbridge/gas grid NX NY NZ rho_g RHO mu_g MU couple_every N keyword value ...
+       grid NX NY NZ          cells of the uniform gas grid spanning the (periodic) box
+       rho_g, mu_g            gas density (kg/m3) and viscosity (Pa s)
+       couple_every N         gas time step dt_g = N DEM steps
+       gravity gx gy gz       m/s2 (default 0 0 0); must equal the particles' fix gravity
+       pgrad balance          (default) mean pressure gradient = rho_mix g: the total momentum
+                              of gas + particles stays what it is (zero: init_gas zero_momentum)
+       pgrad fixed Gx Gy Gz   imposed mean pressure gradient (Pa/m)
+       frozen yes|no          yes: the gas sees the particles, no force is added to them
+       init_gas zero_momentum|rest   initial uniform gas velocity (default zero_momentum)
+       vtk N prefix           legacy VTK of the gas field every N steps: prefix_<step>.vtk
+       tol t                  pressure solve: max |continuity residual| * dt_g <= t (1e-10)
+
+   Model (docs/physics.md, "CFD-DEM gas phase (implementation)"):
+   * Gas: volume-averaged continuity and momentum of unresolved CFD-DEM in the form where the
+     gas feels -eps grad p and the particles drag + (-V_p grad p):
+       d eps/dt + div(eps u) = 0   (rho_g constant)
+       d(eps rho u)/dt + div(eps rho u u) = -eps grad p' - eps G + div(eps mu grad u)
+                                            + eps rho g + sum_i w_i K_i (v_i - u)/V_cell
+     p = p' + G.x, p' periodic, G the mean pressure gradient.
+   * Grid: cell-centred, periodic; deposition and interpolation with the same trilinear
+     (cloud-in-cell) weights, indices wrapped across periodic faces.
+   * Each coupling (every N steps, in post_force): each rank deposits its particles'
+     volume, K_i and K_i v_i (K_i from the gas field of the previous coupling), one
+     MPI_Allreduce, every rank advances the same gas problem one dt_g (explicit upwind
+     advection and viscous term, implicit drag, projection: variable-coefficient pressure
+     Poisson equation on the faces, Jacobi-preconditioned CG), then each particle gets
+     F_i = K_i (u(x_i) - v_i) - V_p (G + grad p'(x_i)), held for the next N steps. Deposit and
+     force use the same weights and positions, so the gas receives exactly the opposite
+     impulse: the total momentum of gas + particles changes by round-off only.
+   * Drag: Beetstra et al. 2007 (cfd_kernels.h), K = 3 pi mu d (1 - phi) F(phi, Re).
+   ---------------------------------------------------------------------- */
+#include "fix_wetbridge_gas.h"
+
+#include <mpi.h>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <ctime>
+#include <algorithm>
+
+#include "atom.h"
+#include "comm.h"
+#include "domain.h"
+#include "error.h"
+#include "force.h"
+#include "memory.h"
+#include "update.h"
+#include "cfd_kernels.h"
+
+using namespace LAMMPS_NS;
+using namespace FixConst;
+
+namespace {
+double cpu_now() {
+  timespec t;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return t.tv_sec + 1e-9 * t.tv_nsec;
+}
+const int RESTART_VERSION = 1;
+}  // namespace
+
+FixWetbridgeGas::FixWetbridgeGas(LAMMPS *lmp, int narg, char **arg)
+    : Fix(lmp, narg, arg), nx(0), ny(0), nz(0), nc(0), rho_g(-1.0), mu_g(-1.0), couple_every(0),
+      balance(true), frozen(false), zero_momentum(true), vtk_every(0), tol(1e-10), maxiter(2000),
+      fheld(NULL), nmax(0), initialised(false), last_couple(-1), ncouple(0), nsteps(0),
+      cpu_gas(0.0), cpu_cpl(0.0), cg_last(0) {
+  grav[0] = grav[1] = grav[2] = 0.0;
+  gfix[0] = gfix[1] = gfix[2] = 0.0;
+  G[0] = G[1] = G[2] = 0.0;
+  for (int i = 0; i < NVEC; ++i) vec[i] = 0.0;
+  int iarg = 3;
+  while (iarg < narg) {
+    const char *k = arg[iarg];
+    auto need = [&](int n) {
+      if (iarg + n >= narg) error->all(FLERR, "fix wetbridge/gas: missing value(s) after a keyword");
+    };
+    if (strcmp(k, "grid") == 0) {
+      need(3);
+      nx = force->inumeric(FLERR, arg[iarg + 1]); ny = force->inumeric(FLERR, arg[iarg + 2]);
+      nz = force->inumeric(FLERR, arg[iarg + 3]);
+      iarg += 4;
+    } else if (strcmp(k, "rho_g") == 0) {
+      need(1); rho_g = force->numeric(FLERR, arg[iarg + 1]); iarg += 2;
+    } else if (strcmp(k, "mu_g") == 0) {
+      need(1); mu_g = force->numeric(FLERR, arg[iarg + 1]); iarg += 2;
+    } else if (strcmp(k, "couple_every") == 0) {
+      need(1); couple_every = force->inumeric(FLERR, arg[iarg + 1]); iarg += 2;
+    } else if (strcmp(k, "gravity") == 0) {
+      need(3);
+      for (int d = 0; d < 3; ++d) grav[d] = force->numeric(FLERR, arg[iarg + 1 + d]);
+      iarg += 4;
+    } else if (strcmp(k, "pgrad") == 0) {
+      need(1);
+      if (strcmp(arg[iarg + 1], "balance") == 0) { balance = true; iarg += 2; }
+      else if (strcmp(arg[iarg + 1], "fixed") == 0) {
+        need(4);
+        balance = false;
+        for (int d = 0; d < 3; ++d) gfix[d] = force->numeric(FLERR, arg[iarg + 2 + d]);
+        iarg += 5;
+      } else error->all(FLERR, "fix wetbridge/gas: pgrad must be 'balance' or 'fixed Gx Gy Gz'");
+    } else if (strcmp(k, "frozen") == 0) {
+      need(1);
+      if (strcmp(arg[iarg + 1], "yes") == 0) frozen = true;
+      else if (strcmp(arg[iarg + 1], "no") == 0) frozen = false;
+      else error->all(FLERR, "fix wetbridge/gas: frozen must be yes or no");
+      iarg += 2;
+    } else if (strcmp(k, "init_gas") == 0) {
+      need(1);
+      if (strcmp(arg[iarg + 1], "zero_momentum") == 0) zero_momentum = true;
+      else if (strcmp(arg[iarg + 1], "rest") == 0) zero_momentum = false;
+      else error->all(FLERR, "fix wetbridge/gas: init_gas must be zero_momentum or rest");
+      iarg += 2;
+    } else if (strcmp(k, "vtk") == 0) {
+      need(2);
+      vtk_every = force->inumeric(FLERR, arg[iarg + 1]);
+      vtk_prefix = arg[iarg + 2];
+      if (vtk_every < 0) error->all(FLERR, "fix wetbridge/gas: vtk N must be >= 0");
+      iarg += 3;
+    } else if (strcmp(k, "tol") == 0) {
+      need(1); tol = force->numeric(FLERR, arg[iarg + 1]); iarg += 2;
+      if (!(tol > 0.0)) error->all(FLERR, "fix wetbridge/gas: tol must be > 0");
+    } else {
+      char msg[256];
+      snprintf(msg, sizeof msg, "fix wetbridge/gas: unknown keyword '%s' (grid rho_g mu_g couple_every gravity pgrad frozen init_gas vtk tol)", k);
+      error->all(FLERR, msg);
+    }
+  }
+  if (nx < 1 || ny < 1 || nz < 1) error->all(FLERR, "fix wetbridge/gas: grid NX NY NZ required, each >= 1");
+  if (!(rho_g > 0.0)) error->all(FLERR, "fix wetbridge/gas: rho_g required, > 0 (kg/m3)");
+  if (!(mu_g > 0.0)) error->all(FLERR, "fix wetbridge/gas: mu_g required, > 0 (Pa s)");
+  if (couple_every < 1) error->all(FLERR, "fix wetbridge/gas: couple_every required, integer >= 1");
+  if (!atom->radius_flag || !atom->rmass_flag) error->all(FLERR, "fix wetbridge/gas: needs atom_style sphere (radius, rmass)");
+  if (!domain->xperiodic || !domain->yperiodic || !domain->zperiodic)
+    error->all(FLERR, "fix wetbridge/gas: the box must be periodic in x, y and z");
+  if (domain->triclinic) error->all(FLERR, "fix wetbridge/gas: triclinic boxes are not supported");
+
+  nc = nx * ny * nz;
+  for (int d = 0; d < 3; ++d) lo[d] = domain->boxlo[d];
+  h[0] = domain->prd[0] / nx; h[1] = domain->prd[1] / ny; h[2] = domain->prd[2] / nz;
+  eps.assign(nc, 1.0); p.assign(nc, 0.0); epsn.assign(nc, 1.0); acoef.assign(nc, 0.0);
+  bvec.assign(nc, 0.0); dp.assign(nc, 0.0); r.assign(nc, 0.0); zv.assign(nc, 0.0); pv.assign(nc, 0.0); qv.assign(nc, 0.0);
+  for (int d = 0; d < 3; ++d) {
+    u[d].assign(nc, 0.0); flux[d].assign(nc, 0.0); ustar[d].assign(nc, 0.0); cf[d].assign(nc, 0.0); gpd[d].assign(nc, 0.0);
+  }
+  for (int q = 0; q < 6; ++q) nbr[q].resize(nc);
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i) {
+        const int c = i + nx * (j + ny * k);
+        nbr[0][c] = (i + 1 == nx ? 0 : i + 1) + nx * (j + ny * k);
+        nbr[1][c] = (i == 0 ? nx - 1 : i - 1) + nx * (j + ny * k);
+        nbr[2][c] = i + nx * ((j + 1 == ny ? 0 : j + 1) + ny * k);
+        nbr[3][c] = i + nx * ((j == 0 ? ny - 1 : j - 1) + ny * k);
+        nbr[4][c] = i + nx * (j + ny * (k + 1 == nz ? 0 : k + 1));
+        nbr[5][c] = i + nx * (j + ny * (k == 0 ? nz - 1 : k - 1));
+      }
+  dep.assign(5 * (size_t)nc + 8, 0.0);
+
+  vector_flag = 1; size_vector = NVEC; global_freq = 1; extvector = 0;
+  peratom_flag = 1; size_peratom_cols = 3; peratom_freq = 1;
+  restart_global = 1; restart_peratom = 1; create_attribute = 1;
+  grow_arrays(atom->nmax);
+  atom->add_callback(0);
+  atom->add_callback(1);
+  for (int i = 0; i < atom->nlocal; ++i) set_arrays(i);
+}
+
+FixWetbridgeGas::~FixWetbridgeGas() {
+  atom->delete_callback(id, 0);
+  atom->delete_callback(id, 1);
+  memory->destroy(fheld);
+}
+
+int FixWetbridgeGas::setmask() { return POST_FORCE | END_OF_STEP; }
+
+void FixWetbridgeGas::init() {
+  for (int d = 0; d < 3; ++d)
+    if (std::fabs(domain->boxlo[d] - lo[d]) > 1e-12 * domain->prd[d] ||
+        std::fabs(domain->prd[d] / (d == 0 ? nx : d == 1 ? ny : nz) - h[d]) > 1e-12 * h[d])
+      error->all(FLERR, "fix wetbridge/gas: the box changed since the fix was defined");
+}
+
+/* ---------------- grid helpers ---------------- */
+
+void FixWetbridgeGas::weights(const double *x, int *cell, double *w) const {
+  int i0, i1, j0, j1, k0, k1;
+  double wx, wy, wz;
+  wetbridge::cic_1d((x[0] - lo[0]) / h[0], nx, i0, i1, wx);
+  wetbridge::cic_1d((x[1] - lo[1]) / h[1], ny, j0, j1, wy);
+  wetbridge::cic_1d((x[2] - lo[2]) / h[2], nz, k0, k1, wz);
+  const int I[2] = {i0, i1}, J[2] = {j0, j1}, K[2] = {k0, k1};
+  const double WX[2] = {1.0 - wx, wx}, WY[2] = {1.0 - wy, wy}, WZ[2] = {1.0 - wz, wz};
+  int q = 0;
+  for (int c = 0; c < 2; ++c)
+    for (int b = 0; b < 2; ++b)
+      for (int a = 0; a < 2; ++a, ++q) {
+        cell[q] = I[a] + nx * (J[b] + ny * K[c]);
+        w[q] = WX[a] * WY[b] * WZ[c];
+      }
+}
+
+/* cell-centred gradient (central differences; sums to zero over the periodic grid) */
+void FixWetbridgeGas::grad_c(const std::vector<double> &q, int c, double *g) const {
+  g[0] = (q[nbr[0][c]] - q[nbr[1][c]]) / (2.0 * h[0]);
+  g[1] = (q[nbr[2][c]] - q[nbr[3][c]]) / (2.0 * h[1]);
+  g[2] = (q[nbr[4][c]] - q[nbr[5][c]]) / (2.0 * h[2]);
+}
+
+double *FixWetbridgeGas::field(const char *name) {
+  if (strcmp(name, "eps") == 0) return eps.data();
+  if (strcmp(name, "ux") == 0) return u[0].data();
+  if (strcmp(name, "uy") == 0) return u[1].data();
+  if (strcmp(name, "uz") == 0) return u[2].data();
+  if (strcmp(name, "p") == 0) return p.data();
+  return NULL;
+}
+
+/* ---------------- time stepping ---------------- */
+
+void FixWetbridgeGas::init_gas() {
+  // void fraction of the initial particles (the only extra allreduce), uniform gas velocity
+  const double t0 = cpu_now();
+  double **x = atom->x, **v = atom->v, *radius = atom->radius, *rmass = atom->rmass;
+  const int nlocal = atom->nlocal, *mask = atom->mask;
+  std::fill(dep.begin(), dep.end(), 0.0);
+  double *vol = dep.data(), *tail = dep.data() + 5 * (size_t)nc;
+  int cell[8]; double w[8];
+  for (int i = 0; i < nlocal; ++i) {
+    if (!(mask[i] & groupbit)) continue;
+    const double Vp = 4.0 / 3.0 * M_PI * radius[i] * radius[i] * radius[i];
+    weights(x[i], cell, w);
+    for (int q = 0; q < 8; ++q) vol[cell[q]] += w[q] * Vp;
+    for (int d = 0; d < 3; ++d) tail[d] += rmass[i] * v[i][d];
+  }
+  MPI_Allreduce(MPI_IN_PLACE, dep.data(), (int)dep.size(), MPI_DOUBLE, MPI_SUM, world);
+  const double Vc = h[0] * h[1] * h[2];
+  double gasvol = 0.0;
+  for (int c = 0; c < nc; ++c) {
+    eps[c] = 1.0 - vol[c] / Vc;
+    if (!(eps[c] > 0.0)) error->all(FLERR, "fix wetbridge/gas: solids fraction >= 1 in a cell (grid too fine for the particles)");
+    gasvol += eps[c] * Vc;
+  }
+  for (int d = 0; d < 3; ++d) {
+    const double u0 = zero_momentum ? -tail[d] / (rho_g * gasvol) : 0.0;
+    std::fill(u[d].begin(), u[d].end(), u0);
+  }
+  std::fill(p.begin(), p.end(), 0.0);
+  for (int d = 0; d < 3; ++d)
+    for (int c = 0; c < nc; ++c) flux[d][c] = 0.5 * (eps[c] + eps[nbr[2 * d][c]]) * u[d][c];
+  initialised = true;
+  cpu_cpl += cpu_now() - t0;
+}
+
+void FixWetbridgeGas::setup(int) {
+  if (!initialised) {
+    init_gas();
+    couple();
+    if (zero_momentum && !frozen) remove_half_step_offset();
+  } else if (update->ntimestep - last_couple >= couple_every) {
+    couple();
+  }
+  apply_held();
+}
+
+/* Velocity Verlet gives the particles only half a step of the setup forces before the first full
+   step, the gas the full dt_g: the total momentum at the coupling steps (half-step particle
+   velocities) would carry the constant offset -dt/2 sum_i (F_i + m_i g). Removed once from the
+   uniform gas velocity (assumes gravity is the only other external force on the particles). */
+void FixWetbridgeGas::remove_half_step_offset() {
+  const double *rmass = atom->rmass;
+  const int nlocal = atom->nlocal, *mask = atom->mask;
+  double loc[3] = {0.0, 0.0, 0.0}, tot[3];
+  for (int i = 0; i < nlocal; ++i)
+    if (mask[i] & groupbit)
+      for (int d = 0; d < 3; ++d) loc[d] += fheld[i][d] + rmass[i] * grav[d];
+  MPI_Allreduce(loc, tot, 3, MPI_DOUBLE, MPI_SUM, world);
+  const double Vc = h[0] * h[1] * h[2];
+  double gasvol = 0.0;
+  for (int c = 0; c < nc; ++c) gasvol += eps[c] * Vc;
+  for (int d = 0; d < 3; ++d) {
+    const double du = 0.5 * update->dt * tot[d] / (rho_g * gasvol);
+    for (int c = 0; c < nc; ++c) {
+      u[d][c] += du;
+      flux[d][c] += 0.5 * (eps[c] + eps[nbr[2 * d][c]]) * du;
+    }
+  }
+}
+
+void FixWetbridgeGas::post_force(int) {
+  ++nsteps;
+  if (update->ntimestep - last_couple >= couple_every) couple();
+  apply_held();
+}
+
+void FixWetbridgeGas::apply_held() {
+  if (frozen) return;
+  double **f = atom->f;
+  const int nlocal = atom->nlocal, *mask = atom->mask;
+  for (int i = 0; i < nlocal; ++i)
+    if (mask[i] & groupbit) { f[i][0] += fheld[i][0]; f[i][1] += fheld[i][1]; f[i][2] += fheld[i][2]; }
+}
+
+void FixWetbridgeGas::couple() {
+  const double t0 = cpu_now();
+  double **x = atom->x, **v = atom->v, *radius = atom->radius, *rmass = atom->rmass;
+  const int nlocal = atom->nlocal, *mask = atom->mask;
+  const double Vc = h[0] * h[1] * h[2];
+  if ((int)Kp.size() < nlocal) Kp.resize(nlocal);
+  std::fill(dep.begin(), dep.end(), 0.0);
+  double *dV = dep.data(), *dK = dV + nc, *dKv = dV + 2 * (size_t)nc, *tail = dV + 5 * (size_t)nc;
+  int cell[8]; double w[8];
+  for (int i = 0; i < nlocal; ++i) {
+    if (!(mask[i] & groupbit)) { Kp[i] = 0.0; continue; }
+    const double d = 2.0 * radius[i], Vp = M_PI / 6.0 * d * d * d;
+    weights(x[i], cell, w);
+    double e = 0.0, ug[3] = {0.0, 0.0, 0.0};
+    for (int q = 0; q < 8; ++q) {
+      const int c = cell[q];
+      e += w[q] * eps[c];
+      ug[0] += w[q] * u[0][c]; ug[1] += w[q] * u[1][c]; ug[2] += w[q] * u[2][c];
+    }
+    const double sx = ug[0] - v[i][0], sy = ug[1] - v[i][1], sz = ug[2] - v[i][2];
+    const double slip = std::sqrt(sx * sx + sy * sy + sz * sz);
+    const double phi = std::min(std::max(1.0 - e, 0.0), 0.95);
+    const double K = wetbridge::beetstra_K(phi, slip, d, rho_g, mu_g);
+    Kp[i] = K;
+    for (int q = 0; q < 8; ++q) {
+      const int c = cell[q];
+      const double wK = w[q] * K;
+      dV[c] += w[q] * Vp;
+      dK[c] += wK;
+      dKv[c] += wK * v[i][0];
+      dKv[nc + c] += wK * v[i][1];
+      dKv[2 * nc + c] += wK * v[i][2];
+    }
+    const double m = rmass[i];
+    tail[0] += m; tail[1] += Vp;
+    tail[2] += m * v[i][0]; tail[3] += m * v[i][1]; tail[4] += m * v[i][2];
+    tail[5] += m * std::sqrt(v[i][0] * v[i][0] + v[i][1] * v[i][1] + v[i][2] * v[i][2]);
+    tail[6] += 1.0;
+  }
+  MPI_Allreduce(MPI_IN_PLACE, dep.data(), (int)dep.size(), MPI_DOUBLE, MPI_SUM, world);
+  const double t1 = cpu_now();
+
+  // diagnostics of the state at the coupling time (gas before its step)
+  double Pg[3] = {0.0, 0.0, 0.0}, Pg_abs = 0.0;
+  for (int c = 0; c < nc; ++c) {
+    const double m = rho_g * eps[c] * Vc;
+    Pg[0] += m * u[0][c]; Pg[1] += m * u[1][c]; Pg[2] += m * u[2][c];
+    Pg_abs += m * std::sqrt(u[0][c] * u[0][c] + u[1][c] * u[1][c] + u[2][c] * u[2][c]);
+  }
+  const double mass_p = tail[0], vol_p = tail[1];
+  for (int d = 0; d < 3; ++d) {
+    vec[3 + d] = mass_p > 0.0 ? tail[2 + d] / mass_p : 0.0;
+    vec[10 + d] = Pg[d] + tail[2 + d];
+  }
+  vec[13] = Pg_abs + tail[5];
+
+  gas_step(vol_p, mass_p);
+  const double t2 = cpu_now();
+
+  // forces on the particles from the new gas field, held for the next couple_every steps
+  for (int i = 0; i < nlocal; ++i) {
+    if (!(mask[i] & groupbit)) { fheld[i][0] = fheld[i][1] = fheld[i][2] = 0.0; continue; }
+    const double d = 2.0 * radius[i], Vp = M_PI / 6.0 * d * d * d;
+    weights(x[i], cell, w);
+    double ug[3] = {0.0, 0.0, 0.0}, gp[3] = {0.0, 0.0, 0.0};
+    for (int q = 0; q < 8; ++q) {
+      const int c = cell[q];
+      for (int k = 0; k < 3; ++k) { ug[k] += w[q] * u[k][c]; gp[k] += w[q] * gpd[k][c]; }
+    }
+    for (int k = 0; k < 3; ++k) fheld[i][k] = Kp[i] * (ug[k] - v[i][k]) - Vp * (G[k] + gp[k]);
+  }
+  const double t3 = cpu_now();
+  cpu_cpl += (t1 - t0) + (t3 - t2);
+  cpu_gas += t2 - t1;
+  last_couple = update->ntimestep;
+  ++ncouple;
+
+  // remaining output vector entries
+  double gasvol = 0.0, ug[3] = {0.0, 0.0, 0.0};
+  for (int c = 0; c < nc; ++c) {
+    gasvol += eps[c] * Vc;
+    for (int d = 0; d < 3; ++d) ug[d] += eps[c] * Vc * u[d][c];
+  }
+  for (int d = 0; d < 3; ++d) { vec[d] = ug[d] / gasvol; vec[7 + d] = G[d]; }
+  const double gm = std::sqrt(grav[0] * grav[0] + grav[1] * grav[1] + grav[2] * grav[2]);
+  const double Gm = std::sqrt(G[0] * G[0] + G[1] * G[1] + G[2] * G[2]);
+  double dir[3] = {0.0, 0.0, 0.0};
+  for (int d = 0; d < 3; ++d) dir[d] = gm > 0.0 ? -grav[d] / gm : (Gm > 0.0 ? -G[d] / Gm : 0.0);
+  vec[6] = 0.0;
+  for (int d = 0; d < 3; ++d) vec[6] += (vec[d] - vec[3 + d]) * dir[d];
+  vec[14] = cpu_gas; vec[15] = cpu_cpl; vec[16] = (double)ncouple; vec[17] = cg_last;
+  vec[18] = vol_p / (domain->prd[0] * domain->prd[1] * domain->prd[2]);
+  vec[20] = (double)nsteps;
+}
+
+/* one gas step of dt_g from the deposit in dep (volume, K, K v per cell) */
+void FixWetbridgeGas::gas_step(double vol_p, double mass_p) {
+  const double dt = couple_every * update->dt;
+  const double Vc = h[0] * h[1] * h[2];
+  const double *dV = dep.data(), *dK = dV + nc, *dKv = dV + 2 * (size_t)nc;
+  double gasvol = 0.0;
+  for (int c = 0; c < nc; ++c) {
+    epsn[c] = 1.0 - dV[c] / Vc;
+    if (!(epsn[c] > 0.0)) error->one(FLERR, "fix wetbridge/gas: solids fraction >= 1 in a cell (grid too fine for the particles)");
+    gasvol += epsn[c] * Vc;
+  }
+  if (balance) {
+    // mean pressure gradient carrying the weight of gas + particles: -G (V_gas + V_p) + g (rho_g V_gas + m_p) = 0
+    const double rho_mix = (rho_g * gasvol + mass_p) / (gasvol + vol_p);
+    for (int d = 0; d < 3; ++d) G[d] = rho_mix * grav[d];
+  } else {
+    for (int d = 0; d < 3; ++d) G[d] = gfix[d];
+  }
+  // predictor with the old pressure: a u* = rho eps u / dt - adv + visc + eps'(rho g - G - grad p') + K v / V
+  for (int c = 0; c < nc; ++c) acoef[c] = rho_g * epsn[c] / dt + dK[c] / Vc;
+  double gc[3];
+  for (int c = 0; c < nc; ++c) {
+    grad_c(p, c, gc);
+    for (int d = 0; d < 3; ++d) {
+      const std::vector<double> &ud = u[d];
+      double adv = 0.0, vis = 0.0;
+      for (int e = 0; e < 3; ++e) {
+        const int cp = nbr[2 * e][c], cm = nbr[2 * e + 1][c];
+        const double Fp = flux[e][c], Fm = flux[e][cm];
+        adv += rho_g * ((Fp > 0.0 ? Fp * ud[c] : Fp * ud[cp]) - (Fm > 0.0 ? Fm * ud[cm] : Fm * ud[c])) / h[e];
+        const double ep = 0.5 * (epsn[c] + epsn[cp]), em = 0.5 * (epsn[c] + epsn[cm]);
+        vis += mu_g * (ep * (ud[cp] - ud[c]) - em * (ud[c] - ud[cm])) / (h[e] * h[e]);
+      }
+      const double rhs = rho_g * eps[c] * ud[c] / dt - adv + vis + epsn[c] * (rho_g * grav[d] - G[d] - gc[d]) + dKv[d * (size_t)nc + c] / Vc;
+      ustar[d][c] = rhs / acoef[c];
+    }
+  }
+  // face velocities (pressure-weighted interpolation), Poisson coefficients and right-hand side
+  for (int d = 0; d < 3; ++d) {
+    for (int c = 0; c < nc; ++c) {
+      const int cp = nbr[2 * d][c];
+      const double bc = epsn[c] / acoef[c], bp = epsn[cp] / acoef[cp], bf = 0.5 * (bc + bp);
+      double g0[3], g1[3];
+      grad_c(p, c, g0); grad_c(p, cp, g1);
+      const double Uf = 0.5 * (ustar[d][c] + bc * g0[d] + ustar[d][cp] + bp * g1[d]) - bf * (p[cp] - p[c]) / h[d];
+      const double ef = 0.5 * (epsn[c] + epsn[cp]);
+      flux[d][c] = ef * Uf;           // predicted eps U on the face (corrected below)
+      cf[d][c] = ef * bf / (h[d] * h[d]);
+    }
+  }
+  // b = div(eps U*) + (eps' - eps)/dt; solve A dp = -b, A = -div(eps b grad) (SPD on mean-free fields)
+  double bmean = 0.0;
+  for (int c = 0; c < nc; ++c) {
+    double div = 0.0;
+    for (int d = 0; d < 3; ++d) div += (flux[d][c] - flux[d][nbr[2 * d + 1][c]]) / h[d];
+    bvec[c] = -(div + (epsn[c] - eps[c]) / dt);
+    bmean += bvec[c];
+  }
+  bmean /= nc;
+  for (int c = 0; c < nc; ++c) bvec[c] -= bmean;
+  cg_last = cg_solve(dt);
+  // corrections
+  double pm = 0.0;
+  for (int c = 0; c < nc; ++c) pm += p[c] + dp[c];
+  pm /= nc;
+  for (int d = 0; d < 3; ++d)
+    for (int c = 0; c < nc; ++c) {
+      const int cp = nbr[2 * d][c];
+      const double bf = 0.5 * (epsn[c] / acoef[c] + epsn[cp] / acoef[cp]);
+      const double ef = 0.5 * (epsn[c] + epsn[cp]);
+      flux[d][c] -= ef * bf * (dp[cp] - dp[c]) / h[d];
+    }
+  for (int c = 0; c < nc; ++c) {
+    grad_c(dp, c, gc);
+    const double bc = epsn[c] / acoef[c];
+    for (int d = 0; d < 3; ++d) u[d][c] = ustar[d][c] - bc * gc[d];
+  }
+  // continuity residual after the projection: max |div(eps U) + (eps' - eps)/dt| dt (a void fraction)
+  double res = 0.0;
+  for (int c = 0; c < nc; ++c) {
+    double div = 0.0;
+    for (int d = 0; d < 3; ++d) div += (flux[d][c] - flux[d][nbr[2 * d + 1][c]]) / h[d];
+    res = std::max(res, std::fabs(div + (epsn[c] - eps[c]) / dt));
+  }
+  vec[19] = res * dt;
+  for (int c = 0; c < nc; ++c) p[c] += dp[c] - pm;
+  for (int c = 0; c < nc; ++c) {
+    grad_c(p, c, gc);
+    for (int d = 0; d < 3; ++d) gpd[d][c] = gc[d];
+    eps[c] = epsn[c];
+  }
+}
+
+/* Jacobi-preconditioned CG for A dp = b (A = sum over faces of cf (dp_c - dp_nb)); returns iterations */
+int FixWetbridgeGas::cg_solve(double dt) {
+  auto apply = [&](const std::vector<double> &xv, std::vector<double> &yv) {
+    for (int c = 0; c < nc; ++c) {
+      double s = 0.0;
+      const double xc = xv[c];
+      for (int d = 0; d < 3; ++d) {
+        const int cp = nbr[2 * d][c], cm = nbr[2 * d + 1][c];
+        s += cf[d][c] * (xc - xv[cp]) + cf[d][cm] * (xc - xv[cm]);
+      }
+      yv[c] = s;
+    }
+  };
+  std::fill(dp.begin(), dp.end(), 0.0);
+  for (int c = 0; c < nc; ++c) r[c] = bvec[c];
+  double rmax = 0.0;
+  for (int c = 0; c < nc; ++c) rmax = std::max(rmax, std::fabs(r[c]));
+  if (rmax * dt <= tol) return 0;
+  std::vector<double> dinv(nc);
+  for (int c = 0; c < nc; ++c) {
+    double s = 0.0;
+    for (int d = 0; d < 3; ++d) s += cf[d][c] + cf[d][nbr[2 * d + 1][c]];
+    dinv[c] = 1.0 / s;
+  }
+  double rz = 0.0;
+  for (int c = 0; c < nc; ++c) { zv[c] = dinv[c] * r[c]; pv[c] = zv[c]; rz += r[c] * zv[c]; }
+  int it = 0;
+  for (it = 1; it <= maxiter; ++it) {
+    apply(pv, qv);
+    double pq = 0.0;
+    for (int c = 0; c < nc; ++c) pq += pv[c] * qv[c];
+    if (!(pq > 0.0)) break;
+    const double alpha = rz / pq;
+    rmax = 0.0;
+    for (int c = 0; c < nc; ++c) {
+      dp[c] += alpha * pv[c];
+      r[c] -= alpha * qv[c];
+      rmax = std::max(rmax, std::fabs(r[c]));
+    }
+    if (rmax * dt <= tol) break;
+    double rz1 = 0.0;
+    for (int c = 0; c < nc; ++c) { zv[c] = dinv[c] * r[c]; rz1 += r[c] * zv[c]; }
+    const double beta = rz1 / rz;
+    rz = rz1;
+    for (int c = 0; c < nc; ++c) pv[c] = zv[c] + beta * pv[c];
+  }
+  if (it > maxiter && comm->me == 0)
+    error->warning(FLERR, "fix wetbridge/gas: pressure CG did not converge (maxiter)");
+  return it;
+}
+
+void FixWetbridgeGas::end_of_step() {
+  if (vtk_every > 0 && update->ntimestep % vtk_every == 0 && comm->me == 0) {
+    char path[4096];
+    snprintf(path, sizeof path, "%s_%lld.vtk", vtk_prefix.c_str(), (long long)update->ntimestep);
+    write_vtk(path);
+  }
+}
+
+/* legacy VTK STRUCTURED_POINTS, point data at the cell centres; written to a temporary
+   file and renamed (never half-written) */
+void FixWetbridgeGas::write_vtk(const char *path) {
+  std::string tmp = std::string(path) + ".tmp";
+  FILE *fp = fopen(tmp.c_str(), "w");
+  if (!fp) { error->warning(FLERR, "fix wetbridge/gas: cannot write the vtk file"); return; }
+  fprintf(fp, "# vtk DataFile Version 3.0\nwetbridge/gas step %lld\nASCII\nDATASET STRUCTURED_POINTS\n",
+          (long long)update->ntimestep);
+  fprintf(fp, "DIMENSIONS %d %d %d\nORIGIN %.12g %.12g %.12g\nSPACING %.12g %.12g %.12g\nPOINT_DATA %d\n", nx, ny, nz,
+          lo[0] + 0.5 * h[0], lo[1] + 0.5 * h[1], lo[2] + 0.5 * h[2], h[0], h[1], h[2], nc);
+  fprintf(fp, "SCALARS eps double 1\nLOOKUP_TABLE default\n");
+  for (int c = 0; c < nc; ++c) fprintf(fp, "%.10g\n", eps[c]);
+  fprintf(fp, "SCALARS phi double 1\nLOOKUP_TABLE default\n");
+  for (int c = 0; c < nc; ++c) fprintf(fp, "%.10g\n", 1.0 - eps[c]);
+  fprintf(fp, "SCALARS p double 1\nLOOKUP_TABLE default\n");
+  for (int c = 0; c < nc; ++c) fprintf(fp, "%.10g\n", p[c]);
+  fprintf(fp, "VECTORS U double\n");
+  for (int c = 0; c < nc; ++c) fprintf(fp, "%.10g %.10g %.10g\n", u[0][c], u[1][c], u[2][c]);
+  fclose(fp);
+  rename(tmp.c_str(), path);
+}
+
+double FixWetbridgeGas::compute_vector(int n) { return (n >= 0 && n < NVEC) ? vec[n] : 0.0; }
+
+/* ---------------- per-atom storage ---------------- */
+
+void FixWetbridgeGas::grow_arrays(int nmax_new) {
+  memory->grow(fheld, nmax_new, 3, "wetbridge/gas:fheld");
+  for (int i = nmax; i < nmax_new; ++i) fheld[i][0] = fheld[i][1] = fheld[i][2] = 0.0;
+  nmax = nmax_new;
+  array_atom = fheld;
+}
+
+void FixWetbridgeGas::copy_arrays(int i, int j, int) {
+  fheld[j][0] = fheld[i][0]; fheld[j][1] = fheld[i][1]; fheld[j][2] = fheld[i][2];
+}
+
+void FixWetbridgeGas::set_arrays(int i) { fheld[i][0] = fheld[i][1] = fheld[i][2] = 0.0; }
+
+int FixWetbridgeGas::pack_exchange(int i, double *buf) {
+  buf[0] = fheld[i][0]; buf[1] = fheld[i][1]; buf[2] = fheld[i][2];
+  return 3;
+}
+
+int FixWetbridgeGas::unpack_exchange(int nlocal, double *buf) {
+  fheld[nlocal][0] = buf[0]; fheld[nlocal][1] = buf[1]; fheld[nlocal][2] = buf[2];
+  return 3;
+}
+
+int FixWetbridgeGas::pack_restart(int i, double *buf) {
+  buf[0] = 4; buf[1] = fheld[i][0]; buf[2] = fheld[i][1]; buf[3] = fheld[i][2];
+  return 4;
+}
+
+void FixWetbridgeGas::unpack_restart(int nlocal, int nth) {
+  double **extra = atom->extra;
+  int m = 0;
+  for (int n = 0; n < nth; ++n) m += static_cast<int>(extra[nlocal][m]);
+  fheld[nlocal][0] = extra[nlocal][m + 1]; fheld[nlocal][1] = extra[nlocal][m + 2]; fheld[nlocal][2] = extra[nlocal][m + 3];
+}
+
+/* global restart: header, then eps, u (3), p', face fluxes (3), grad p' (3) */
+void FixWetbridgeGas::write_restart(FILE *fp) {
+  if (comm->me != 0) return;
+  std::vector<double> list;
+  list.push_back(RESTART_VERSION); list.push_back(nx); list.push_back(ny); list.push_back(nz);
+  list.push_back(initialised ? 1.0 : 0.0); list.push_back((double)last_couple); list.push_back((double)ncouple);
+  list.push_back((double)nsteps); list.push_back(cpu_gas); list.push_back(cpu_cpl); list.push_back(cg_last);
+  for (int d = 0; d < 3; ++d) list.push_back(G[d]);
+  for (int k = 0; k < NVEC; ++k) list.push_back(vec[k]);
+  list.insert(list.end(), eps.begin(), eps.end());
+  for (int d = 0; d < 3; ++d) list.insert(list.end(), u[d].begin(), u[d].end());
+  list.insert(list.end(), p.begin(), p.end());
+  for (int d = 0; d < 3; ++d) list.insert(list.end(), flux[d].begin(), flux[d].end());
+  for (int d = 0; d < 3; ++d) list.insert(list.end(), gpd[d].begin(), gpd[d].end());
+  int size = (int)(list.size() * sizeof(double));
+  fwrite(&size, sizeof(int), 1, fp);
+  fwrite(list.data(), sizeof(double), list.size(), fp);
+}
+
+void FixWetbridgeGas::restart(char *buf) {
+  const double *l = (const double *)buf;
+  if ((int)l[0] != RESTART_VERSION || (int)l[1] != nx || (int)l[2] != ny || (int)l[3] != nz)
+    error->all(FLERR, "fix wetbridge/gas: restart file from another grid or version");
+  int m = 4;
+  initialised = l[m++] != 0.0; last_couple = (bigint)l[m++]; ncouple = (bigint)l[m++];
+  nsteps = (bigint)l[m++]; cpu_gas = l[m++]; cpu_cpl = l[m++]; cg_last = (int)l[m++];
+  for (int d = 0; d < 3; ++d) G[d] = l[m++];
+  for (int k = 0; k < NVEC; ++k) vec[k] = l[m++];
+  auto take = [&](std::vector<double> &a) { std::copy(l + m, l + m + nc, a.begin()); m += nc; };
+  take(eps);
+  for (int d = 0; d < 3; ++d) take(u[d]);
+  take(p);
+  for (int d = 0; d < 3; ++d) take(flux[d]);
+  for (int d = 0; d < 3; ++d) take(gpd[d]);
+}
+
+double FixWetbridgeGas::memory_usage() { return (double)nmax * 3 * sizeof(double) + (double)nc * 40 * sizeof(double); }

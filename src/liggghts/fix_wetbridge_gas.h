@@ -1,0 +1,88 @@
+/* fix wetbridge/gas: the gas phase of a fully periodic CFD-DEM box (M. Wu, PhD thesis TU Graz
+   2017, chapter 6, Table 6.1) inside LIGGGHTS 3.8 (see fix_wetbridge_gas.cpp for the syntax). */
+#ifndef WETBRIDGE_FIX_WETBRIDGE_GAS_H
+#define WETBRIDGE_FIX_WETBRIDGE_GAS_H
+
+#include "fix.h"
+#include <string>
+#include <vector>
+
+namespace LAMMPS_NS {
+
+class FixWetbridgeGas : public Fix {
+ public:
+  FixWetbridgeGas(class LAMMPS *, int, char **);
+  ~FixWetbridgeGas();
+  int setmask();
+  void init();
+  void setup(int);
+  void post_force(int);
+  void end_of_step();
+
+  void grow_arrays(int);
+  void copy_arrays(int, int, int);
+  void set_arrays(int);
+  int pack_exchange(int, double *);
+  int unpack_exchange(int, double *);
+  int pack_restart(int, double *);
+  void unpack_restart(int, int);
+  int size_restart(int) { return 4; }
+  int maxsize_restart() { return 4; }
+  void write_restart(FILE *);
+  void restart(char *);
+
+  double compute_vector(int);
+  double memory_usage();
+
+  // for the C API: grid and the replicated fields (x fastest, then y, then z)
+  int nx, ny, nz, nc;
+  double lo[3], h[3];
+  double *field(const char *name);
+  void write_vtk(const char *path);
+
+  enum { NVEC = 21 };
+
+ private:
+  double rho_g, mu_g;
+  int couple_every;
+  double grav[3];
+  bool balance;
+  double gfix[3];
+  bool frozen, zero_momentum;
+  int vtk_every;
+  std::string vtk_prefix;
+  double tol;
+  int maxiter;
+
+  // gas state (identical on every rank)
+  std::vector<double> eps, u[3], p, flux[3];   // flux[d][c]: eps U on the + face of cell c in d
+  std::vector<int> nbr[6];                    // neighbour cells +x -x +y -y +z -z (periodic)
+  // work
+  std::vector<double> dep;                    // deposit buffer (allreduced)
+  std::vector<double> epsn, acoef, ustar[3], cf[3], bvec, dp, r, zv, pv, qv, gpd[3];
+  std::vector<double> Kp;                     // drag coefficient per owned atom (one coupling)
+
+  double **fheld;                             // per atom: gas force (drag + pressure gradient), held
+  int nmax;
+
+  bool initialised;
+  bigint last_couple;
+  bigint ncouple, nsteps;
+  double cpu_gas, cpu_cpl;
+  int cg_last;
+  double vec[NVEC];
+  double G[3];                                // mean pressure gradient of the last coupling
+
+  void init_gas();
+  void couple();
+  void gas_step(double vol_p, double mass_p);
+  void apply_held();
+  void remove_half_step_offset();
+  int cg_solve(double dtg);
+  void grad_c(const std::vector<double> &q, int c, double *g) const;
+  void weights(const double *x, int *cell, double *w) const;
+};
+
+}  // namespace LAMMPS_NS
+
+#endif
