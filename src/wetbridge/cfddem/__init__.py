@@ -1,7 +1,7 @@
 """CFD-DEM stage: wet fluidized beds in a fully periodic box (thesis ch. 6, Tables 6.1-6.2).
 
 LIGGGHTS with ``fix wet/bridge`` (models A, B, C; or dry) and the gas phase ``fix wetbridge/gas``
-(src/liggghts). A run of the ``cfddem`` configuration section (:mod:`.scene`: parameters, derived
+(src/liggghts), whose drag law has its Python reference in :mod:`.drag`. A run of the ``cfddem`` configuration section (:mod:`.scene`: parameters, derived
 values, particle placement) is rendered into a case folder (:mod:`.case`), run in restartable
 chunks with progress lines (:mod:`.run`) and turned into its outputs (:mod:`.post`).
 :func:`run_stage` does all of it for one run; :func:`check_config` checks the section.
