@@ -123,7 +123,8 @@ dem:
 # fix wet/bridge and the gas phase fix wetbridge/gas (Beetstra drag, mean pressure gradient balancing
 # the weight). Keys left out take the Table 6.2 values (workflow/schemas/cfddem.schema.yaml); times in
 # t_ref = v_t/g = 0.051 s. results/cfddem/<run>/: slip.csv, liquid.csv, snapshot.png, slip.png,
-# summary.json, case/post/*.vtk. Demo: one small coupled run (see its comment for the cost).
+# summary.json, case/post/*.vtk. Demo: one small coupled run, 1565 particles, 51000 DEM steps (1 t_ref):
+# 23 s CPU (measured 2026-12-17 on a loaded 2-core machine, 82 s wall there).
 cfddem:
   enabled: true
   defaults:
@@ -131,6 +132,6 @@ cfddem:
     box_unit: d_p
     cells: [4, 16, 4]         # 4 d_p per cell (Table 6.2: 3.1 d_p)
   runs:
-    - {name: demo_C_Bo10, model: C, Bo: 10.0, BoCa: 10.0, h0_plus: 0.036, t_end: 0.5, sample_every: 0.01,
+    - {name: demo_C_Bo10, model: C, Bo: 10.0, BoCa: 10.0, h0_plus: 0.036, t_end: 1.0, sample_every: 0.01,
        vtk_every: 0.25, v_rms: 0.05}
   sweeps: []                  # grids, e.g. {name: bo, model: [A, C], Bo: [1.0, 10.0, 100.0]}

@@ -180,7 +180,7 @@ def _mpi(case: Path, run: Run, start: int, progress: Progress, impacts_fix: str 
 def advance(case, run: Run, impacts_fix: str | None = None, out=None) -> dict:
     """Bring the case to ``run.n_steps``: start from data.lmp or resume from the newest restart.
     Returns {start_step, steps_done, wall_s, cpu_s}."""
-    case = Path(case)
+    case = Path(case).resolve()   # the serial run works inside the case folder
     with case_lock(case):
         inp = case_mod.prepare(case, run, impacts_fix)
         done = restart_steps(case)
