@@ -32,8 +32,12 @@ from ..templating import fmt
 
 MODELS = ("A", "B", "C", "dry")
 LIQUID_MODES = ("uniform", "wetted_fraction", "wet_spot")
-#: a run name (folder and wildcard); the DNS stage uses the same characters
-NAME_PATTERN = r"[A-Za-z0-9_.+-]+"
+try:  # the project's one name pattern (a letter or digit first, then letters, digits, _ . + -, no "..")
+    from ..config import NAME_PATTERN as _PROJECT_NAME
+except ImportError:
+    _PROJECT_NAME = r"^(?!.*\.\.)[A-Za-z0-9][A-Za-z0-9_.+-]*$"
+#: a run name (folder and wildcard), without the anchors
+NAME_PATTERN = _PROJECT_NAME[1:-1]
 #: placement: no two centres closer than this many diameters (no contact at t = 0)
 MIN_CENTRE_DISTANCE = 1.001
 
