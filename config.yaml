@@ -133,5 +133,5 @@ cfddem:
     cells: [4, 16, 4]         # 4 d_p per cell (Table 6.2: 3.1 d_p)
   runs:
     - {name: demo_C_Bo10, model: C, Bo: 10.0, BoCa: 10.0, h0_plus: 0.036, t_end: 1.0, sample_every: 0.01,
-       vtk_every: 0.25, v_rms: 0.05}
+       vtk_every: 0.25, restart_every: 0.25, v_rms: 0.05}
   sweeps: []                  # grids, e.g. {name: bo, model: [A, C], Bo: [1.0, 10.0, 100.0]}

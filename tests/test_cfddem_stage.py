@@ -5,6 +5,7 @@ import copy
 import json
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -110,8 +111,10 @@ def test_rendered_input_has_the_physics(tmp_path):
     assert "hooke/stiffness" in contact and repr(d["gamma_n"]) in contact
     data = (tmp_path / "data.lmp").read_text()
     assert f"{run.n_particles} atoms" in data
-    res = case_mod.render_input(tmp_path, run, 500).read_text()
-    assert "read_restart restart/restart.500" in res and "series.500.dat" in res
+    assert "# wetbridge: fresh\nread_data data.lmp\n# wetbridge: end" in inp and "\nrun " not in inp
+    # the input does not depend on t_end: a longer run continues the same case
+    case_mod.prepare(tmp_path, Run(**{**SMALL, "t_end": 0.5}))
+    assert (tmp_path / "in.liggghts").read_text() == inp
     # a resumed case may not change its physics
     with pytest.raises(ValueError, match="Bo"):
         case_mod.prepare(tmp_path, Run(**{**SMALL, "Bo": 11.0}))
@@ -140,34 +143,34 @@ def test_liquid_conserved_in_wet_periodic_bed_under_gravity(tmp_path):
 
 @needs_ext
 def test_killed_run_resumes_from_its_last_restart(tmp_path):
-    """The stage script killed (SIGKILL) after its first restart file; the same command resumes from
-    it and ends with the series of an uninterrupted run (same steps, same liquid to 1e-12)."""
-    run = Run(**{**SMALL, "gas": False, "t_end": 1.0, "sample_every": 0.01, "restart_every_s": 1.0})
+    """The stage script killed (SIGKILL, LIGGGHTS dies with it) after its first restart file; the
+    same command resumes from it and ends with the series of an uninterrupted run: every sample
+    step once, liquid conserved to 1e-12 across the resume, wet/bridge's counters continued."""
+    run = Run(**{**SMALL, "gas": False, "t_end": 1.0, "sample_every": 0.01, "vtk_every": 0.1, "restart_every": 0.05})
     out = tmp_path / "out"
     cmd = [sys.executable, "-u", str(REPO / "scripts" / "cfddem_run.py"), "run", str(out), json.dumps(run.to_dict())]
     env = dict(os.environ, PYTHONPATH=str(REPO / "src"))
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=env, text=True)
-    restart = out / "case" / "restart"
+    restart = out / "case" / "restart.liggghts"
     t0 = time.time()
-    while time.time() - t0 < 120 and proc.poll() is None:
-        if restart.is_dir() and any(p.name.startswith("restart.") for p in restart.iterdir()):
-            break
+    while time.time() - t0 < 120 and proc.poll() is None and not restart.exists():
         time.sleep(0.05)
     assert proc.poll() is None, "the run ended before it could be killed: make it longer"
     proc.send_signal(signal.SIGKILL)
     proc.wait()
+    time.sleep(0.5)                                            # the solver follows its parent
     assert not (out / "summary.json").exists()
-    first = sorted(int(p.name.split(".")[1]) for p in restart.iterdir() if p.name.startswith("restart."))
-    assert first and first[-1] < run.n_steps
     res = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)
     assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
-    assert f"resuming from restart/restart.{first[-1]}" in res.stdout
-    assert "t/t_end 1.0000" in res.stdout and "time left" in res.stdout
+    resumed = re.search(r"resuming from the restart file at step (\d+)", res.stdout)
+    assert resumed and 0 < int(resumed.group(1)) < run.n_steps, res.stdout[-2000:]
+    assert re.search(r"step \d+ of \d+ .*CPU .* s", res.stdout)
+    s = json.loads((out / "summary.json").read_text())
+    assert s["timing"]["resumed_from"] is not None
     df = pd.read_csv(out / "slip.csv")
-    assert df.step.tolist() == list(range(run.sample_steps, run.n_steps + 1, run.sample_steps))
-    L0 = json.loads((out / "summary.json").read_text())["liquid_initial_m3"]
-    assert np.abs(df.total_liquid_m3 / L0 - 1).max() < 1e-12
-    assert df.bridges_formed.iloc[-1] > 0
+    assert df.step.tolist() == list(range(0, run.n_steps + 1, run.sample_steps))
+    assert np.abs(df.total_liquid_m3 / s["liquid_initial_m3"] - 1).max() < 1e-12
+    assert (np.diff(df.bridges_formed) >= 0).all() and df.bridges_formed.iloc[-1] > 100
 
 
 # ------------------------------------------------------------------ coupled gas + particles
@@ -178,7 +181,7 @@ def test_coupled_run_momentum_liquid_outputs(tmp_path):
     plus particles stays at its initial zero: |P| below 1e-10 of sum m|v| + sum rho_g eps |u| V
     (round-off of ~10^5 force additions); liquid conserved to 1e-12 while bridges form and rupture;
     the particles settle relative to the gas (slip > 0); the outputs exist and parse."""
-    run = Run(**{**SMALL, "t_end": 0.1})
+    run = Run(**SMALL)
     out = tmp_path / "out"
     s = run_stage(run, out)
     df = pd.read_csv(out / "slip.csv")
@@ -252,9 +255,9 @@ def test_dry_run_lists_the_cfddem_jobs(tmp_path):
 
 @needs_ext
 def test_two_ranks_follow_the_serial_run(tmp_path):
-    """nprocs 2 (the MPI driver, one process per chunk from the restart file) and the in-process
-    serial run: the same placement (one data file) and, after 1020 steps, the same series to
-    round-off (1e-9 relative: positions differ by ~1e-16 m from the summation order per rank)."""
+    """nprocs 2 (mpirun) and 1: the same placement (one data file) and, over 2500 steps, the same
+    series to round-off (1e-9 relative, 1e-12 of the largest value near zero: the ranks sum forces
+    and means in another order)."""
     out = {}
     for n in (1, 2):
         run = Run(**{**SMALL, "gas": False, "t_end": 0.02, "nprocs": n})
@@ -266,4 +269,4 @@ def test_two_ranks_follow_the_serial_run(tmp_path):
     assert a.bridges_formed.iloc[-1] > 10
     assert np.array_equal(a.bridges_per_particle, b.bridges_per_particle)
     for col in ("v_part_y", "total_liquid_m3", "bridge_liquid_m3"):
-        assert np.allclose(a[col], b[col], rtol=1e-9, atol=0), col
+        assert np.allclose(a[col], b[col], rtol=1e-9, atol=1e-12 * np.abs(b[col]).max()), col

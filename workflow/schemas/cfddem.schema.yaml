@@ -42,9 +42,9 @@ $defs:
       g: {type: number, exclusiveMinimum: 0.0, maximum: 1000.0, description: "gravity along -y, m/s2; 9.81"}
       dt_p: {type: number, exclusiveMinimum: 0.0, maximum: 1.0e-3, description: "DEM time step, s; 1e-6"}
       couple_every: {type: integer, minimum: 1, maximum: 10000, description: "DEM steps per gas step (dt_g/dt_p); 10"}
-      t_end: {type: number, exclusiveMinimum: 0.0, maximum: 100000.0, description: "run length in t_ref = v_t/g (rounded to whole sample intervals); 100"}
+      t_end: {type: number, exclusiveMinimum: 0.0, maximum: 100000.0, description: "run length in t_ref = v_t/g (rounded to whole vtk_every intervals); a larger t_end continues a finished run; 100"}
       sample_every: {type: number, exclusiveMinimum: 0.0, maximum: 1000.0, description: "slip-series interval in t_ref; 0.05"}
-      vtk_every: {type: number, minimum: 0.0, maximum: 100000.0, description: "particle + gas VTK interval in t_ref (0: final state only); 10"}
+      vtk_every: {type: number, exclusiveMinimum: 0.0, maximum: 100000.0, description: "particle + gas VTK interval in t_ref (whole sample intervals; the last one is the final state); 10"}
       liquid: {enum: [uniform, wetted_fraction, wet_spot], description: "initial liquid: every particle has the film h0_plus | a random share wet_fraction has it | the wet_fraction share nearest the box centre has it; uniform"}
       wet_fraction: {type: number, exclusiveMinimum: 0.0, maximum: 1.0, description: "share of wet particles for wetted_fraction / wet_spot; 1"}
       seed: {type: integer, minimum: 0, maximum: 4294967295, description: "placement, velocities, wet share; 1"}
@@ -52,7 +52,7 @@ $defs:
       gas: {type: boolean, description: "false: pure DEM under gravity (no gas phase); true"}
       nprocs: {type: integer, minimum: 1, maximum: 1024, description: "MPI ranks (1: in-process serial LIGGGHTS); 1"}
       max_bridges: {type: integer, minimum: 1, maximum: 64, description: "bridges per particle that fix wet/bridge holds; 12"}
-      restart_every_s: {type: number, minimum: 1.0, maximum: 1.0e6, description: "wall seconds between restart files; 300"}
+      restart_every: {type: number, exclusiveMinimum: 0.0, maximum: 100000.0, description: "t_ref between restart files (a killed run resumes from the last one); 1"}
 properties:
   enabled: {type: boolean, default: false}
   defaults: {$ref: "#/$defs/cfddem_run", default: {}}

@@ -39,7 +39,7 @@ cfddem:
     t_end: 100.0              # t_ref
     sample_every: 0.05
     vtk_every: 10.0
-    restart_every_s: 600.0
+    restart_every: 1.0         # t_ref between restart files (~8 min of CPU at this scale)
     h0_plus: 0.036
     Bo: 10.0
     BoCa: 10.0

@@ -24,28 +24,27 @@ import numpy as np
 import pandas as pd
 
 from ..io import pyplot, save_figure, write_csv, write_json
-from .case import SERIES_RAW
+from .case import CUMULATIVE, SERIES
 from .scene import CfdDemError, Run
 
-_SEG = re.compile(r"^series\.(\d+)\.dat$")
-
-
 def read_series(case) -> pd.DataFrame:
-    """The raw series of all segments of a case: rows of a segment after the start of the next
-    one (steps run after the restart that the next segment resumed from) are dropped."""
-    case = Path(case)
-    segs = sorted((int(m.group(1)), p) for p in case.iterdir() if (m := _SEG.match(p.name)))
-    frames = []
-    for i, (start, path) in enumerate(segs):
-        rows = [l.split() for l in path.read_text().splitlines() if l.strip() and not l.startswith("#")]
-        rows = [r for r in rows if len(r) == len(SERIES_RAW)]   # a line cut by a kill is skipped
-        df = pd.DataFrame(np.array(rows, dtype=float).reshape(-1, len(SERIES_RAW)), columns=SERIES_RAW)
-        end = segs[i + 1][0] if i + 1 < len(segs) else np.inf
-        frames.append(df[(df.step > start) & (df.step <= end)])
-    if not frames:
-        raise CfdDemError(f"cfddem: no series file in {case}")
-    out = pd.concat(frames, ignore_index=True)
-    return out.drop_duplicates("step", keep="last").sort_values("step").reset_index(drop=True)
+    """The raw series of a case from the thermo rows of its log (all chunks and resumed segments,
+    fix wet/bridge's counters continued across resumes): columns step and SERIES."""
+    from ..dem.runner import thermo_series
+
+    log = Path(case) / "log.liggghts"
+    if not log.exists():
+        raise CfdDemError(f"cfddem: no log.liggghts in {case}")
+    raw = thermo_series(log.read_text(errors="replace"), cumulative=[_header(n) for n in CUMULATIVE])
+    if raw.shape[1] != 2 + len(SERIES):
+        raise CfdDemError(f"cfddem: the thermo rows of {log} have {raw.shape[1]} columns, not step, atoms and {SERIES}")
+    raw.columns = ["step", "atoms"] + SERIES   # by position: LIGGGHTS cuts headers to 8 characters
+    return raw
+
+
+def _header(name: str) -> str:
+    """The thermo header LIGGGHTS prints for the variable s_<name> (its first 8 characters)."""
+    return f"s_{name}"[:8]
 
 
 def slip_table(raw: pd.DataFrame, run: Run) -> pd.DataFrame:
@@ -157,7 +156,7 @@ def write_outputs(case, outdir, run: Run, timing: dict) -> dict:
     from ..scaling import film_to_liquid
 
     df = slip_table(read_series(case), run)
-    step, atoms = read_dump(case / "post" / "final.dump")
+    step, atoms = read_dump(case / "post" / "particles.dump")
     if step != run.n_steps:
         raise CfdDemError(f"cfddem {run.name}: the final dump is at step {step}, not {run.n_steps}")
     part = liquid_partition(atoms, run)

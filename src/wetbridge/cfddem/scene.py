@@ -5,7 +5,7 @@ A run is the ``cfddem.defaults`` of the configuration overridden by one row of `
 point of a ``sweeps`` grid (:func:`expand_runs`). Units are SI, except
 
 * the box, in particle diameters (``box_unit: d_p``) or metres (``box_unit: m``);
-* times (``t_end``, ``sample_every``, ``vtk_every``) in t_ref = v_t/g, the settling time scale
+* times (``t_end``, ``sample_every``, ``vtk_every``, ``restart_every``) in t_ref = v_t/g, the settling time scale
   of chapter 6 (Table 6.2: 0.051 s);
 * the film height h0+ = h0/R (6.6-6.7).
 
@@ -71,7 +71,7 @@ class Run:
     couple_every: int = 10           # DEM steps per gas step (dt_g/dt_p = 10 in Table 6.2)
     t_end: float = 100.0             # in t_ref
     sample_every: float = 0.05       # slip series interval, in t_ref
-    vtk_every: float = 10.0          # particle + gas VTK interval in t_ref (0: the final state only)
+    vtk_every: float = 10.0          # particle + gas VTK interval in t_ref (t_end: whole intervals of it)
     liquid: str = "uniform"          # uniform | wetted_fraction | wet_spot
     wet_fraction: float = 1.0        # share of the particles that carry the film (non-uniform modes)
     seed: int = 1
@@ -79,7 +79,7 @@ class Run:
     gas: bool = True                 # false: pure DEM under gravity (no gas phase)
     nprocs: int = 1                  # > 1: the MPI driver on that many ranks
     max_bridges: int = 12
-    restart_every_s: float = 300.0   # wall seconds between restart files
+    restart_every: float = 1.0       # t_ref between restart files
     extra: dict = field(default_factory=dict, compare=False, hash=False)
 
     # ---------------------------------------------------------------- derived quantities
@@ -107,22 +107,20 @@ class Run:
         return self.steps_of(self.sample_every)
 
     @property
-    def n_steps(self) -> int:
-        """DEM steps to t_end: a whole number of sample intervals (so the series ends at t_end)."""
+    def vtk_steps(self) -> int:
+        """Steps between VTK files (and particle dumps): a whole number of sample intervals."""
         s = self.sample_steps
-        return max(s, int(round(self.t_end * self.t_ref / self.dt_p / s)) * s)
+        return max(s, int(round(self.vtk_every * self.t_ref / self.dt_p / s)) * s)
 
     @property
-    def vtk_steps(self) -> int:
-        """Steps between VTK files: n_steps over the whole number of intervals nearest to
-        t_end/vtk_every that divides n_steps/sample_steps (so the final state has its files);
-        vtk_every 0: the final state only."""
-        q = self.n_steps // self.sample_steps
-        if self.vtk_every <= 0:
-            return self.n_steps
-        want = max(1.0, self.t_end / self.vtk_every)
-        m = min((d for d in range(1, q + 1) if q % d == 0), key=lambda d: (abs(d - want), d))
-        return self.n_steps // m
+    def n_steps(self) -> int:
+        """DEM steps to t_end, rounded to whole VTK intervals (the final state has its files)."""
+        v = self.vtk_steps
+        return max(v, int(round(self.t_end * self.t_ref / self.dt_p / v)) * v)
+
+    @property
+    def restart_steps(self) -> int:
+        return self.steps_of(self.restart_every)
 
     @property
     def wet(self) -> bool:
