@@ -53,3 +53,28 @@ def drag_coefficient(phi, slip, d_p, rho_g, mu_g):
 def drag_force(phi, slip, d_p, rho_g, mu_g):
     """Drag on one particle along the slip u - v (signed scalar slip): K slip."""
     return drag_coefficient(phi, slip, d_p, rho_g, mu_g) * np.asarray(slip, dtype=float)
+
+
+# ---------------------------------------------------------------- shared test vectors
+VECTOR_PHI = [0.0, 1e-4, 0.01, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6]
+VECTOR_RE = [0.0, 1e-8, 1e-3, 0.1, 1.0, 6.61, 20.0, 100.0, 1000.0]
+
+
+def make_test_vectors() -> dict:
+    """F(phi, Re) on a grid spanning Stokes flow to Re 1000 and phi 0 to 0.6 (tests/vectors/drag.json)."""
+    pts = [{"phi": p, "Re": r, "F": float(beetstra_F(p, r))} for p in VECTOR_PHI for r in VECTOR_RE]
+    return {"law": "Beetstra, van der Hoef & Kuipers 2007: F = f_drag/(3 pi mu d (1-phi)|u-v|), "
+                   "Re = (1-phi) rho_g d |u-v| / mu_g; pressure-gradient force not inside F",
+            "points": pts}
+
+
+def write_test_vectors(path=None):
+    import json
+    from pathlib import Path
+
+    from ..io import write_text
+    from ..templating import REPO
+
+    path = Path(path) if path else REPO / "tests" / "vectors" / "drag.json"
+    write_text(path, json.dumps(make_test_vectors(), indent=1) + "\n")
+    return path
