@@ -17,10 +17,11 @@ inline double beetstra_F(double phi, double Re) {
   const double e = 1.0 - phi;
   const double F0 = 10.0 * phi / (e * e) + e * e * (1.0 + 1.5 * std::sqrt(phi));
   if (!(Re > 0.0)) return F0;
-  const double b = 0.5 * (1.0 + 4.0 * phi);
-  const double Reb = std::pow(Re, b);
-  const double num = (1.0 / e + 3.0 * phi * e) * Re + 8.4 * std::pow(Re, 0.657);
-  const double F1 = 0.413 / (24.0 * e * e) * num * Reb / (Reb + std::pow(10.0, 3.0 * phi));
+  // powers through one log and three exp (cheaper than three pow; within a few ulp of them)
+  const double b = 0.5 * (1.0 + 4.0 * phi), lnRe = std::log(Re);
+  const double Reb = std::exp(b * lnRe);
+  const double num = (1.0 / e + 3.0 * phi * e) * Re + 8.4 * std::exp(0.657 * lnRe);
+  const double F1 = 0.413 / (24.0 * e * e) * num * Reb / (Reb + std::exp(3.0 * phi * 2.302585092994045684));
   return F0 + F1;
 }
 

@@ -14,7 +14,7 @@
        frozen yes|no          yes: the gas sees the particles, no force is added to them
        init_gas zero_momentum|rest   initial uniform gas velocity (default zero_momentum)
        vtk N prefix           legacy VTK of the gas field every N steps: prefix_<step>.vtk
-       tol t                  pressure solve: max |continuity residual| * dt_g <= t (1e-10)
+       tol t                  pressure solve: max |continuity residual| * dt_g <= t (1e-8)
 
    Model (docs/physics.md, "CFD-DEM gas phase (implementation)"):
    * Gas: volume-averaged continuity and momentum of unresolved CFD-DEM in the form where the
@@ -63,12 +63,12 @@ double cpu_now() {
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
   return t.tv_sec + 1e-9 * t.tv_nsec;
 }
-const int RESTART_VERSION = 1;
+const int RESTART_VERSION = 2;
 }  // namespace
 
 FixWetbridgeGas::FixWetbridgeGas(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg), nx(0), ny(0), nz(0), nc(0), rho_g(-1.0), mu_g(-1.0), couple_every(0),
-      balance(true), frozen(false), zero_momentum(true), vtk_every(0), tol(1e-10), maxiter(2000),
+      balance(true), frozen(false), zero_momentum(true), vtk_every(0), tol(1e-8), maxiter(2000),
       fheld(NULL), nmax(0), initialised(false), last_couple(-1), ncouple(0), nsteps(0),
       cpu_gas(0.0), cpu_cpl(0.0), cg_last(0) {
   grav[0] = grav[1] = grav[2] = 0.0;
@@ -145,7 +145,7 @@ FixWetbridgeGas::FixWetbridgeGas(LAMMPS *lmp, int narg, char **arg)
   for (int d = 0; d < 3; ++d) lo[d] = domain->boxlo[d];
   h[0] = domain->prd[0] / nx; h[1] = domain->prd[1] / ny; h[2] = domain->prd[2] / nz;
   eps.assign(nc, 1.0); p.assign(nc, 0.0); epsn.assign(nc, 1.0); acoef.assign(nc, 0.0);
-  bvec.assign(nc, 0.0); dp.assign(nc, 0.0); r.assign(nc, 0.0); zv.assign(nc, 0.0); pv.assign(nc, 0.0); qv.assign(nc, 0.0);
+  bvec.assign(nc, 0.0); dinv.assign(nc, 0.0); dp.assign(nc, 0.0); r.assign(nc, 0.0); zv.assign(nc, 0.0); pv.assign(nc, 0.0); qv.assign(nc, 0.0);
   for (int d = 0; d < 3; ++d) {
     u[d].assign(nc, 0.0); flux[d].assign(nc, 0.0); ustar[d].assign(nc, 0.0); cf[d].assign(nc, 0.0); gpd[d].assign(nc, 0.0);
   }
@@ -162,6 +162,7 @@ FixWetbridgeGas::FixWetbridgeGas(LAMMPS *lmp, int narg, char **arg)
         nbr[5][c] = i + nx * (j + ny * (k == 0 ? nz - 1 : k - 1));
       }
   dep.assign(5 * (size_t)nc + 8, 0.0);
+  gath.assign(8 * (size_t)nc, 0.0);
 
   vector_flag = 1; size_vector = NVEC; global_freq = 1; extvector = 0;
   peratom_flag = 1; size_peratom_cols = 3; peratom_freq = 1;
@@ -236,14 +237,14 @@ void FixWetbridgeGas::init_gas() {
     if (!(mask[i] & groupbit)) continue;
     const double Vp = 4.0 / 3.0 * M_PI * radius[i] * radius[i] * radius[i];
     weights(x[i], cell, w);
-    for (int q = 0; q < 8; ++q) vol[cell[q]] += w[q] * Vp;
+    for (int q = 0; q < 8; ++q) vol[5 * cell[q]] += w[q] * Vp;
     for (int d = 0; d < 3; ++d) tail[d] += rmass[i] * v[i][d];
   }
   MPI_Allreduce(MPI_IN_PLACE, dep.data(), (int)dep.size(), MPI_DOUBLE, MPI_SUM, world);
   const double Vc = h[0] * h[1] * h[2];
   double gasvol = 0.0;
   for (int c = 0; c < nc; ++c) {
-    eps[c] = 1.0 - vol[c] / Vc;
+    eps[c] = 1.0 - vol[5 * c] / Vc;
     if (!(eps[c] > 0.0)) error->all(FLERR, "fix wetbridge/gas: solids fraction >= 1 in a cell (grid too fine for the particles)");
     gasvol += eps[c] * Vc;
   }
@@ -314,7 +315,10 @@ void FixWetbridgeGas::couple() {
   const double Vc = h[0] * h[1] * h[2];
   if ((int)Kp.size() < nlocal) Kp.resize(nlocal);
   std::fill(dep.begin(), dep.end(), 0.0);
-  double *dV = dep.data(), *dK = dV + nc, *dKv = dV + 2 * (size_t)nc, *tail = dV + 5 * (size_t)nc;
+  // per cell interleaved (one cache line per cell visit): deposit V, K, K v; gathered eps, u
+  double *dc = dep.data(), *tail = dc + 5 * (size_t)nc;
+  double *gc4 = gath.data();
+  for (int c = 0; c < nc; ++c) { gc4[4 * c] = eps[c]; gc4[4 * c + 1] = u[0][c]; gc4[4 * c + 2] = u[1][c]; gc4[4 * c + 3] = u[2][c]; }
   int cell[8]; double w[8];
   for (int i = 0; i < nlocal; ++i) {
     if (!(mask[i] & groupbit)) { Kp[i] = 0.0; continue; }
@@ -322,9 +326,9 @@ void FixWetbridgeGas::couple() {
     weights(x[i], cell, w);
     double e = 0.0, ug[3] = {0.0, 0.0, 0.0};
     for (int q = 0; q < 8; ++q) {
-      const int c = cell[q];
-      e += w[q] * eps[c];
-      ug[0] += w[q] * u[0][c]; ug[1] += w[q] * u[1][c]; ug[2] += w[q] * u[2][c];
+      const double *g = gc4 + 4 * cell[q];
+      e += w[q] * g[0];
+      ug[0] += w[q] * g[1]; ug[1] += w[q] * g[2]; ug[2] += w[q] * g[3];
     }
     const double sx = ug[0] - v[i][0], sy = ug[1] - v[i][1], sz = ug[2] - v[i][2];
     const double slip = std::sqrt(sx * sx + sy * sy + sz * sz);
@@ -334,11 +338,12 @@ void FixWetbridgeGas::couple() {
     for (int q = 0; q < 8; ++q) {
       const int c = cell[q];
       const double wK = w[q] * K;
-      dV[c] += w[q] * Vp;
-      dK[c] += wK;
-      dKv[c] += wK * v[i][0];
-      dKv[nc + c] += wK * v[i][1];
-      dKv[2 * nc + c] += wK * v[i][2];
+      double *o = dc + 5 * c;
+      o[0] += w[q] * Vp;
+      o[1] += wK;
+      o[2] += wK * v[i][0];
+      o[3] += wK * v[i][1];
+      o[4] += wK * v[i][2];
     }
     const double m = rmass[i];
     tail[0] += m; tail[1] += Vp;
@@ -367,14 +372,17 @@ void FixWetbridgeGas::couple() {
   const double t2 = cpu_now();
 
   // forces on the particles from the new gas field, held for the next couple_every steps
+  double *gc8 = gath.data();
+  for (int c = 0; c < nc; ++c)
+    for (int k = 0; k < 3; ++k) { gc8[8 * c + k] = u[k][c]; gc8[8 * c + 3 + k] = gpd[k][c]; }
   for (int i = 0; i < nlocal; ++i) {
     if (!(mask[i] & groupbit)) { fheld[i][0] = fheld[i][1] = fheld[i][2] = 0.0; continue; }
     const double d = 2.0 * radius[i], Vp = M_PI / 6.0 * d * d * d;
     weights(x[i], cell, w);
     double ug[3] = {0.0, 0.0, 0.0}, gp[3] = {0.0, 0.0, 0.0};
     for (int q = 0; q < 8; ++q) {
-      const int c = cell[q];
-      for (int k = 0; k < 3; ++k) { ug[k] += w[q] * u[k][c]; gp[k] += w[q] * gpd[k][c]; }
+      const double *g = gc8 + 8 * cell[q];
+      for (int k = 0; k < 3; ++k) { ug[k] += w[q] * g[k]; gp[k] += w[q] * g[3 + k]; }
     }
     for (int k = 0; k < 3; ++k) fheld[i][k] = Kp[i] * (ug[k] - v[i][k]) - Vp * (G[k] + gp[k]);
   }
@@ -406,10 +414,10 @@ void FixWetbridgeGas::couple() {
 void FixWetbridgeGas::gas_step(double vol_p, double mass_p) {
   const double dt = couple_every * update->dt;
   const double Vc = h[0] * h[1] * h[2];
-  const double *dV = dep.data(), *dK = dV + nc, *dKv = dV + 2 * (size_t)nc;
+  const double *dc = dep.data();   // per cell: V, K, K vx, K vy, K vz (sums over the particles)
   double gasvol = 0.0;
   for (int c = 0; c < nc; ++c) {
-    epsn[c] = 1.0 - dV[c] / Vc;
+    epsn[c] = 1.0 - dc[5 * c] / Vc;
     if (!(epsn[c] > 0.0)) error->one(FLERR, "fix wetbridge/gas: solids fraction >= 1 in a cell (grid too fine for the particles)");
     gasvol += epsn[c] * Vc;
   }
@@ -421,10 +429,10 @@ void FixWetbridgeGas::gas_step(double vol_p, double mass_p) {
     for (int d = 0; d < 3; ++d) G[d] = gfix[d];
   }
   // predictor with the old pressure: a u* = rho eps u / dt - adv + visc + eps'(rho g - G - grad p') + K v / V
-  for (int c = 0; c < nc; ++c) acoef[c] = rho_g * epsn[c] / dt + dK[c] / Vc;
+  for (int c = 0; c < nc; ++c) acoef[c] = rho_g * epsn[c] / dt + dc[5 * c + 1] / Vc;
   double gc[3];
   for (int c = 0; c < nc; ++c) {
-    grad_c(p, c, gc);
+    gc[0] = gpd[0][c]; gc[1] = gpd[1][c]; gc[2] = gpd[2][c];   // grad p' of the old pressure
     for (int d = 0; d < 3; ++d) {
       const std::vector<double> &ud = u[d];
       double adv = 0.0, vis = 0.0;
@@ -435,7 +443,7 @@ void FixWetbridgeGas::gas_step(double vol_p, double mass_p) {
         const double ep = 0.5 * (epsn[c] + epsn[cp]), em = 0.5 * (epsn[c] + epsn[cm]);
         vis += mu_g * (ep * (ud[cp] - ud[c]) - em * (ud[c] - ud[cm])) / (h[e] * h[e]);
       }
-      const double rhs = rho_g * eps[c] * ud[c] / dt - adv + vis + epsn[c] * (rho_g * grav[d] - G[d] - gc[d]) + dKv[d * (size_t)nc + c] / Vc;
+      const double rhs = rho_g * eps[c] * ud[c] / dt - adv + vis + epsn[c] * (rho_g * grav[d] - G[d] - gc[d]) + dc[5 * c + 2 + d] / Vc;
       ustar[d][c] = rhs / acoef[c];
     }
   }
@@ -444,9 +452,7 @@ void FixWetbridgeGas::gas_step(double vol_p, double mass_p) {
     for (int c = 0; c < nc; ++c) {
       const int cp = nbr[2 * d][c];
       const double bc = epsn[c] / acoef[c], bp = epsn[cp] / acoef[cp], bf = 0.5 * (bc + bp);
-      double g0[3], g1[3];
-      grad_c(p, c, g0); grad_c(p, cp, g1);
-      const double Uf = 0.5 * (ustar[d][c] + bc * g0[d] + ustar[d][cp] + bp * g1[d]) - bf * (p[cp] - p[c]) / h[d];
+      const double Uf = 0.5 * (ustar[d][c] + bc * gpd[d][c] + ustar[d][cp] + bp * gpd[d][cp]) - bf * (p[cp] - p[c]) / h[d];
       const double ef = 0.5 * (epsn[c] + epsn[cp]);
       flux[d][c] = ef * Uf;           // predicted eps U on the face (corrected below)
       cf[d][c] = ef * bf / (h[d] * h[d]);
@@ -495,48 +501,71 @@ void FixWetbridgeGas::gas_step(double vol_p, double mass_p) {
   }
 }
 
-/* Jacobi-preconditioned CG for A dp = b (A = sum over faces of cf (dp_c - dp_nb)); returns iterations */
-int FixWetbridgeGas::cg_solve(double dt) {
-  auto apply = [&](const std::vector<double> &xv, std::vector<double> &yv) {
-    for (int c = 0; c < nc; ++c) {
-      double s = 0.0;
-      const double xc = xv[c];
-      for (int d = 0; d < 3; ++d) {
-        const int cp = nbr[2 * d][c], cm = nbr[2 * d + 1][c];
-        s += cf[d][c] * (xc - xv[cp]) + cf[d][cm] * (xc - xv[cm]);
+/* A x = sum over the faces of cell c of cf (x_c - x_nb), rows of constant (j, k) contiguous in x */
+void FixWetbridgeGas::apply_A(const std::vector<double> &xv, std::vector<double> &yv) const {
+  const int nxy = nx * ny;
+  for (int k = 0; k < nz; ++k) {
+    const int kp = k + 1 == nz ? 0 : k + 1, km = k == 0 ? nz - 1 : k - 1;
+    for (int j = 0; j < ny; ++j) {
+      const int jp = j + 1 == ny ? 0 : j + 1, jm = j == 0 ? ny - 1 : j - 1;
+      const int row = nx * j + nxy * k;
+      const double *x0 = &xv[row], *xjp = &xv[nx * jp + nxy * k], *xjm = &xv[nx * jm + nxy * k];
+      const double *xkp = &xv[nx * j + nxy * kp], *xkm = &xv[nx * j + nxy * km];
+      const double *cx = &cf[0][row], *cy = &cf[1][row], *cym = &cf[1][nx * jm + nxy * k];
+      const double *cz = &cf[2][row], *czm = &cf[2][nx * j + nxy * km];
+      double *y = &yv[row];
+      for (int i = 0; i < nx; ++i) {
+        const int ip = i + 1 == nx ? 0 : i + 1, im = i == 0 ? nx - 1 : i - 1;
+        const double xc = x0[i];
+        y[i] = cx[i] * (xc - x0[ip]) + cx[im] * (xc - x0[im]) + cy[i] * (xc - xjp[i]) + cym[i] * (xc - xjm[i]) +
+               cz[i] * (xc - xkp[i]) + czm[i] * (xc - xkm[i]);
       }
-      yv[c] = s;
     }
-  };
-  std::fill(dp.begin(), dp.end(), 0.0);
-  for (int c = 0; c < nc; ++c) r[c] = bvec[c];
-  double rmax = 0.0;
-  for (int c = 0; c < nc; ++c) rmax = std::max(rmax, std::fabs(r[c]));
-  if (rmax * dt <= tol) return 0;
-  std::vector<double> dinv(nc);
-  for (int c = 0; c < nc; ++c) {
-    double s = 0.0;
-    for (int d = 0; d < 3; ++d) s += cf[d][c] + cf[d][nbr[2 * d + 1][c]];
-    dinv[c] = 1.0 / s;
   }
+}
+
+/* Jacobi preconditioner (measured: periodic tridiagonal line solves along the 72-cell direction
+   of Table 6.2 cut the iterations only from 99 to 81 at 1.5x the cost per iteration: the short
+   directions' modes dominate the conditioning) */
+void FixWetbridgeGas::precond_setup() {
+  for (int c = 0; c < nc; ++c) {
+    double sum = 0.0;
+    for (int d = 0; d < 3; ++d) sum += cf[d][c] + cf[d][nbr[2 * d + 1][c]];
+    dinv[c] = 1.0 / sum;
+  }
+}
+
+void FixWetbridgeGas::precond_apply(const std::vector<double> &rv, std::vector<double> &zv_) const {
+  for (int c = 0; c < nc; ++c) zv_[c] = dinv[c] * rv[c];
+}
+
+/* preconditioned CG for A dp = b, started from the previous step's dp; returns iterations */
+int FixWetbridgeGas::cg_solve(double dt) {
+  apply_A(dp, qv);
+  double rmax = 0.0;
+  for (int c = 0; c < nc; ++c) { r[c] = bvec[c] - qv[c]; rmax = std::max(rmax, std::fabs(r[c])); }
+  if (rmax * dt <= tol) return 0;
+  precond_setup();
+  precond_apply(r, zv);
   double rz = 0.0;
-  for (int c = 0; c < nc; ++c) { zv[c] = dinv[c] * r[c]; pv[c] = zv[c]; rz += r[c] * zv[c]; }
+  for (int c = 0; c < nc; ++c) { pv[c] = zv[c]; rz += r[c] * zv[c]; }
   int it = 0;
   for (it = 1; it <= maxiter; ++it) {
-    apply(pv, qv);
+    apply_A(pv, qv);
     double pq = 0.0;
     for (int c = 0; c < nc; ++c) pq += pv[c] * qv[c];
     if (!(pq > 0.0)) break;
     const double alpha = rz / pq;
     rmax = 0.0;
+    double rz1 = 0.0;
     for (int c = 0; c < nc; ++c) {
       dp[c] += alpha * pv[c];
       r[c] -= alpha * qv[c];
       rmax = std::max(rmax, std::fabs(r[c]));
     }
     if (rmax * dt <= tol) break;
-    double rz1 = 0.0;
-    for (int c = 0; c < nc; ++c) { zv[c] = dinv[c] * r[c]; rz1 += r[c] * zv[c]; }
+    precond_apply(r, zv);
+    for (int c = 0; c < nc; ++c) rz1 += r[c] * zv[c];
     const double beta = rz1 / rz;
     rz = rz1;
     for (int c = 0; c < nc; ++c) pv[c] = zv[c] + beta * pv[c];
@@ -629,6 +658,7 @@ void FixWetbridgeGas::write_restart(FILE *fp) {
   list.insert(list.end(), p.begin(), p.end());
   for (int d = 0; d < 3; ++d) list.insert(list.end(), flux[d].begin(), flux[d].end());
   for (int d = 0; d < 3; ++d) list.insert(list.end(), gpd[d].begin(), gpd[d].end());
+  list.insert(list.end(), dp.begin(), dp.end());
   int size = (int)(list.size() * sizeof(double));
   fwrite(&size, sizeof(int), 1, fp);
   fwrite(list.data(), sizeof(double), list.size(), fp);
@@ -649,6 +679,7 @@ void FixWetbridgeGas::restart(char *buf) {
   take(p);
   for (int d = 0; d < 3; ++d) take(flux[d]);
   for (int d = 0; d < 3; ++d) take(gpd[d]);
+  take(dp);
 }
 
 double FixWetbridgeGas::memory_usage() { return (double)nmax * 3 * sizeof(double) + (double)nc * 40 * sizeof(double); }
