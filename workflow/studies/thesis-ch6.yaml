@@ -4,11 +4,12 @@
 # dt_p 1e-6 s, dt_g 1e-5 s, 100 t_ref (t_ref = v_t/g = 0.051 s): 5.1e6 DEM steps per run.
 # One run per bridge model (A, B, C) and a dry reference at one point of the thesis's range; the
 # regime map's (Bo, BoCa, h0+) sweep is added as `sweeps` (results/thesis-ch6/cfddem/<run>/).
-# Heavy. Cost, measured on a short run (1020 steps) of model C at this scale, 2026-12-17 (one core,
-# the bed still without contacts): 10.9 s CPU, of which gas 2.0 s and coupling 1.7 s (pure DEM:
-# 4.5 ms per step) -> ~10 ms per step -> >= 14 h CPU per run on one core, more once bridges and
-# clusters form (the small demo bed doubled its cost per step within 1 t_ref as bridges grew to
-# ~2.6 per particle). nprocs > 1 runs each on that many MPI ranks.
+# Heavy. Cost, measured on a short run of model C at this scale (1020 steps, 2026-12-17, one core,
+# the bed still without contacts; fix wetbridge/gas of 2930501): 8.6 s CPU including the set-up, of
+# which gas 0.9 s and coupling 1.4 s (pure DEM alone: 5.5 s) -> <= 8.4 ms per step -> ~12 h CPU per
+# 100 t_ref run on one core, more once bridges and clusters form (the demo bed of config.yaml, model
+# C: 0.31 ms per step over its first 0.5 t_ref, 0.84 ms per step near 2 t_ref, with > 2.6 bridges
+# per particle). nprocs > 1 runs each on that many MPI ranks.
 # Run: snakemake --cores 2 --configfile workflow/studies/thesis-ch6.yaml
 study:
   name: thesis-ch6
