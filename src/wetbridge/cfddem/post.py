@@ -102,10 +102,10 @@ def snapshot_figure(atoms: pd.DataFrame, run: Run, step: int, path) -> None:
                   ("f_wb[1]", "surface liquid / initial film liquid", "Blues")]
     else:
         panels = [("vy", "v_y / v_t", "coolwarm")]
-    aspect = box[1] / box[0]
-    fig, axes = plt.subplots(1, len(panels), figsize=(2.4 * len(panels) + 1.5, min(2.4 * aspect, 9.0) + 0.8),
-                             squeeze=False)
-    # marker area in points^2 that draws a particle at its size (approximately, at this figure size)
+    aspect = min(box[1] / box[0], 6.0)
+    fig, axes = plt.subplots(1, len(panels), figsize=(2.9 * len(panels), 1.9 * aspect + 1.0), squeeze=False,
+                             layout="constrained")
+    # marker area in points^2 that draws a particle at its size (from the axes' width in points)
     for ax, (col, label, cmap) in zip(axes[0], panels):
         vals = slab[col].to_numpy()
         if col == "f_wb[1]":
@@ -122,12 +122,11 @@ def snapshot_figure(atoms: pd.DataFrame, run: Run, step: int, path) -> None:
         pts_per_m = bbox.width / fig.dpi * 72.0 / (box[0] * 1e3)
         size = (run.d_p * 1e3 * pts_per_m) ** 2
         sc = ax.scatter(slab.x * 1e3, slab.y * 1e3, c=vals, s=max(size, 0.5), cmap=cmap, linewidths=0)
-        fig.colorbar(sc, ax=ax, label=label, shrink=0.8)
+        fig.colorbar(sc, ax=ax, label=label, shrink=0.6)
         ax.set_xlabel("x [mm]")
         ax.set_ylabel("y [mm] (gravity -y)")
     fig.suptitle(f"{run.name}: model {run.model}, Bo {run.Bo:g}, BoCa {run.BoCa:g}, h0+ {run.h0_plus:g}\n"
                  f"t/t_ref = {step * run.dt_p / run.t_ref:.3g}, slab |z - L_z/2| < 2 d_p", fontsize=8)
-    fig.tight_layout()
     save_figure(fig, path)
 
 
