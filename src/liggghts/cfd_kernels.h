@@ -37,8 +37,10 @@ inline void cic_1d(double s, int n, int &i0, int &i1, double &w1) {
   const double t = s - 0.5;
   const double fl = std::floor(t);
   w1 = t - fl;
-  int k = (int)fl % n;
-  if (k < 0) k += n;
+  int k = (int)fl;                      // atoms are at most a skin outside the box: wrap by
+  if (k < 0) k += n;                     // one period without an integer division, and by the
+  else if (k >= n) k -= n;               // division only for a point further out
+  if (k < 0 || k >= n) { k %= n; if (k < 0) k += n; }
   i0 = k;
   i1 = k + 1 == n ? 0 : k + 1;
 }

@@ -145,7 +145,7 @@ FixWetbridgeGas::FixWetbridgeGas(LAMMPS *lmp, int narg, char **arg)
   for (int d = 0; d < 3; ++d) lo[d] = domain->boxlo[d];
   h[0] = domain->prd[0] / nx; h[1] = domain->prd[1] / ny; h[2] = domain->prd[2] / nz;
   eps.assign(nc, 1.0); p.assign(nc, 0.0); epsn.assign(nc, 1.0); acoef.assign(nc, 0.0);
-  bvec.assign(nc, 0.0); dinv.assign(nc, 0.0); dp.assign(nc, 0.0); r.assign(nc, 0.0); zv.assign(nc, 0.0); pv.assign(nc, 0.0); qv.assign(nc, 0.0);
+  bvec.assign(nc, 0.0); dinv.assign(nc, 0.0); dp.assign(nc, 0.0); r.assign(nc, 0.0); pv.assign(nc, 0.0); qv.assign(nc, 0.0);
   for (int d = 0; d < 3; ++d) {
     u[d].assign(nc, 0.0); flux[d].assign(nc, 0.0); ustar[d].assign(nc, 0.0); cf[d].assign(nc, 0.0); gpd[d].assign(nc, 0.0);
   }
@@ -304,6 +304,10 @@ void FixWetbridgeGas::apply_held() {
   if (frozen) return;
   double **f = atom->f;
   const int nlocal = atom->nlocal, *mask = atom->mask;
+  if (groupbit == 1) {   // group all
+    for (int i = 0; i < nlocal; ++i) { f[i][0] += fheld[i][0]; f[i][1] += fheld[i][1]; f[i][2] += fheld[i][2]; }
+    return;
+  }
   for (int i = 0; i < nlocal; ++i)
     if (mask[i] & groupbit) { f[i][0] += fheld[i][0]; f[i][1] += fheld[i][1]; f[i][2] += fheld[i][2]; }
 }
@@ -501,8 +505,10 @@ void FixWetbridgeGas::gas_step(double vol_p, double mass_p) {
   }
 }
 
-/* A x = sum over the faces of cell c of cf (x_c - x_nb), rows of constant (j, k) contiguous in x */
-void FixWetbridgeGas::apply_A(const std::vector<double> &xv, std::vector<double> &yv) const {
+/* y = A x, A x = sum over the faces of cell c of cf (x_c - x_nb) (rows of constant (j, k) contiguous
+   in x); returns x . y */
+double FixWetbridgeGas::apply_A(const std::vector<double> &xv, std::vector<double> &yv) const {
+  double dot = 0.0;
   const int nxy = nx * ny;
   for (int k = 0; k < nz; ++k) {
     const int kp = k + 1 == nz ? 0 : k + 1, km = k == 0 ? nz - 1 : k - 1;
@@ -517,58 +523,53 @@ void FixWetbridgeGas::apply_A(const std::vector<double> &xv, std::vector<double>
       for (int i = 0; i < nx; ++i) {
         const int ip = i + 1 == nx ? 0 : i + 1, im = i == 0 ? nx - 1 : i - 1;
         const double xc = x0[i];
-        y[i] = cx[i] * (xc - x0[ip]) + cx[im] * (xc - x0[im]) + cy[i] * (xc - xjp[i]) + cym[i] * (xc - xjm[i]) +
-               cz[i] * (xc - xkp[i]) + czm[i] * (xc - xkm[i]);
+        const double yc = cx[i] * (xc - x0[ip]) + cx[im] * (xc - x0[im]) + cy[i] * (xc - xjp[i]) +
+                          cym[i] * (xc - xjm[i]) + cz[i] * (xc - xkp[i]) + czm[i] * (xc - xkm[i]);
+        y[i] = yc;
+        dot += xc * yc;
       }
     }
   }
+  return dot;
 }
 
-/* Jacobi preconditioner (measured: periodic tridiagonal line solves along the 72-cell direction
-   of Table 6.2 cut the iterations only from 99 to 81 at 1.5x the cost per iteration: the short
-   directions' modes dominate the conditioning) */
-void FixWetbridgeGas::precond_setup() {
+/* Jacobi-preconditioned CG for A dp = b, started from the previous step's dp; returns iterations.
+   Loops fused (the solve is memory bound). Measured alternative: periodic tridiagonal line solves
+   along the 72-cell direction of Table 6.2 as preconditioner cut the iterations only from 99 to
+   81 at 1.5x the cost per iteration (the short directions' modes dominate the conditioning). */
+int FixWetbridgeGas::cg_solve(double dt) {
   for (int c = 0; c < nc; ++c) {
     double sum = 0.0;
     for (int d = 0; d < 3; ++d) sum += cf[d][c] + cf[d][nbr[2 * d + 1][c]];
     dinv[c] = 1.0 / sum;
   }
-}
-
-void FixWetbridgeGas::precond_apply(const std::vector<double> &rv, std::vector<double> &zv_) const {
-  for (int c = 0; c < nc; ++c) zv_[c] = dinv[c] * rv[c];
-}
-
-/* preconditioned CG for A dp = b, started from the previous step's dp; returns iterations */
-int FixWetbridgeGas::cg_solve(double dt) {
   apply_A(dp, qv);
-  double rmax = 0.0;
-  for (int c = 0; c < nc; ++c) { r[c] = bvec[c] - qv[c]; rmax = std::max(rmax, std::fabs(r[c])); }
+  double rmax = 0.0, rz = 0.0;
+  for (int c = 0; c < nc; ++c) {
+    r[c] = bvec[c] - qv[c];
+    rmax = std::max(rmax, std::fabs(r[c]));
+    pv[c] = dinv[c] * r[c];
+    rz += r[c] * pv[c];
+  }
   if (rmax * dt <= tol) return 0;
-  precond_setup();
-  precond_apply(r, zv);
-  double rz = 0.0;
-  for (int c = 0; c < nc; ++c) { pv[c] = zv[c]; rz += r[c] * zv[c]; }
   int it = 0;
   for (it = 1; it <= maxiter; ++it) {
-    apply_A(pv, qv);
-    double pq = 0.0;
-    for (int c = 0; c < nc; ++c) pq += pv[c] * qv[c];
+    const double pq = apply_A(pv, qv);
     if (!(pq > 0.0)) break;
     const double alpha = rz / pq;
     rmax = 0.0;
     double rz1 = 0.0;
     for (int c = 0; c < nc; ++c) {
       dp[c] += alpha * pv[c];
-      r[c] -= alpha * qv[c];
-      rmax = std::max(rmax, std::fabs(r[c]));
+      const double rc = r[c] - alpha * qv[c];
+      r[c] = rc;
+      rmax = std::max(rmax, std::fabs(rc));
+      rz1 += rc * dinv[c] * rc;
     }
     if (rmax * dt <= tol) break;
-    precond_apply(r, zv);
-    for (int c = 0; c < nc; ++c) rz1 += r[c] * zv[c];
     const double beta = rz1 / rz;
     rz = rz1;
-    for (int c = 0; c < nc; ++c) pv[c] = zv[c] + beta * pv[c];
+    for (int c = 0; c < nc; ++c) pv[c] = dinv[c] * r[c] + beta * pv[c];
   }
   if (it > maxiter && comm->me == 0)
     error->warning(FLERR, "fix wetbridge/gas: pressure CG did not converge (maxiter)");

@@ -60,7 +60,7 @@ class FixWetbridgeGas : public Fix {
   // work
   std::vector<double> dep;                    // deposit buffer (allreduced), 5 per cell + totals
   std::vector<double> gath;                   // gas values per cell, interleaved for the particle passes
-  std::vector<double> epsn, acoef, dinv, ustar[3], cf[3], bvec, dp, r, zv, pv, qv, gpd[3];
+  std::vector<double> epsn, acoef, dinv, ustar[3], cf[3], bvec, dp, r, pv, qv, gpd[3];
   std::vector<double> Kp;                     // drag coefficient per owned atom (one coupling)
 
   double **fheld;                             // per atom: gas force (drag + pressure gradient), held
@@ -80,9 +80,7 @@ class FixWetbridgeGas : public Fix {
   void apply_held();
   void remove_half_step_offset();
   int cg_solve(double dtg);
-  void precond_setup();
-  void precond_apply(const std::vector<double> &r, std::vector<double> &z) const;
-  void apply_A(const std::vector<double> &x, std::vector<double> &y) const;
+  double apply_A(const std::vector<double> &x, std::vector<double> &y) const;
   void grad_c(const std::vector<double> &q, int c, double *g) const;
   void weights(const double *x, int *cell, double *w) const;
 };
