@@ -201,7 +201,12 @@ def test_coupled_run_momentum_liquid_outputs(tmp_path):
     part = pd.read_csv(out / "liquid.csv")
     assert part.particles.sum() == run.n_particles
     assert (part.surface_liquid_m3.sum() + part.bridge_liquid_m3.sum()) == pytest.approx(L0, rel=1e-5)  # dump: 6 digits
-    assert s["vtk_gas"] and (out / s["vtk_gas"]).read_text(errors="replace").startswith("# vtk DataFile")
+    import meshio
+
+    gas = meshio.read(out / s["vtk_gas"])                     # legacy STRUCTURED_POINTS, cell centres
+    assert gas.points.shape == (3 * 6 * 3, 3) and {"eps", "U"} <= set(gas.point_data)
+    # the trilinear deposit keeps the particle volume: mean eps = 1 - phi (file: 10 digits)
+    assert gas.point_data["eps"].mean() == pytest.approx(1 - phi, abs=1e-9)
     assert (out / s["vtk_particles"]).read_text(errors="replace").startswith("# vtk DataFile")
 
 
