@@ -1,4 +1,5 @@
-# wetbridge default study: a small demo of every stage (measured: 1 min 58 s for `make demo` on an idle 2-core machine).
+# wetbridge default study: a small demo of every stage (measured: 1 min 58 s for `make demo` on an idle 2-core machine
+# before the cfddem run was added; that run alone: 19-21 s CPU, 67-82 s wall on a loaded 2-core machine).
 # Edit one copy of this file per study; `snakemake -n` shows what would run.
 # Every key is checked against workflow/schemas/ before any job starts.
 study:
