@@ -287,3 +287,19 @@ def test_thesis_ch6_study_is_table_6_2():
         assert r.box_m == pytest.approx((0.008, 0.032, 0.008), rel=1e-15) and tuple(r.cells) == (18, 72, 18)
         assert r.n_particles == 64150 and r.n_steps == 5_100_000
         assert r.derived()["gamma_n"] == pytest.approx(3.43e-6, rel=2e-3)
+
+
+@needs_ext
+def test_wet_spot_starts_with_its_share_of_the_liquid(tmp_path):
+    """wet_spot 0.3: type 2 (dry) particles start without liquid (film_type h0+ 0), so the bed's
+    liquid at step 0 is 0.3 N film liquids (6.6), and it is conserved while bridges form."""
+    run = Run(**{**SMALL, "gas": False, "liquid": "wet_spot", "wet_fraction": 0.3, "t_end": 0.05, "vtk_every": 0.05})
+    s = run_stage(run, tmp_path / "out")
+    df = pd.read_csv(tmp_path / "out" / "slip.csv")
+    R = 0.5 * run.d_p
+    n_wet = round(0.3 * run.n_particles)
+    assert s["wet_particles"] == n_wet
+    L0 = n_wet * 4.0 / 3.0 * math.pi * R**3 * ((1 + 0.036) ** 3 - 1)
+    assert df.total_liquid_m3.iloc[0] == pytest.approx(L0, rel=1e-13)
+    assert np.abs(df.total_liquid_m3 / L0 - 1).max() < 1e-12
+    assert df.bridges_formed.iloc[-1] > 0
