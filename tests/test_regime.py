@@ -1,0 +1,298 @@
+"""Regime-map analytics (thesis 6.4, Fig. 6.17, App. C): steady state, agglomerates, verdict,
+impact statistics.
+
+Independent references: AR(1) series with a known mean and transient (coverage counted
+against the binomial distribution of the nominal 95%), built particle configurations whose
+agglomerates and winding are known by construction, the Poisson pair count of a random
+dilute gas, and made-up cells whose verdicts follow from the stated rule by hand.
+"""
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy.signal import lfilter
+
+from wetbridge import forces
+from wetbridge.regime import agglomerates, plots, steady, verdict
+
+
+# ------------------------------------------------------------------ steady state
+def _ar1(rng, reps, n, phi, sigma=1.0):
+    """AR(1) with stationary start: marginal standard deviation sigma."""
+    e = rng.normal(size=(reps, n)) * sigma * math.sqrt(1 - phi**2)
+    e[:, 0] = rng.normal(size=reps) * sigma
+    return lfilter([1.0], [1.0, -phi], e, axis=1)
+
+
+MU, PHI, T0, RAMP = 2.0, 0.9, 1000, 8.0
+
+
+def _with_transient(x):
+    t = np.arange(x.shape[-1], dtype=float)
+    return t, MU + x + np.where(t < T0, RAMP * (1.0 - t / T0), 0.0)
+
+
+def test_interval_coverage_on_ar1_with_transient():
+    """1000 replicates: the count of 95% intervals that hold the true mean is Binomial(1000, 0.95)
+    if the interval is right: 950 +- 6.9; accepted within 3 standard deviations."""
+    R, n = 1000, 8000
+    t, y = _with_transient(_ar1(np.random.default_rng(0), R, n, PHI))
+    hits, ends, hw = 0, [], []
+    for yy in y:
+        est = steady.estimate(t, yy)
+        hits += est.low <= MU <= est.high
+        ends.append(est.i_transient)
+        hw.append(est.halfwidth)
+        assert est.steady
+    sd = math.sqrt(R * 0.95 * 0.05)
+    assert abs(hits - 0.95 * R) <= 3 * sd, hits
+    # the half-width is the one of the mean of n - T0 samples of an AR(1): 1.96 sigma sqrt(tau/n)
+    tau = (1 + PHI) / (1 - PHI)
+    assert np.median(hw) == pytest.approx(2.09 * math.sqrt(tau / (n - T0)), rel=0.2)
+
+
+def test_transient_end_detected_near_the_true_one():
+    """MSER stops truncating where the left-over ramp is about as large as the noise of its
+    5-sample batch means (about 1 sigma here): 1 - 1/8 of the ramp's length; the true end 1000."""
+    t, y = _with_transient(_ar1(np.random.default_rng(1), 200, 5000, PHI))
+    ends = np.array([steady.mser(yy)[0] for yy in y])
+    assert 0.75 * T0 <= np.median(ends) <= 1.05 * T0
+    assert np.percentile(ends, 95) <= 1.2 * T0
+    # no transient: hardly anything is cut
+    x = _ar1(np.random.default_rng(2), 200, 5000, PHI)
+    ends0 = np.array([steady.mser(MU + xx)[0] for xx in x])
+    assert np.median(ends0) <= 0.05 * 5000
+
+
+def test_trend_is_not_steady_and_the_stop_rule_runs_to_t_end():
+    t = np.arange(2000.0)
+    y = 1.0 + 1e-3 * t + 0.01 * np.random.default_rng(3).normal(size=t.size)
+    assert not steady.estimate(t, y).steady
+    rp = steady.stop_time(t, y, tol=0.5, t_end=t[-1], chunk=100)
+    assert rp.reason == "t_end" and rp.t_stop == t[-1] and rp.saved == 0.0
+
+
+def test_stop_rule_fires_when_the_interval_is_narrow_enough():
+    """tol 5% of |mean| = 0.1: the half-width 2.1 sigma sqrt(tau/n) (tau = 19) reaches it near
+    n = 8400 samples after the transient; fed in chunks of 200, the rule stops there."""
+    n = 40000
+    t, y = _with_transient(_ar1(np.random.default_rng(4), 1, n, PHI))
+    y = y[0]
+    rule = steady.StopRule(tol=0.05, t_end=t[-1], relative=True)
+    d = None
+    for k in range(0, n, 200):
+        d = rule.update(t[k:k + 200], y[k:k + 200])
+        if d.stop:
+            break
+    assert d.reason == "tolerance" and rule.stopped
+    est = d.estimate
+    assert est.halfwidth <= 0.05 * abs(est.mean)
+    assert abs(est.mean - MU) <= 2 * est.halfwidth
+    expected = T0 + 2.09**2 * 19 / 0.1**2
+    assert 0.5 * expected <= d.t <= 2.0 * expected
+    rec = rule.record()
+    assert rec["reason"] == "tolerance" and rec["t_stop"] == d.t
+    with pytest.raises(steady.SteadyError, match="already stopped"):
+        rule.update([t[-1] + 1], [1.0])
+    # the replay on the full series stops at the same sample; the rest of the run is saved
+    rp = steady.stop_time(t, y, tol=0.05, chunk=200)
+    assert rp.reason == "tolerance" and rp.t_stop == d.t
+    assert rp.saved == pytest.approx((t[-1] - d.t) / (t[-1] - t[0]))
+    # absolute tolerance 0.1 is the same rule here (|mean| ~ 2 x 0.05)
+    ra = steady.stop_time(t, y, tol=0.1, relative=False, chunk=200)
+    assert ra.reason == "tolerance" and abs(ra.t_stop - d.t) <= 0.2 * d.t
+
+
+def test_stop_rule_ends_at_t_end_if_never_converged():
+    t, y = _with_transient(_ar1(np.random.default_rng(5), 1, 3000, PHI))
+    rule = steady.StopRule(tol=1e-4, t_end=2999.0)
+    for k in range(0, 3000, 500):
+        d = rule.update(t[k:k + 500], y[0, k:k + 500])
+    assert d.stop and d.reason == "t_end" and d.t == 2999.0
+
+
+@pytest.mark.parametrize("kw, key", [(dict(tol=0.0, t_end=1.0), "tol"), (dict(tol=0.1, t_end=math.inf), "t_end"),
+                                     (dict(tol=0.1, t_end=1.0, alpha=1.5), "alpha"),
+                                     (dict(tol=0.1, t_end=1.0, min_samples=5), "min_samples")])
+def test_stop_rule_bad_settings_named(kw, key):
+    with pytest.raises(steady.SteadyError, match=key):
+        steady.StopRule(**kw)
+
+
+# ------------------------------------------------------------------ agglomerates
+L, R = 10.0, 0.5
+
+
+def _chain(n, start=(5.3, 2.0, 3.0), step=(1.0, 0.0, 0.0)):
+    """n spheres of radius R, centres 1.0 apart (touching), wrapped into the box."""
+    x = np.asarray(start) + np.outer(np.arange(n), step)
+    return np.mod(x, L)
+
+
+def test_chain_wrapping_across_a_face_spans():
+    """10 touching spheres at spacing 1 in a box of 10: the 10th touches the 1st through the
+    periodic face: one loop with winding (1, 0, 0)."""
+    x = _chain(10)
+    a = agglomerates.find(x, R, (L, L, L), gap=1e-9)
+    assert a.n_clusters == 1 and a.largest == 10 and a.bonds.shape == (10, 2)
+    assert a.false_fluidization and a.span_dim[0] == 1
+    assert np.array_equal(np.abs(a.windings[0]), [[1, 0, 0]])
+    # the same along y
+    a2 = agglomerates.find(_chain(10, step=(0, 1.0, 0)), R, (L, L, L), gap=1e-9)
+    assert a2.false_fluidization and np.array_equal(np.abs(a2.windings[0]), [[0, 1, 0]])
+
+
+def test_cluster_crossing_a_face_does_not_span():
+    """9 of the 10: extent 8 of 10 and across the x face, but no loop: no span. A ring that
+    crosses a face (loop with zero winding) does not span either."""
+    a = agglomerates.find(_chain(9), R, (L, L, L), gap=1e-9)
+    assert a.largest == 9 and not a.false_fluidization
+    # a square ring of 4 x 4 touching spheres (12 spheres) centred on the x = 0 face
+    ring = [(i, 0) for i in range(4)] + [(3, j) for j in range(1, 4)] + [(i, 3) for i in (2, 1, 0)] + [(0, j) for j in (2, 1)]
+    x = np.mod(np.array([(i - 1.5, 4.0 + j, 5.0) for i, j in ring]), L)
+    a = agglomerates.find(x, R, (L, L, L), gap=1e-9)
+    assert a.largest == 12 and a.bonds.shape[0] == 12 and not a.false_fluidization
+
+
+def test_non_periodic_axis_does_not_wrap():
+    x = _chain(10)
+    a = agglomerates.find(x, R, {"lo": (0, 0, 0), "hi": (L, L, L), "periodic": (False, True, True)}, gap=1e-9)
+    # the bond through the x face (centres 9.3 and 0.3) is gone; the chain is still one piece
+    assert a.largest == 10 and a.bonds.shape[0] == 9 and not a.false_fluidization
+    assert not any(set(b) == {4, 5} for b in a.bonds.tolist())
+
+
+def test_simple_cubic_lattice_spans_in_three_directions():
+    g = np.arange(10) + 0.5
+    x = np.array(np.meshgrid(g, g, g, indexing="ij")).reshape(3, -1).T
+    a = agglomerates.find(x, R, (L, L, L), gap=1e-9)
+    assert a.n_clusters == 1 and a.bonds.shape[0] == 3 * 1000
+    assert a.false_fluidization and a.span_dim[0] == 3
+
+
+def test_random_dilute_gas_small_clusters():
+    """2000 random points in a periodic box of 40: pairs closer than d = 1 are Poisson with mean
+    N(N-1)/2 (4/3 pi d^3)/V = 130.8; accepted within 4 standard deviations. Clusters stay small."""
+    rng = np.random.default_rng(7)
+    N, Lb = 2000, 40.0
+    x = rng.uniform(0, Lb, (N, 3))
+    a = agglomerates.find(x, 0.5, (Lb,) * 3)
+    mean = N * (N - 1) / 2 * (4 / 3 * math.pi) / Lb**3
+    assert abs(a.bonds.shape[0] - mean) <= 4 * math.sqrt(mean)
+    assert a.largest <= 6 and not a.false_fluidization
+    sd = a.size_distribution()
+    assert sd.sum() == a.n_clusters and (np.arange(sd.size) * sd).sum() == N
+    # brute-force check of the pairs (all minimum-image distances)
+    d = x[:, None, :] - x[None, :, :]
+    d -= Lb * np.round(d / Lb)
+    close = np.argwhere(np.triu((d**2).sum(-1) <= 1.0, 1))
+    assert np.array_equal(close, a.bonds)
+
+
+def test_pairs_by_tag_and_rupture_distance():
+    """Bridged pairs given by atom tags; the same bonds from the distance criterion with the
+    Lian rupture distance of the bridge volume (6.13)."""
+    rng = np.random.default_rng(8)
+    x = _chain(10)
+    ids = rng.permutation(np.arange(101, 111))
+    V_b = 1e-3                                      # bridge volume (R = 0.5 units)
+    D = float(forces.rupture_distance(V_b))        # 0.1
+    x = x.copy()
+    box = (10 * (1.0 + 0.5 * D),) + (L, L)        # gaps D/2 < D_rup: all bridged, also across x
+    x[:, 0] = np.mod(5.3 + np.arange(10) * (1.0 + 0.5 * D), box[0])
+    by_gap = agglomerates.find(x, R, box, gap=D)
+    assert by_gap.false_fluidization and by_gap.bonds.shape[0] == 10
+    tags = np.array([[ids[i], ids[(i + 1) % 10]] for i in range(10)])
+    by_tag = agglomerates.find(x, R, box, pairs=tags, ids=ids)
+    assert np.array_equal(by_tag.bonds, by_gap.bonds) and by_tag.false_fluidization
+    # without the bond that closes the loop: a chain, no span
+    open_chain = agglomerates.find(x, R, box, pairs=tags[:-1], ids=ids)
+    assert open_chain.largest == 10 and not open_chain.false_fluidization
+    with pytest.raises(agglomerates.AgglomerateError, match="tag 999"):
+        agglomerates.find(x, R, box, pairs=[[ids[0], 999]], ids=ids)
+
+
+def test_box_too_small_is_refused():
+    with pytest.raises(agglomerates.AgglomerateError, match="too small"):
+        agglomerates.find(np.zeros((2, 3)) + 0.1, 0.5, (1.5, 10, 10))
+
+
+# ------------------------------------------------------------------ verdict
+def test_compare_rule_by_hand():
+    # r = 0.3, h_r = sqrt(0.01^2 + 1.3^2 0.02^2) = 0.02835: differs
+    out, r, h = verdict.compare(1.3, 0.01, 1.0, 0.02)
+    assert out == "differs" and r == pytest.approx(0.3) and h == pytest.approx(math.hypot(0.01, 1.3 * 0.02))
+    assert verdict.compare(1.05, 0.01, 1.0, 0.01)[0] == "similar"      # 0.05 + 0.0145 <= 0.1
+    assert verdict.compare(1.15, 0.1, 1.0, 0.1)[0] == "unresolved"     # 0.15 - 0.152 < 0.1 < 0.15 + 0.152
+    assert verdict.compare(1.15, math.nan, 1.0, 0.1)[0] == "unresolved"
+
+
+def _runs(cells):
+    rows = []
+    for (bo, boca), models in cells.items():
+        for m, (v, h, *span) in models.items():
+            rows.append(dict(Bo=bo, BoCa=boca, model=m, slip=v, slip_hw=h, spanning=span[0] if span else 0.0))
+    return pd.DataFrame(rows)
+
+
+CELLS = {
+    (1.0, 0.0): {"A": (0.50, 0.01), "B": (0.49, 0.01), "C": (0.51, 0.01)},        # similar
+    (20.0, 1.0): {"A": (0.60, 0.01), "B": (0.58, 0.01), "C": (0.75, 0.01)},       # C differs
+    (20.0, 10.0): {"A": (0.60, 0.08), "B": (0.58, 0.08), "C": (0.70, 0.08)},      # undecided
+    (220.0, 1000.0): {"A": (1.2, 0.05, 0.9), "B": (1.1, 0.05, 0.2), "C": (1.3, 0.05, 0.8)},   # false fl.
+    (20.0, 100.0): {"A": (0.70, 0.01), "B": (0.60, 0.01), "C": (0.72, 0.01)},     # similar to A only
+}
+
+
+def test_each_verdict_reachable_and_undecided_under_large_uncertainty(tmp_path):
+    cells = verdict.map_cells(_runs(CELLS))
+    got = {(r.Bo, r.BoCa): r.verdict for r in cells.itertuples()}
+    assert got == {(1.0, 0.0): "similar", (20.0, 1.0): "C differs", (20.0, 10.0): "undecided",
+                   (220.0, 1000.0): "false fluidization", (20.0, 100.0): "similar"}
+    row = cells.set_index(["Bo", "BoCa"]).loc[(20.0, 1.0)]
+    assert row.slip_C == 0.75 and row.slip_C_hw == 0.01 and "C vs A: +25.0%" in row.reason
+    # the same differences with small intervals are resolved: the undecided cell becomes C differs
+    sharp = {k: {m: (v[0], 0.005) + tuple(v[2:]) for m, v in ms.items()} for k, ms in CELLS.items()}
+    assert verdict.map_cells(_runs(sharp)).set_index(["Bo", "BoCa"]).loc[(20.0, 10.0)].verdict == "C differs"
+    path = tmp_path / "regime" / "regime_map.csv"
+    verdict.write_map(cells, path)
+    back = pd.read_csv(path)
+    assert len(back) == 5 and list(back.columns[:2]) == ["Bo", "BoCa"] and set(back.verdict) == set(verdict.VERDICTS)
+    fig = tmp_path / "regime" / "regime_map.png"
+    plots.regime_map(cells, fig)
+    assert fig.stat().st_size > 5000
+
+
+def test_retention_verdict():
+    ret = pd.DataFrame([
+        dict(Bo=20.0, BoCa=1.0, model="A", statistic="liquid_spread", value=0.30, value_hw=0.01),
+        dict(Bo=20.0, BoCa=1.0, model="B", statistic="liquid_spread", value=0.31, value_hw=0.01),
+        dict(Bo=20.0, BoCa=1.0, model="C", statistic="liquid_spread", value=0.45, value_hw=0.01),
+        dict(Bo=1.0, BoCa=0.0, model="A", statistic="liquid_spread", value=0.30, value_hw=0.005),
+        dict(Bo=1.0, BoCa=0.0, model="C", statistic="liquid_spread", value=0.31, value_hw=0.005),
+    ])
+    cells = verdict.map_cells(_runs(CELLS), retention=ret).set_index(["Bo", "BoCa"])
+    assert cells.loc[(20.0, 1.0)].retention == "retention"
+    assert cells.loc[(1.0, 0.0)].retention == "no retention"
+    assert pd.isna(cells.loc[(20.0, 10.0)].retention) or cells.loc[(20.0, 10.0)].retention == ""
+
+
+def test_map_cells_refuses_bad_input():
+    with pytest.raises(verdict.VerdictError, match="model must be one of"):
+        verdict.map_cells(pd.DataFrame([dict(Bo=1, BoCa=1, model="D", slip=1, slip_hw=0.1)]))
+    with pytest.raises(verdict.VerdictError, match="lack columns"):
+        verdict.map_cells(pd.DataFrame([dict(Bo=1, BoCa=1, model="C", slip=1)]))
+
+
+def test_slip_and_partition_figures(tmp_path):
+    runs = _runs(CELLS).assign(h0=0.0037)
+    plots.slip_against(runs, "Bo", tmp_path / "slip_bo.png", panel="BoCa")
+    plots.slip_against(runs, "BoCa", tmp_path / "slip_boca.png", panel="h0")
+    t = np.linspace(0, 1, 50)
+    series = {f"run{k}": pd.DataFrame(dict(t=t, surface_liquid=1 - 0.3 * t, bridge_liquid=0.3 * t)) for k in range(3)}
+    plots.liquid_partition(series, tmp_path / "partition.png")
+    a = agglomerates.find(_chain(10), R, (L, L, L), gap=1e-9)
+    plots.snapshot(_chain(10), a, tmp_path / "snap.png")
+    for f in ("slip_bo.png", "slip_boca.png", "partition.png", "snap.png"):
+        assert (tmp_path / f).stat().st_size > 3000
