@@ -296,3 +296,200 @@ def test_slip_and_partition_figures(tmp_path):
     plots.snapshot(_chain(10), a, tmp_path / "snap.png")
     for f in ("slip_bo.png", "slip_boca.png", "partition.png", "snap.png"):
         assert (tmp_path / f).stat().st_size > 3000
+
+
+# ------------------------------------------------------------------ impacts (real LIGGGHTS)
+from wetbridge.dem import inputs, runner, scenes   # noqa: E402
+from wetbridge.regime import impacts   # noqa: E402
+
+RP, DT = 7.25e-5, 1.0e-6      # Table 6.2: d_p 145 um, dt_p 1e-6 s
+
+needs_liggghts = pytest.mark.skipif(not runner.extension_available(), reason="LIGGGHTS extension not built")
+
+
+def _pair_input(case, x1, x2, v1, v2, periodic=False, ext=1e-3, procs=None):
+    """Two dry spheres (radius RP) at x1, x2 with velocities v1, v2 (3-vectors), linear
+    spring-dashpot contact (Table 6.2), no gravity; fix wetbridge/impacts logging to case/imp."""
+    case.mkdir(parents=True, exist_ok=True)
+    inputs.render("contact.in.tmpl", case / "contact.in", inputs.contact_values(ntypes=1))
+    f = lambda a: " ".join(repr(float(c)) for c in a)   # noqa: E731
+    lines = ["atom_style granular", "atom_modify map array", f"boundary {'p' if periodic else 'f'} f f", "newton off",
+             "communicate single vel yes", "units si"]
+    if procs:
+        lines.append(f"processors {procs}")
+    lines += [f"region box block {-ext} {ext} {-ext} {ext} {-ext} {ext} units box", "create_box 1 box",
+              f"neighbor {0.1 * RP} bin", "neigh_modify delay 0", "include contact.in",
+              f"create_atoms 1 single {f(x1)} units box", f"create_atoms 1 single {f(x2)} units box",
+              f"set group all diameter {2 * RP} density 1600", "velocity all set 0 0 0 units box",
+              "set atom 1 vx {} vy {} vz {}".format(*v1), "set atom 2 vx {} vy {} vz {}".format(*v2),
+              "fix imp all wetbridge/impacts file imp", "fix integr all nve/sphere", f"timestep {DT}"]
+    (case / "in.pair").write_text("\n".join(lines) + "\n")
+    return case / "in.pair"
+
+
+def _run_inprocess(inp, steps, omega1=None):
+    import os
+    cwd = os.getcwd()
+    os.chdir(inp.parent)
+    try:
+        with runner.Liggghts() as lmp:
+            lmp.file(inp.name)
+            if omega1 is not None:
+                ids = lmp.atom_array("id")
+                lmp.atom_array("omega")[np.flatnonzero(ids == 1)[0]] = omega1
+            lmp.command(f"run {steps}")
+    finally:
+        os.chdir(cwd)
+    return impacts.read(inp.parent / "imp")
+
+
+def _first_contact_step(x1, x2, v1, v2):
+    """Step k >= 1 at which |x2 - x1| first drops below 2 RP, positions x + k dt v (no force
+    acts before contact), and the centre line then."""
+    x1, x2, v1, v2 = (np.asarray(a, float) for a in (x1, x2, v1, v2))
+    for k in range(1, 100000):
+        d = (x2 + k * DT * v2) - (x1 + k * DT * v1)
+        if d @ d < (2 * RP) ** 2:
+            dp = d - DT * (v2 - v1)            # the step before: clear of the contact distance, and
+            margin = 1e-3 * DT * np.linalg.norm(v2 - v1)   # this one clearly inside (no tie)
+            assert math.sqrt(dp @ dp) - 2 * RP > margin and 2 * RP - math.sqrt(d @ d) > margin
+            return k, d
+    raise AssertionError("no contact")
+
+
+U = 0.05   # relative approach speed (m/s): 10% of the Table 6.2 terminal velocity
+
+
+@needs_liggghts
+@pytest.mark.liggghts
+@pytest.mark.parametrize("spin", [0.0, 200.0])
+def test_impacts_head_on_one_onset_at_the_approach_speed(tmp_path, spin):
+    """Head-on at relative speed U, gap crossed in the middle of step 290 -> 291: one onset at
+    step 291 with v_n = U and v_t = 0; with particle 1 spinning at w about z, the contact point
+    moves tangentially at R w. No force acts before the contact, so the logged velocities are the
+    initial ones: only subtractions round (tolerance 1e-12 relative). The pair bounces (e = 0.9)
+    and separates: no second onset."""
+    gap = 290.5 * U * DT
+    x1, x2 = (-(RP + gap / 2), 0, 0), (RP + gap / 2, 0, 0)
+    v1, v2 = (U / 2, 0, 0), (-U / 2, 0, 0)
+    inp = _pair_input(tmp_path, x1, x2, v1, v2)
+    df = _run_inprocess(inp, 800, omega1=(0.0, 0.0, spin))
+    k, _ = _first_contact_step(x1, x2, v1, v2)
+    assert k == 291 and len(df) == 1
+    row = df.iloc[0]
+    assert (row.step, row.tag_a, row.tag_b) == (291, 1, 2)
+    assert row.t == pytest.approx(291 * DT, rel=1e-12)
+    assert row.v_n == pytest.approx(U, rel=1e-12)
+    assert abs(row.v_t - RP * spin) <= 1e-12 * U
+
+
+@needs_liggghts
+@pytest.mark.liggghts
+def test_impacts_oblique_onset_speeds_from_the_contact_normal(tmp_path):
+    """Impact parameter b = R (30 degrees off head-on at touching): at the onset step the centre
+    line is d = x2 - x1 of the free flight; v_n = U d_x/|d|, v_t = U b/|d| (relative 1e-9: the
+    solver's positions are sums of k increments, the reference k * dt * v)."""
+    b = RP
+    x1, x2 = (-1.2 * RP, 0, 0), (1.2 * RP + 0.37 * U * DT, b, 0)
+    v1, v2 = (U / 2, 0, 0), (-U / 2, 0, 0)
+    inp = _pair_input(tmp_path, x1, x2, v1, v2)
+    df = _run_inprocess(inp, 1500)
+    k, d = _first_contact_step(x1, x2, v1, v2)
+    assert len(df) == 1 and df.step.iloc[0] == k
+    r = math.sqrt(d @ d)
+    assert df.v_n.iloc[0] == pytest.approx(U * d[0] / r, rel=1e-9)
+    assert df.v_t.iloc[0] == pytest.approx(U * b / r, rel=1e-9)
+    assert math.degrees(math.atan2(df.v_t.iloc[0], df.v_n.iloc[0])) == pytest.approx(30.0, abs=0.5)
+
+
+@needs_liggghts
+@pytest.mark.liggghts
+def test_impacts_across_a_periodic_face_and_a_process_boundary_logged_once(tmp_path):
+    """The pair meets through the periodic x face (one rank: both ghost images are in the list),
+    and on two ranks with the pair split between them: one onset in all the rank logs, v_n = U."""
+    ext = 1e-3
+    gap = 120.5 * U * DT
+    x1, x2 = (ext - RP - gap / 2, 0, 0), (-ext + RP + gap / 2, 0, 0)   # 1 near x_hi, 2 near x_lo
+    inp = _pair_input(tmp_path / "periodic", x1, x2, (U / 2, 0, 0), (-U / 2, 0, 0), periodic=True, ext=ext)
+    df = _run_inprocess(inp, 500)
+    assert len(df) == 1 and df.step.iloc[0] == 121 and df.v_n.iloc[0] == pytest.approx(U, rel=1e-12)
+    gap = 290.5 * U * DT
+    inp2 = _pair_input(tmp_path / "mpi", (-(RP + gap / 2), 0, 0), (RP + gap / 2, 0, 0), (U / 2, 0, 0), (-U / 2, 0, 0),
+                       procs="2 1 1")
+    with open(inp2, "a") as fh:
+        fh.write("run 800\n")
+    runner.run_driver(inp2, cwd=inp2.parent, nprocs=2)
+    files = impacts.log_files(inp2.parent / "imp")
+    assert [p.name for p in files] == ["imp.0", "imp.1"]
+    df2 = impacts.read(inp2.parent / "imp")
+    assert len(df2) == 1 and df2.step.iloc[0] == 291 and df2.v_n.iloc[0] == pytest.approx(U, rel=1e-12)
+
+
+def _bed(case, **kw):
+    inp = scenes.bed_case(case, model="dry", n_side=(4, 4, 4), spacing_over_d=1.05, v_rms=0.2, dt=DT,
+                          thermo_every=10000, **kw)
+    with open(inp, "a") as fh:
+        fh.write("fix imp all wetbridge/impacts file imp\n")
+    return inp
+
+
+@needs_liggghts
+@pytest.mark.liggghts
+def test_impacts_in_a_bed_equal_the_onsets_seen_from_outside(tmp_path):
+    """64 dry particles in a periodic box, random velocities: the contact pairs, computed in
+    Python from the positions after every step (minimum image, gap < 0), change from not touching
+    to touching exactly at the logged (step, tag_a, tag_b) onsets, among them onsets through the
+    periodic faces and after particles moved across them."""
+    import os
+    inp = _bed(tmp_path)
+    steps = 1500
+    cwd = os.getcwd()
+    os.chdir(tmp_path)
+    seen = set()
+    try:
+        with runner.Liggghts() as lmp:
+            lmp.file(inp.name)
+            lmp.command("run 0")
+            L = 4 * 1.05 * 2 * RP
+
+            def touching():
+                ids = lmp.atom_array("id").copy()
+                p = agglomerates.contact_pairs(lmp.atom_array("x").copy(), lmp.atom_array("radius").copy(), (L,) * 3)
+                t = np.sort(ids[p], axis=1)
+                return {(int(a), int(b)) for a, b in t}
+
+            before = touching()
+            for k in range(1, steps + 1):
+                lmp.command("run 1 pre no post no")
+                now = touching()
+                seen |= {(k, a, b) for a, b in now - before}
+                before = now
+    finally:
+        os.chdir(cwd)
+    df = impacts.read(tmp_path / "imp")
+    logged = {(int(s), int(a), int(b)) for s, a, b in zip(df.step, df.tag_a, df.tag_b)}
+    assert len(seen) > 50
+    assert logged == seen
+    assert (df.v_n > 0).mean() > 0.99
+
+
+@needs_liggghts
+@pytest.mark.liggghts
+def test_impacts_one_and_two_ranks_log_the_same_onsets(tmp_path):
+    """The same bed on 1 and 2 ranks (particles migrate between them): the same onsets, once each;
+    impact speeds equal to 1e-9 relative (the ranks' force sums differ by round-off)."""
+    out = {}
+    for n in (1, 2):
+        inp = _bed(tmp_path / f"np{n}")
+        with open(inp, "a") as fh:
+            fh.write("run 1500\n")
+        runner.run_driver(inp, cwd=inp.parent, nprocs=n)
+        out[n] = impacts.read(inp.parent / "imp")
+    a, b = out[1], out[2]
+    assert len(a) > 50 and len(impacts.log_files(tmp_path / "np2" / "imp")) == 2
+    assert a[["step", "tag_a", "tag_b"]].equals(b[["step", "tag_a", "tag_b"]])
+    assert np.allclose(a.v_n, b.v_n, rtol=1e-9, atol=0) and np.allclose(a.v_t, b.v_t, rtol=1e-9, atol=1e-12 * U)
+    st = impacts.statistics(a, u_t=0.5)
+    assert st["n"] == len(a) and 0 < st["mean_vn"] < 2 and st["fraction_vt_gt_vn"] + st["fraction_vt_lt_vn"] <= 1
+    impacts.figure(st, tmp_path / "impacts.png")
+    assert (tmp_path / "impacts.png").stat().st_size > 3000

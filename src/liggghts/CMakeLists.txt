@@ -13,7 +13,7 @@ find_library(LIGGGHTS_LIB liggghts REQUIRED)
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
-add_library(wetbridge_liggghts SHARED fix_wet_bridge.cpp wet_bridge_simd.cpp wetbridge_api.cpp)
+add_library(wetbridge_liggghts SHARED fix_wet_bridge.cpp wet_bridge_simd.cpp fix_wetbridge_impacts.cpp wetbridge_api.cpp)
 # model C's batched forces: this file only, AVX2 (no FMA); called only where the CPU has AVX2
 set_source_files_properties(wet_bridge_simd.cpp PROPERTIES COMPILE_OPTIONS -mavx2)
 # LAMMPS_SMALLBIG as in the Debian build; SUPERQUADRIC/NONSPHERICAL stay undefined

@@ -13,6 +13,7 @@
 #include "modify.h"
 #include "fix.h"
 #include "fix_wet_bridge.h"
+#include "fix_wetbridge_impacts.h"
 #include "wet_bridge_kernels.h"
 
 using namespace LAMMPS_NS;
@@ -27,6 +28,7 @@ template struct Steal<&Modify::fix_map>;
 FixMapPtr fix_map_member(FixMapTag);
 
 Fix *create_wet_bridge(LAMMPS *lmp, int narg, char **arg) { return new FixWetBridge(lmp, narg, arg); }
+Fix *create_impacts(LAMMPS *lmp, int narg, char **arg) { return new FixWetbridgeImpacts(lmp, narg, arg); }
 
 FixWetBridge *find_fix(void *ptr, const char *id) {
   LAMMPS *lmp = static_cast<LAMMPS *>(ptr);
@@ -38,11 +40,12 @@ FixWetBridge *find_fix(void *ptr, const char *id) {
 
 extern "C" {
 
-/* register "wet/bridge" with the LAMMPS instance from lammps_open(_no_mpi); returns 0 */
+/* register "wet/bridge" and "wetbridge/impacts" with the LAMMPS instance from lammps_open(_no_mpi); returns 0 */
 int wetbridge_register(void *ptr) {
   LAMMPS *lmp = static_cast<LAMMPS *>(ptr);
   std::map<std::string, Creator> *map = lmp->modify->*fix_map_member(FixMapTag());
   (*map)["wet/bridge"] = &create_wet_bridge;
+  (*map)["wetbridge/impacts"] = &create_impacts;
   return 0;
 }
 
