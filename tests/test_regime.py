@@ -493,3 +493,30 @@ def test_impacts_one_and_two_ranks_log_the_same_onsets(tmp_path):
     assert st["n"] == len(a) and 0 < st["mean_vn"] < 2 and st["fraction_vt_gt_vn"] + st["fraction_vt_lt_vn"] <= 1
     impacts.figure(st, tmp_path / "impacts.png")
     assert (tmp_path / "impacts.png").stat().st_size > 3000
+
+
+@needs_liggghts
+@pytest.mark.liggghts
+def test_impacts_resumed_from_a_restart_lose_and_double_no_onset(tmp_path):
+    """700 steps, write_restart, then a second process reads it and runs 300 more steps with the
+    fix appending to the same logs: the contacts present at the restart are not logged again and
+    the onsets are those of one 1000-step run (LIGGGHTS's restart perturbs positions at round-off;
+    the onset steps and pairs are compared, and v_n to 1e-6 relative)."""
+    ref = _bed(tmp_path / "ref")
+    with open(ref, "a") as fh:
+        fh.write("run 700\nrun 300\n")
+    runner.run_driver(ref.name, cwd=ref.parent)
+    first = _bed(tmp_path / "first")
+    with open(first, "a") as fh:
+        fh.write("run 700\nwrite_restart state.restart\n")
+    runner.run_driver(first.name, cwd=first.parent)
+    keep = ("neighbor", "neigh_modify", "include", "fix ", "timestep")
+    body = [ln.replace("wetbridge/impacts file imp", "wetbridge/impacts file imp append yes")
+            for ln in first.read_text().splitlines() if ln.startswith(keep)]
+    (first.parent / "in.second").write_text("newton off\ncommunicate single vel yes\nunits si\n"
+                                            "read_restart state.restart\n" + "\n".join(body) + "\nrun 300\n")
+    runner.run_driver("in.second", cwd=first.parent)
+    a, b = impacts.read(tmp_path / "ref" / "imp"), impacts.read(tmp_path / "first" / "imp")
+    assert (a.step > 700).sum() > 20 and (a.step <= 700).sum() > 20
+    assert a[["step", "tag_a", "tag_b"]].equals(b[["step", "tag_a", "tag_b"]])
+    assert np.allclose(a.v_n, b.v_n, rtol=1e-6, atol=0)

@@ -17,13 +17,14 @@
    with a the smaller tag, n = (x_b - x_a)/|x_b - x_a|, the relative velocity of the contact
    points g = v_a - v_b + (R_a w_a + R_b w_b) x n, v_n = g.n (> 0: approaching) and
    v_t = |g - (g.n) n| (tangential speed at the contact point, rotation included).
-   Contacts present when a run starts (setup) are recorded but not logged (their onset is not
-   known).
+   Contacts present when a run starts (setup) are recorded but not logged: their onset was
+   logged by the previous run (a run continued by "run N pre no", or from a restart file written
+   by a run with this fix, loses and doubles no onset) or is not known (the first run).
 
    MPI and ghosts: the fix uses (a copy of) pair gran's neighbour list. A pair is the business
    of the process that owns its smaller-tag atom; the pairs of an owned atom with larger-tag
    partners that touched at the last step are kept per atom (partner tags) and travel with the
-   atom (exchange, restart), so each onset is logged once, however the pair is split over
+   atom when it changes process (exchange), so each onset is logged once, however the pair is split over
    processes or periodic images. Requires newton off and communicate single vel yes (ghost
    velocities, as pair gran with history).
 
@@ -77,7 +78,7 @@ FixWetbridgeImpacts::FixWetbridgeImpacts(LAMMPS *lmp, int narg, char **arg)
   if (!append || ftell(fp) == 0) fprintf(fp, "# step t tag_a tag_b v_n v_t R_a R_b\n");
 
   vector_flag = 1; size_vector = 2; global_freq = 1; extvector = 0;
-  restart_peratom = 1; create_attribute = 1;
+  create_attribute = 1;
   grow_arrays(atom->nmax);
   atom->add_callback(0);
   atom->add_callback(1);
@@ -135,14 +136,18 @@ void FixWetbridgeImpacts::detect(bool log) {
     if (!(mask[i] & groupbit)) continue;
     const int *jlist = list->firstneigh[i];
     const int jnum = list->numneigh[i];
+    const double xi = x[i][0], yi = x[i][1], zi = x[i][2], ri = radius[i];
     for (int jj = 0; jj < jnum; ++jj) {
+      // most entries do not touch: the distance test first, on data already at hand
       const int j = jlist[jj] & NEIGHMASK;
-      if (!(mask[j] & groupbit) || tag[i] == tag[j]) continue;
-      const int a = tag[i] < tag[j] ? i : j, b = tag[i] < tag[j] ? j : i;
-      if (a >= nlocal) continue;   // the owner of the smaller-tag atom does this pair
-      const double dx = x[b][0] - x[a][0], dy = x[b][1] - x[a][1], dz = x[b][2] - x[a][2];
-      const double rsq = dx * dx + dy * dy + dz * dz, radsum = radius[a] + radius[b];
+      double dx = x[j][0] - xi, dy = x[j][1] - yi, dz = x[j][2] - zi;
+      const double rsq = dx * dx + dy * dy + dz * dz, radsum = ri + radius[j];
       if (rsq >= radsum * radsum) continue;
+      if (!(mask[j] & groupbit) || tag[i] == tag[j]) continue;
+      const bool ia = tag[i] < tag[j];
+      const int a = ia ? i : j, b = ia ? j : i;
+      if (a >= nlocal) continue;   // the owner of the smaller-tag atom does this pair
+      if (!ia) { dx = -dx; dy = -dy; dz = -dz; }   // x_b - x_a
       int *pa = &pnew[(size_t)a * cap];
       if (has(pa, nnew[a], tag[b])) continue;   // another image of the same partner
       if (nnew[a] == cap) error->one(FLERR, "fix wetbridge/impacts: more contacts on a particle than max_contacts");
@@ -196,27 +201,6 @@ int FixWetbridgeImpacts::unpack_exchange(int nlocal, double *buf) {
   for (int k = 0; k < npartner[nlocal]; ++k) partner[nlocal][k] = static_cast<int>(buf[1 + k]);
   return 1 + npartner[nlocal];
 }
-
-int FixWetbridgeImpacts::pack_restart(int i, double *buf) {
-  buf[0] = 2 + npartner[i];   // count of values, this one included
-  buf[1] = npartner[i];
-  for (int k = 0; k < npartner[i]; ++k) buf[2 + k] = partner[i][k];
-  return 2 + npartner[i];
-}
-
-void FixWetbridgeImpacts::unpack_restart(int nlocal, int nth) {
-  double **extra = atom->extra;
-  int m = 0;
-  for (int n = 0; n < nth; ++n) m += static_cast<int>(extra[nlocal][m]);
-  m++;
-  const int n = static_cast<int>(extra[nlocal][m++]);
-  if (n > cap) error->one(FLERR, "fix wetbridge/impacts: restart has more contacts per particle than max_contacts");
-  npartner[nlocal] = n;
-  for (int k = 0; k < n; ++k) partner[nlocal][k] = static_cast<int>(extra[nlocal][m++]);
-}
-
-int FixWetbridgeImpacts::size_restart(int i) { return 2 + npartner[i]; }
-int FixWetbridgeImpacts::maxsize_restart() { return 2 + cap; }
 
 double FixWetbridgeImpacts::compute_vector(int n) {
   double loc = 0.0, all = 0.0;

@@ -26,10 +26,6 @@ class FixWetbridgeImpacts : public Fix {
   void set_arrays(int);
   int pack_exchange(int, double *);
   int unpack_exchange(int, double *);
-  int pack_restart(int, double *);
-  void unpack_restart(int, int);
-  int size_restart(int);
-  int maxsize_restart();
 
   double compute_vector(int);
   double memory_usage();
