@@ -520,3 +520,37 @@ def test_impacts_resumed_from_a_restart_lose_and_double_no_onset(tmp_path):
     assert (a.step > 700).sum() > 20 and (a.step <= 700).sum() > 20
     assert a[["step", "tag_a", "tag_b"]].equals(b[["step", "tag_a", "tag_b"]])
     assert np.allclose(a.v_n, b.v_n, rtol=1e-6, atol=0)
+
+
+@needs_liggghts
+@pytest.mark.liggghts
+def test_agglomerates_from_the_bridges_of_fix_wet_bridge(tmp_path, monkeypatch):
+    """A wet bed (model A, 216 particles, periodic): the bridged pairs read from the fix are as
+    many as its bridge total, each within the Lian rupture distance of its own volume (6.13), and
+    their agglomerates are unions of the agglomerates of all pairs within the largest rupture
+    distance (a bridge is such a pair; tolerance 1e-9 of the radius for the positions' round-off)."""
+    inp = scenes.bed_case(tmp_path, model="A", n_side=(6, 6, 6), spacing_over_d=1.05, h0=0.05, dt=1e-7,
+                          v_rms=0.5, thermo_every=100000)
+    monkeypatch.chdir(tmp_path)
+    with runner.Liggghts() as lmp:
+        lmp.file(inp.name)
+        lmp.command("run 3000")
+        tags, vol = agglomerates.bridge_pairs(lmp)
+        n_total = lmp.totals()["bridges"]
+        ids = lmp.atom_array("id").copy()
+        x = lmp.atom_array("x").copy()
+        r = lmp.atom_array("radius").copy()
+    L = 6 * 1.05 * 2 * RP
+    assert len(tags) > 20 and len(tags) == n_total and np.all(tags[:, 0] < tags[:, 1])
+    a = agglomerates.find(x, r, (L,) * 3, pairs=tags, ids=ids)
+    assert a.bonds.shape[0] == len(tags)
+    idx = np.searchsorted(ids, tags, sorter=np.argsort(ids))
+    idx = np.argsort(ids)[idx]
+    d = x[idx[:, 1]] - x[idx[:, 0]]
+    d -= L * np.round(d / L)
+    gap = np.sqrt((d * d).sum(1)) - r[idx[:, 0]] - r[idx[:, 1]]
+    assert np.all(gap <= forces.rupture_distance(vol) + 1e-9 * RP)
+    wide = agglomerates.find(x, r, (L,) * 3, gap=float(forces.rupture_distance(vol.max())) + 1e-9 * RP)
+    # every bridged agglomerate lies inside one agglomerate of the distance criterion
+    for c in range(a.n_clusters):
+        assert np.unique(wide.labels[a.labels == c]).size == 1

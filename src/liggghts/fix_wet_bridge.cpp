@@ -769,6 +769,21 @@ void FixWetBridge::update_output() {
   }
 }
 
+/* the bridges of the owned atoms with a partner of larger tag (each bridge once over all ranks):
+   tags2[2 k], tags2[2 k + 1] = tag_i, tag_j and vol[k] = V_b, k < max; returns the count (not
+   collective; a count above max: call again with room for it) */
+int FixWetBridge::bridge_pairs(int *tags2, double *vol, int max) {
+  sync_records();
+  int n = 0;
+  for (int i = 0; i < atom->nlocal; ++i)
+    for (int k = 0; k < nbridge[i]; ++k) {
+      const int tj = (int)rec[i][k * nb + R_TAG];
+      if (tj <= atom->tag[i]) continue;
+      if (n < max) { tags2[2 * n] = atom->tag[i]; tags2[2 * n + 1] = tj; vol[n] = rec[i][k * nb + R_V]; }
+      ++n;
+    }
+  return n;
+}
 void FixWetBridge::totals(double *res) {
   sync_records();
   double loc[6] = {0, 0, 0, (double)nformed, (double)nruptured, 0.5 * (double)nlost};  // lost: counted on both sides

@@ -39,6 +39,7 @@ class FixWetBridge : public Fix {
   double memory_usage();
 
   void totals(double *out);   // global: surface liquid, bridge liquid, bridges, formed, ruptured, lost
+  int bridge_pairs(int *tags2, double *vol, int max);   // this rank's bridges (tag_i < tag_j), count
 
   // public for the C API
   double *liquid;             // surface liquid per atom (volume)

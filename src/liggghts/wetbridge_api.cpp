@@ -63,6 +63,12 @@ int wetbridge_totals(void *ptr, const char *id, double *out6) {
   return 0;
 }
 
+/* this rank's bridges (tag_i < tag_j) and their volumes; returns the count (see bridge_pairs) */
+int wetbridge_bridge_pairs(void *ptr, const char *id, int *tags2, double *vol, int max) {
+  FixWetBridge *f = find_fix(ptr, id);
+  return f ? f->bridge_pairs(tags2, vol, max) : -1;
+}
+
 /* kernels, one point each (see wet_bridge_kernels.h) */
 double wetbridge_k_rupture_distance(double V, double theta) { return wetbridge::rupture_distance(V, theta); }
 double wetbridge_k_mikami(double V, double D, double R, double sigma, double theta) {

@@ -240,3 +240,33 @@ def _percolation(n, lab, sizes, b, d, L, per):
             dims[c] = int(np.linalg.matrix_rank(nz.astype(float)))
             wind[int(c)] = nz
     return spans, dims, wind
+
+
+def bridge_pairs(lmp, fix_id: str = "wb") -> tuple[np.ndarray, np.ndarray]:
+    """The liquid bridges of fix wet/bridge in a running :class:`wetbridge.dem.runner.Liggghts`:
+    ((m, 2) atom tags, tag_i < tag_j; (m,) bridge volumes V_b), this process's share (serial: all).
+    Feed the tags to :func:`find` with ``ids=lmp.atom_array('id')``."""
+    import ctypes
+
+    from ..dem.runner import DemError, _libs
+
+    _, wb = _libs()
+    f = wb.wetbridge_bridge_pairs
+    f.argtypes = [ctypes.c_void_p, ctypes.c_char_p, ctypes.POINTER(ctypes.c_int), ctypes.POINTER(ctypes.c_double),
+                  ctypes.c_int]
+    f.restype = ctypes.c_int
+    n = f(lmp.ptr, fix_id.encode(), None, None, 0)
+    if n < 0:
+        raise DemError(f"no fix wet/bridge with id {fix_id!r}")
+    tags = np.zeros(2 * max(n, 1), dtype=np.intc)
+    vol = np.zeros(max(n, 1))
+    f(lmp.ptr, fix_id.encode(), tags.ctypes.data_as(ctypes.POINTER(ctypes.c_int)),
+      vol.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), n)
+    return tags[:2 * n].reshape(n, 2).astype(int), vol[:n]
+
+
+def timeline(snapshots) -> "pd.DataFrame":
+    """One row of :meth:`Agglomerates.summary` per snapshot; ``snapshots``: iterable of (t, Agglomerates)."""
+    import pandas as pd
+
+    return pd.DataFrame([dict(t=float(t), **a.summary()) for t, a in snapshots])
