@@ -296,6 +296,12 @@ def test_slip_and_partition_figures(tmp_path):
     plots.snapshot(_chain(10), a, tmp_path / "snap.png")
     for f in ("slip_bo.png", "slip_boca.png", "partition.png", "snap.png"):
         assert (tmp_path / f).stat().st_size > 3000
+    # all products of a study with two film heights: the map at the smaller one
+    runs2 = pd.concat([runs, runs.assign(h0=0.036, slip=runs.slip * 1.5)], ignore_index=True)
+    out = verdict.write_outputs(runs2, tmp_path / "regime", series=series)
+    assert set(out) == {"regime_map_csv", "regime_map", "slip_vs_Bo", "slip_vs_BoCa", "slip_vs_Bo_h0", "liquid_partition"}
+    back = pd.read_csv(out["regime_map_csv"])
+    assert len(back) == 5 and back.slip_A.max() == pytest.approx(1.2)
 
 
 # ------------------------------------------------------------------ impacts (real LIGGGHTS)

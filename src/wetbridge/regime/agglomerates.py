@@ -112,10 +112,8 @@ def contact_pairs(x, radius, box, gap=0.0):
     cut = 2.0 * r.max() + g.max()
     if np.any(per & (cut >= 0.5 * L)):
         raise AgglomerateError(f"box {L} too small: periodic lengths must exceed 2 x the largest bond ({cut:g})")
-    u = x - lo
-    u[:, per] = np.mod(u[:, per], L[per])
-    u[:, per] = np.where(u[:, per] >= L[per], 0.0, u[:, per])   # mod may round up to L
-    tree = cKDTree(u, boxsize=_boxsize(u, L, per)) if np.any(per) else cKDTree(u)
+    u, boxsize = _tree_coords(x, lo, L, per, cut)
+    tree = cKDTree(u, boxsize=boxsize)
     p = tree.query_pairs(cut, output_type="ndarray")
     if p.size == 0:
         return np.zeros((0, 2), int)
@@ -126,14 +124,16 @@ def contact_pairs(x, radius, box, gap=0.0):
     return p[np.lexsort((p[:, 1], p[:, 0]))]
 
 
-def _boxsize(u, L, per):
-    """cKDTree boxsize for mixed periodic/open axes: an open axis gets a period larger than any
-    distance in the data (so that no pair is joined through it)."""
-    span = u.max(axis=0) - u.min(axis=0)
-    open_len = 4.0 * (span + L)           # > 2 x (span + cutoff): no wrap-around pair on that axis
-    if np.any(~per):
-        u[:, ~per] -= u[:, ~per].min(axis=0)
-    return np.where(per, L, open_len)
+def _tree_coords(x, lo, L, per, cut):
+    """Coordinates and cKDTree boxsize: periodic axes wrapped into [0, L); an open axis shifted to
+    start at 0 and given a period longer than its span plus twice the cutoff (no pair is joined
+    through it)."""
+    u = x - lo
+    u[:, per] = np.mod(u[:, per], L[per])
+    u[:, per] = np.where(u[:, per] >= L[per], 0.0, u[:, per])   # mod may round up to L
+    u[:, ~per] -= u[:, ~per].min(axis=0)
+    span = u.max(axis=0)
+    return u, np.where(per, L, 2.0 * (span + cut) + L)
 
 
 def _pairs_from_input(pairs, n, ids):

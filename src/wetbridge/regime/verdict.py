@@ -180,3 +180,37 @@ def spanning_fraction(t, spans, t_transient: float) -> float:
     s = np.asarray(spans, bool)
     m = t >= t_transient
     return float(s[m].mean()) if m.any() else math.nan
+
+
+def write_outputs(runs: pd.DataFrame, outdir, retention: pd.DataFrame | None = None, series: dict | None = None,
+                  threshold: float = THRESHOLD) -> dict:
+    """The regime products of one study in ``outdir``: regime_map.csv and regime_map.png (runs at
+    the smallest h0 if several), slip_vs_Bo.png / slip_vs_BoCa.png (panels per BoCa / Bo and, if
+    h0 varies, slip_vs_Bo_h0.png with panels per h0) and, given the runs' series (name -> slip
+    series DataFrame), liquid_partition.png. Returns the paths by product."""
+    from pathlib import Path
+
+    from . import plots
+
+    outdir = Path(outdir)
+    out = {}
+    mapped = runs
+    if "h0" in runs.columns and runs["h0"].nunique() > 1:
+        mapped = runs[runs["h0"] == runs["h0"].min()]
+    cells = map_cells(mapped, retention, threshold)
+    out["regime_map_csv"] = outdir / "regime_map.csv"
+    write_map(cells, out["regime_map_csv"])
+    out["regime_map"] = outdir / "regime_map.png"
+    h0 = f" at h0+ = {mapped['h0'].iloc[0]:g}" if "h0" in mapped.columns and len(mapped) else ""
+    plots.regime_map(cells, out["regime_map"], title=f"regime map{h0} (C vs A, B: 10% beyond the 95% intervals)")
+    out["slip_vs_Bo"] = outdir / "slip_vs_Bo.png"
+    plots.slip_against(mapped, "Bo", out["slip_vs_Bo"], panel="BoCa")
+    out["slip_vs_BoCa"] = outdir / "slip_vs_BoCa.png"
+    plots.slip_against(mapped, "BoCa", out["slip_vs_BoCa"], panel="Bo")
+    if "h0" in runs.columns and runs["h0"].nunique() > 1:
+        out["slip_vs_Bo_h0"] = outdir / "slip_vs_Bo_h0.png"
+        plots.slip_against(runs, "Bo", out["slip_vs_Bo_h0"], panel="h0")
+    if series:
+        out["liquid_partition"] = outdir / "liquid_partition.png"
+        plots.liquid_partition(series, out["liquid_partition"])
+    return out
