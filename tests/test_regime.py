@@ -40,7 +40,7 @@ def test_interval_coverage_on_ar1_with_transient():
     t, y = _with_transient(_ar1(np.random.default_rng(0), R, n, PHI))
     hits, ends, hw = 0, [], []
     for yy in y:
-        est = steady.estimate(t, yy)
+        est = steady.estimate(t, yy, with_tau=False)
         hits += est.low <= MU <= est.high
         ends.append(est.i_transient)
         hw.append(est.halfwidth)
@@ -75,7 +75,8 @@ def test_trend_is_not_steady_and_the_stop_rule_runs_to_t_end():
 
 def test_stop_rule_fires_when_the_interval_is_narrow_enough():
     """tol 5% of |mean| = 0.1: the half-width 2.1 sigma sqrt(tau/n) (tau = 19) reaches it near
-    n = 8400 samples after the transient; fed in chunks of 200, the rule stops there."""
+    n = 8400 samples after the transient; fed in chunks of 200, the rule stops there (a little
+    later: the interval must stay narrow over the last 10% of the samples)."""
     n = 40000
     t, y = _with_transient(_ar1(np.random.default_rng(4), 1, n, PHI))
     y = y[0]
@@ -89,6 +90,7 @@ def test_stop_rule_fires_when_the_interval_is_narrow_enough():
     est = d.estimate
     assert est.halfwidth <= 0.05 * abs(est.mean)
     assert abs(est.mean - MU) <= 2 * est.halfwidth
+    assert est.tau == pytest.approx(19.0, rel=0.25)          # (1 + phi)/(1 - phi)
     expected = T0 + 2.09**2 * 19 / 0.1**2
     assert 0.5 * expected <= d.t <= 2.0 * expected
     rec = rule.record()
@@ -104,6 +106,23 @@ def test_stop_rule_fires_when_the_interval_is_narrow_enough():
     assert ra.reason == "tolerance" and abs(ra.t_stop - d.t) <= 0.2 * d.t
 
 
+def test_interval_at_the_adaptive_stop_covers_the_mean():
+    """The interval the stop rule stops with (tol 6%: about 5800 samples after the transient,
+    checks every 500 samples) holds the true mean in 95% of 150 replicates, within 3 binomial
+    standard deviations (2.7 counts each). Without the batch-length condition this fell to ~60%."""
+    R, n = 150, 20000
+    t, y = _with_transient(_ar1(np.random.default_rng(9), R, n, PHI))
+    hits, stops, early = 0, [], 0
+    for yy in y:
+        rp = steady.stop_time(t, yy, tol=0.06, chunk=500)
+        early += rp.reason == "tolerance"
+        hits += rp.estimate.low <= MU <= rp.estimate.high
+        stops.append(rp.t_stop)
+    assert abs(hits - 0.95 * R) <= 3 * math.sqrt(R * 0.95 * 0.05), hits
+    assert early >= 0.9 * R
+    assert 0.5 * n > np.median(stops) > T0 + 2.09**2 * 19 / 0.12**2 * 0.7
+
+
 def test_stop_rule_ends_at_t_end_if_never_converged():
     t, y = _with_transient(_ar1(np.random.default_rng(5), 1, 3000, PHI))
     rule = steady.StopRule(tol=1e-4, t_end=2999.0)
@@ -114,7 +133,8 @@ def test_stop_rule_ends_at_t_end_if_never_converged():
 
 @pytest.mark.parametrize("kw, key", [(dict(tol=0.0, t_end=1.0), "tol"), (dict(tol=0.1, t_end=math.inf), "t_end"),
                                      (dict(tol=0.1, t_end=1.0, alpha=1.5), "alpha"),
-                                     (dict(tol=0.1, t_end=1.0, min_samples=5), "min_samples")])
+                                     (dict(tol=0.1, t_end=1.0, min_samples=5), "min_samples"),
+                                     (dict(tol=0.1, t_end=1.0, confirm=2.0), "confirm")])
 def test_stop_rule_bad_settings_named(kw, key):
     with pytest.raises(steady.SteadyError, match=key):
         steady.StopRule(**kw)

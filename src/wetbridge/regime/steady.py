@@ -21,10 +21,18 @@ Three steps, each replaceable by the run loop:
   (phi 0.9) with a linear transient of 8 standard deviations the 95% interval covered the
   true mean in 92.8% of 1000 replicates without it, 94.1% with it (94.4% / 94.8% without
   a transient).
+* **Integrated autocorrelation time** tau of the steady part: Geyer's (1992) initial monotone
+  sequence estimator (sums of pairs of autocorrelations while positive, made non-increasing).
+  Reported with every estimate (n/tau is the effective sample size) and used by the stop rule.
 * **Stop rule** (:class:`StopRule`): called every chunk, it stops as soon as the run is
-  steady and the half-width is below a tolerance (relative to |mean| or absolute), or at
-  t_end, and records which ended it. :func:`stop_time` replays the rule on a finished series
-  (how much run time the adaptive stop would have saved).
+  steady, the batches are at least 10 tau long and the half-width is below a tolerance
+  (relative to |mean| or absolute) over the last 10% of the samples, or at t_end, and records
+  which ended it. Without the batch-length condition a short early stretch (batches shorter
+  than tau, their means correlated) gives a falsely narrow interval: on AR(1) series (phi 0.9,
+  tol 5%) the interval at the stop covered the mean in 58% of 300 replicates; with it, 91-93%,
+  and 94-95% when the interval must stay narrow over the last 10% of the samples (the first
+  narrow interval is biased towards a low variance estimate). :func:`stop_time` replays the
+  rule on a finished series (how much run time the adaptive stop would have saved).
 
 The samples are assumed equally spaced in time (one per output interval of the run).
 """
@@ -34,6 +42,7 @@ import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
+from scipy import fft as sp_fft
 from scipy import stats
 
 MSER_BATCH = 5
@@ -94,6 +103,7 @@ class SteadyEstimate:
     t_transient: float       # its time
     steady: bool             # MSER found the end of the transient in the first half
     batch_lag1: float        # lag-1 autocorrelation of the batch means (NaN if < 3 batches)
+    tau: float               # integrated autocorrelation time of the steady part (samples)
 
     @property
     def low(self) -> float:
@@ -133,15 +143,38 @@ def batch_means(y, alpha: float = 0.05, batches: int = BATCHES) -> tuple[float, 
     return mean, hw, int(used.size), lag1
 
 
-def estimate(t, y, alpha: float = 0.05, batches: int = BATCHES) -> SteadyEstimate:
-    """MSER-5 truncation, then batch means of what is left (see the module docstring)."""
+def integrated_time(y) -> float:
+    """Integrated autocorrelation time tau = 1 + 2 sum_k rho_k of a stationary series (in samples),
+    Geyer's initial monotone sequence estimator; 1 for uncorrelated samples, NaN if < 4 samples."""
+    y = np.asarray(y, float).ravel()
+    n = y.size
+    if n < 4:
+        return math.nan
+    y = y - y.mean()
+    size = sp_fft.next_fast_len(2 * n, real=True)          # zero-padded: no circular wrap
+    f = sp_fft.rfft(y, size)
+    ac = sp_fft.irfft(f * np.conj(f), size)[:n]
+    if ac[0] <= 0:
+        return 1.0
+    ac = ac / ac[0]
+    m = (n - 1) // 2
+    g = ac[0:2 * m:2] + ac[1:2 * m + 1:2]       # Gamma_k = rho_2k + rho_2k+1
+    neg = np.flatnonzero(g <= 0)
+    g = np.minimum.accumulate(g[: neg[0] if neg.size else g.size])
+    return max(1.0, float(-1.0 + 2.0 * g.sum()))
+
+
+def estimate(t, y, alpha: float = 0.05, batches: int = BATCHES, with_tau: bool = True) -> SteadyEstimate:
+    """MSER-5 truncation, then batch means of what is left (see the module docstring);
+    ``with_tau=False`` leaves tau NaN (saves an FFT)."""
     t, y = _series(t, y)
     if y.size == 0:
         raise SteadyError("empty series")
     i0, steady = mser(y)
     mean, hw, n_used, lag1 = batch_means(y[i0:], alpha, batches)
     return SteadyEstimate(mean=mean, halfwidth=hw, alpha=alpha, n_used=n_used, batches=batches, i_transient=i0,
-                          t_transient=float(t[i0]), steady=steady, batch_lag1=lag1)
+                          t_transient=float(t[i0]), steady=steady, batch_lag1=lag1,
+                          tau=integrated_time(y[i0:]) if with_tau else math.nan)
 
 
 @dataclass
@@ -155,16 +188,24 @@ class Decision:
 class StopRule:
     """Online stop rule for a run loop: feed the new samples every chunk with :meth:`update`.
 
-    Stops (``reason="tolerance"``) once MSER-5 finds the transient over, at least
-    ``min_samples`` samples (and ``batches`` batches) are left after it, and the half-width of
-    the (1 - alpha) batch-means interval is <= ``tol`` (times |mean| if ``relative``); or
-    (``reason="t_end"``) when the last sample reaches ``t_end`` (within 1e-9 of a sample
-    interval, for solver times accumulated in floating point). After a stop, further
-    updates are refused.
+    A check passes when MSER-5 finds the transient over, at least ``min_samples`` samples are
+    left after it, the batches are at least ``min_batch_tau`` integrated autocorrelation times
+    long, and the half-width of the (1 - alpha) batch-means interval is <= ``tol`` (times |mean|
+    if ``relative``). The rule stops (``reason="tolerance"``) when the checks have passed without
+    a break over the last ``confirm`` fraction of the samples (at least two checks; confirm 0:
+    the first pass), or (``reason="t_end"``) when the last sample reaches ``t_end`` (within 1e-9
+    of a sample interval, for solver times accumulated in floating point). After a stop,
+    further updates are refused.
+
+    Why ``confirm`` (default 0.1): stopping at the first narrow interval selects a variance
+    estimate that happens to be low. On AR(1) series (phi 0.9, linear transient, tol 5%, checks
+    every 500 samples) the interval at the stop covered the mean in 90.7% of 300 replicates with
+    confirm 0 and in 94-95% with the interval required over the last 10% of the samples.
     """
 
     def __init__(self, tol: float, t_end: float, relative: bool = True, alpha: float = 0.05,
-                 batches: int = BATCHES, min_samples: int = 100):
+                 batches: int = BATCHES, min_samples: int = 100, min_batch_tau: float = 10.0,
+                 confirm: float = 0.1):
         if not tol > 0:
             raise SteadyError(f"stop rule: tol must be > 0, got {tol}")
         if not math.isfinite(t_end):
@@ -175,10 +216,17 @@ class StopRule:
             raise SteadyError(f"stop rule: batches must be >= 2, got {batches}")
         if min_samples < batches:
             raise SteadyError(f"stop rule: min_samples must be >= batches ({batches}), got {min_samples}")
+        if not min_batch_tau >= 1.0:
+            raise SteadyError(f"stop rule: min_batch_tau must be >= 1, got {min_batch_tau}")
+        if not 0.0 <= confirm <= 1.0:
+            raise SteadyError(f"stop rule: confirm must be in [0, 1], got {confirm}")
         self.tol, self.t_end, self.relative = float(tol), float(t_end), bool(relative)
         self.alpha, self.batches, self.min_samples = float(alpha), int(batches), int(min_samples)
-        self._t: list[np.ndarray] = []
-        self._y: list[np.ndarray] = []
+        self.min_batch_tau, self.confirm = float(min_batch_tau), float(confirm)
+        self._buf = np.zeros((2, 1024))
+        self._n = 0
+        self._ok_since: int | None = None     # sample count at the first pass of the current streak
+        self._ok_checks = 0
         self.decision: Decision | None = None
 
     @property
@@ -186,32 +234,49 @@ class StopRule:
         return self.decision is not None and self.decision.stop
 
     def samples(self) -> tuple[np.ndarray, np.ndarray]:
-        if not self._t:
-            return np.zeros(0), np.zeros(0)
-        return np.concatenate(self._t), np.concatenate(self._y)
+        return self._buf[0, : self._n], self._buf[1, : self._n]
 
-    def converged(self, est: SteadyEstimate) -> bool:
+    def _append(self, t, y):
+        if t.shape != y.shape:
+            raise SteadyError(f"t and y must have the same length, got {t.size} and {y.size}")
+        need = self._n + t.size
+        if need > self._buf.shape[1]:
+            grown = np.zeros((2, max(need, 2 * self._buf.shape[1])))
+            grown[:, : self._n] = self._buf[:, : self._n]
+            self._buf = grown
+        self._buf[0, self._n:need] = t
+        self._buf[1, self._n:need] = y
+        self._n = need
+
+    def passes(self, est: SteadyEstimate, y_steady) -> bool:
+        """One check (fills in est.tau when the other conditions hold)."""
         if not est.steady or est.n_used < self.min_samples or not math.isfinite(est.halfwidth):
             return False
         limit = self.tol * abs(est.mean) if self.relative else self.tol
-        return est.halfwidth <= limit
+        if not est.halfwidth <= limit:
+            return False
+        est.tau = integrated_time(y_steady)
+        return est.n_used / est.batches >= self.min_batch_tau * est.tau
 
     def update(self, t, y) -> Decision:
         if self.stopped:
             raise SteadyError(f"stop rule: already stopped ({self.decision.reason}) at t = {self.decision.t}")
-        t = np.atleast_1d(np.asarray(t, float)).ravel()
-        y = np.atleast_1d(np.asarray(y, float)).ravel()
-        if t.size:
-            self._t.append(t)
-            self._y.append(y)
-        ts, ys = self.samples()
-        ts, ys = _series(ts, ys)
+        self._append(np.atleast_1d(np.asarray(t, float)).ravel(), np.atleast_1d(np.asarray(y, float)).ravel())
+        ts, ys = _series(*self.samples())
         if ts.size == 0:
             self.decision = Decision(False, None, math.nan, None)
             return self.decision
-        est = estimate(ts, ys, self.alpha, self.batches)
+        est = estimate(ts, ys, self.alpha, self.batches, with_tau=False)
+        if self.passes(est, ys[est.i_transient:]):
+            if self._ok_since is None:
+                self._ok_since, self._ok_checks = ts.size, 0
+            self._ok_checks += 1
+        else:
+            self._ok_since, self._ok_checks = None, 0
+        confirmed = self._ok_since is not None and (
+            self.confirm == 0.0 or (self._ok_checks >= 2 and ts.size >= (1.0 + self.confirm) * self._ok_since))
         dt = float(ts[-1] - ts[-2]) if ts.size > 1 else 0.0
-        if self.converged(est):
+        if confirmed:
             self.decision = Decision(True, "tolerance", float(ts[-1]), est)
         elif ts[-1] >= self.t_end - 1e-9 * dt:
             self.decision = Decision(True, "t_end", float(ts[-1]), est)
@@ -223,8 +288,8 @@ class StopRule:
         """What ended the run (for the run's result JSON)."""
         d = self.decision
         out = dict(tol=self.tol, relative=self.relative, t_end=self.t_end, alpha=self.alpha, batches=self.batches,
-                   min_samples=self.min_samples, stopped=self.stopped, reason=d.reason if d else None,
-                   t_stop=d.t if d else None)
+                   min_samples=self.min_samples, min_batch_tau=self.min_batch_tau, confirm=self.confirm,
+                   stopped=self.stopped, reason=d.reason if d else None, t_stop=d.t if d else None)
         if d and d.estimate:
             out.update(d.estimate.to_dict())
         return out
