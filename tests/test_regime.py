@@ -471,7 +471,7 @@ def test_impacts_in_a_bed_equal_the_onsets_seen_from_outside(tmp_path):
     steps = 1500
     cwd = os.getcwd()
     os.chdir(tmp_path)
-    seen = set()
+    seen, across = set(), set()
     try:
         with runner.Liggghts() as lmp:
             lmp.file(inp.name)
@@ -480,21 +480,24 @@ def test_impacts_in_a_bed_equal_the_onsets_seen_from_outside(tmp_path):
 
             def touching():
                 ids = lmp.atom_array("id").copy()
-                p = agglomerates.contact_pairs(lmp.atom_array("x").copy(), lmp.atom_array("radius").copy(), (L,) * 3)
+                x = lmp.atom_array("x").copy()
+                p = agglomerates.contact_pairs(x, lmp.atom_array("radius").copy(), (L,) * 3)
                 t = np.sort(ids[p], axis=1)
-                return {(int(a), int(b)) for a, b in t}
+                face = np.any(np.abs(x[p[:, 1]] - x[p[:, 0]]) > 0.5 * L, axis=1)   # through a periodic face
+                return {(int(a), int(b)) for a, b in t}, {(int(a), int(b)) for a, b in t[face]}
 
-            before = touching()
+            before, _ = touching()
             for k in range(1, steps + 1):
                 lmp.command("run 1 pre no post no")
-                now = touching()
+                now, face = touching()
                 seen |= {(k, a, b) for a, b in now - before}
+                across |= {(k, a, b) for a, b in (now - before) & face}
                 before = now
     finally:
         os.chdir(cwd)
     df = impacts.read(tmp_path / "imp")
     logged = {(int(s), int(a), int(b)) for s, a, b in zip(df.step, df.tag_a, df.tag_b)}
-    assert len(seen) > 50
+    assert len(seen) > 50 and len(across) > 3
     assert logged == seen
     assert (df.v_n > 0).mean() > 0.99
 
