@@ -298,6 +298,14 @@ def test_retention_verdict():
     assert pd.isna(cells.loc[(20.0, 10.0)].retention) or cells.loc[(20.0, 10.0)].retention == ""
 
 
+def test_liquid_spread():
+    """A fraction f of the particles wetted equally, the rest dry: std/mean = sqrt(1/f - 1)."""
+    L = np.zeros(1000)
+    L[:250] = 3.0
+    assert verdict.liquid_spread(L) == pytest.approx(math.sqrt(1 / 0.25 - 1), rel=1e-12)
+    assert verdict.liquid_spread(np.full(10, 2.0)) == 0.0
+
+
 def test_map_cells_refuses_bad_input():
     with pytest.raises(verdict.VerdictError, match="model must be one of"):
         verdict.map_cells(pd.DataFrame([dict(Bo=1, BoCa=1, model="D", slip=1, slip_hw=0.1)]))

@@ -214,3 +214,12 @@ def write_outputs(runs: pd.DataFrame, outdir, retention: pd.DataFrame | None = N
         out["liquid_partition"] = outdir / "liquid_partition.png"
         plots.liquid_partition(series, out["liquid_partition"])
     return out
+
+
+def liquid_spread(liquid) -> float:
+    """Spread of the surface liquid between particles: coefficient of variation std(L)/mean(L)
+    over the particles (0: uniform; sqrt(1/f - 1) for a fraction f wetted equally, the rest dry).
+    A statistic for :func:`retention_verdict`, e.g. its steady mean or its value at a fixed time."""
+    L = np.asarray(liquid, float).ravel()
+    m = L.mean() if L.size else math.nan
+    return float(L.std() / m) if m > 0 else math.nan
