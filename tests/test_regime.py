@@ -7,6 +7,7 @@ agglomerates and winding are known by construction, the Poisson pair count of a 
 dilute gas, and made-up cells whose verdicts follow from the stated rule by hand.
 """
 import math
+import re
 
 import numpy as np
 import pandas as pd
@@ -591,3 +592,18 @@ def test_agglomerates_from_the_bridges_of_fix_wet_bridge(tmp_path, monkeypatch):
     # every bridged agglomerate lies inside one agglomerate of the distance criterion
     for c in range(a.n_clusters):
         assert np.unique(wide.labels[a.labels == c]).size == 1
+
+
+@needs_liggghts
+@pytest.mark.liggghts
+@pytest.mark.parametrize("args, message", [("max_contacts 8", "keyword file PATH is required"),
+                                           ("file imp max_contacts 0", r"max_contacts must be in \[1, 256\]"),
+                                           ("file imp append maybe", "append must be yes or no")])
+def test_impacts_bad_fix_arguments_named(tmp_path, args, message):
+    inp = _pair_input(tmp_path, (-2 * RP, 0, 0), (2 * RP, 0, 0), (0, 0, 0), (0, 0, 0))
+    inp.write_text(inp.read_text().replace("wetbridge/impacts file imp", f"wetbridge/impacts {args}") + "run 1\n")
+    # the driver directly: LIGGGHTS's error exit may print a few non-UTF-8 bytes after the message
+    import subprocess
+    res = subprocess.run([str(runner.DRIVER), "-in", inp.name, "-log", "none"], cwd=tmp_path, capture_output=True)
+    out = res.stdout.decode(errors="replace")
+    assert res.returncode != 0 and re.search("ERROR: fix wetbridge/impacts: " + message, out)

@@ -56,6 +56,7 @@ FixWetbridgeImpacts::FixWetbridgeImpacts(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg), cap(24), npartner(NULL), partner(NULL), nmax(0), list(NULL), fp(NULL), nlogged(0) {
   if (!atom->radius_flag || !atom->omega_flag)
     error->all(FLERR, "fix wetbridge/impacts needs radius and omega per atom (atom_style granular/sphere)");
+  if (!atom->tag_enable) error->all(FLERR, "fix wetbridge/impacts needs atom IDs (atom_modify id yes)");
   std::string path;
   bool append = false;
   for (int iarg = 3; iarg < narg; iarg += 2) {
@@ -129,7 +130,7 @@ void FixWetbridgeImpacts::detect(bool log) {
   double **x = atom->x, **v = atom->v, **omega = atom->omega;
   const double *radius = atom->radius;
   nnew.assign(nlocal, 0);
-  if ((int)pnew.size() < nlocal * cap) pnew.resize((size_t)nlocal * cap);
+  if (pnew.size() < (size_t)nlocal * cap) pnew.resize((size_t)nlocal * cap);
   const double t = update->atime + (update->ntimestep - update->atimestep) * update->dt;
   for (int ii = 0; ii < list->inum; ++ii) {
     const int i = list->ilist[ii];
