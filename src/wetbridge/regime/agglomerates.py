@@ -211,35 +211,50 @@ def _percolation(n, lab, sizes, b, d, L, per):
     loops = np.flatnonzero(nb >= sizes)           # a cluster with a loop (a tree cannot wrap)
     if loops.size == 0:
         return spans, dims, wind
-    # directed bonds, sorted by key i * n + j: bond vector i -> j is +d, j -> i is -d
-    rows = np.concatenate([b[:, 0], b[:, 1]])
-    cols = np.concatenate([b[:, 1], b[:, 0]])
-    vec = np.concatenate([d, -d])
-    key = rows.astype(np.int64) * n + cols
+    u = _unwrap(n, lab, loops, b, d)
+    # winding of every bond of those clusters: (u_i + d_ij - u_j) / L on the periodic axes
+    m = np.isin(lab[b[:, 0]], loops)
+    w = u[b[m, 0]] + d[m] - u[b[m, 1]]
+    w[:, ~per] = 0.0
+    w[:, per] /= L[per]
+    wi = np.rint(w).astype(int)
+    nzb = np.any(wi != 0, axis=1)
+    cl = lab[b[m, 0]][nzb]
+    wi = wi[nzb]
+    for c in np.unique(cl):
+        nz = np.unique(wi[cl == c], axis=0)
+        spans[c] = True
+        dims[c] = int(np.linalg.matrix_rank(nz.astype(float)))
+        wind[int(c)] = nz
+    return spans, dims, wind
+
+
+def _unwrap(n, lab, clusters, b, d):
+    """Positions of the particles of ``clusters`` relative to one particle of their cluster, summed
+    along a breadth-first spanning tree of the bonds (minimum-image vectors d). One BFS from a
+    virtual root joined to the first particle of every cluster; the sums of the bond vectors up
+    the tree by pointer jumping (log2 of the tree depth vectorised passes)."""
+    first = np.full(lab.max() + 1, n)
+    np.minimum.at(first, lab, np.arange(n))
+    roots = first[clusters]
+    root = n                                          # the virtual root
+    rows = np.concatenate([b[:, 0], b[:, 1], np.full(roots.size, root)])
+    cols = np.concatenate([b[:, 1], b[:, 0], roots])
+    vec = np.concatenate([d, -d, np.zeros((roots.size, 3))])
+    key = rows.astype(np.int64) * (n + 1) + cols
     srt = np.argsort(key)
     key, vec = key[srt], vec[srt]
-    adj = sparse.csr_matrix((np.ones(rows.size), (rows, cols)), shape=(n, n))
-    u = np.zeros((n, 3))
-    first = np.full(nc, n)
-    np.minimum.at(first, lab, np.arange(n))
-    for c in loops:
-        order, pred = csgraph.breadth_first_order(adj, int(first[c]), directed=True, return_predecessors=True)
-        child = order[1:]
-        step = vec[np.searchsorted(key, pred[child].astype(np.int64) * n + child)]
-        for node, p, s in zip(child, pred[child], step):   # parents come first in BFS order
-            u[node] = u[p] + s
-        # winding of every bond of the cluster: (u_i + d_ij - u_j) / L on the periodic axes
-        m = lab[b[:, 0]] == c
-        w = (u[b[m, 0]] + d[m] - u[b[m, 1]])
-        w[:, ~per] = 0.0
-        w[:, per] /= L[per]
-        wi = np.rint(w).astype(int)
-        nz = np.unique(wi[np.any(wi != 0, axis=1)], axis=0)
-        if nz.size:
-            spans[c] = True
-            dims[c] = int(np.linalg.matrix_rank(nz.astype(float)))
-            wind[int(c)] = nz
-    return spans, dims, wind
+    adj = sparse.csr_matrix((np.ones(rows.size), (rows, cols)), shape=(n + 1, n + 1))
+    order, pred = csgraph.breadth_first_order(adj, root, directed=True, return_predecessors=True)
+    anc = np.full(n + 1, root)
+    rel = np.zeros((n + 1, 3))
+    child = order[1:]
+    anc[child] = pred[child]
+    rel[child] = vec[np.searchsorted(key, pred[child].astype(np.int64) * (n + 1) + child)]
+    while np.any(anc[child] != root):                 # rel: vector from anc to the node
+        rel = rel + rel[anc]
+        anc = anc[anc]
+    return rel[:n]
 
 
 def bridge_pairs(lmp, fix_id: str = "wb") -> tuple[np.ndarray, np.ndarray]:
