@@ -190,6 +190,9 @@ def test_simple_cubic_lattice_spans_in_three_directions():
     a = agglomerates.find(x, R, (L, L, L), gap=1e-9)
     assert a.n_clusters == 1 and a.bonds.shape[0] == 3 * 1000
     assert a.false_fluidization and a.span_dim[0] == 3
+    # one layer of it (z = 0.5): a sheet wrapped along x and y, not z
+    s = agglomerates.find(x[x[:, 2] == 0.5], R, (L, L, L), gap=1e-9)
+    assert s.n_clusters == 1 and s.span_dim[0] == 2 and not np.any(s.windings[0][:, 2])
 
 
 def test_random_dilute_gas_small_clusters():
