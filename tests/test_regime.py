@@ -319,21 +319,18 @@ def test_map_cells_refuses_bad_input():
 
 def test_slip_and_partition_figures(tmp_path):
     runs = _runs(CELLS).assign(h0=0.0037)
-    plots.slip_against(runs, "Bo", tmp_path / "slip_bo.png", panel="BoCa")
-    plots.slip_against(runs, "BoCa", tmp_path / "slip_boca.png", panel="h0")
     t = np.linspace(0, 1, 50)
     series = {f"run{k}": pd.DataFrame(dict(t=t, surface_liquid=1 - 0.3 * t, bridge_liquid=0.3 * t)) for k in range(3)}
-    plots.liquid_partition(series, tmp_path / "partition.png")
     a = agglomerates.find(_chain(10), R, (L, L, L), gap=1e-9)
     plots.snapshot(_chain(10), a, tmp_path / "snap.png")
-    for f in ("slip_bo.png", "slip_boca.png", "partition.png", "snap.png"):
-        assert (tmp_path / f).stat().st_size > 3000
+    assert (tmp_path / "snap.png").stat().st_size > 3000
     # all products of a study with two film heights: the map at the smaller one
     runs2 = pd.concat([runs, runs.assign(h0=0.036, slip=runs.slip * 1.5)], ignore_index=True)
     out = verdict.write_outputs(runs2, tmp_path / "regime", series=series)
     assert set(out) == {"regime_map_csv", "regime_map", "slip_vs_Bo", "slip_vs_BoCa", "slip_vs_Bo_h0", "liquid_partition"}
     back = pd.read_csv(out["regime_map_csv"])
     assert len(back) == 5 and back.slip_A.max() == pytest.approx(1.2)
+    assert all(p.stat().st_size > 3000 for p in out.values())
 
 
 # ------------------------------------------------------------------ impacts (real LIGGGHTS)
