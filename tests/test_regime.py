@@ -330,7 +330,7 @@ def test_slip_and_partition_figures(tmp_path):
     assert set(out) == {"regime_map_csv", "regime_map", "slip_vs_Bo", "slip_vs_BoCa", "slip_vs_Bo_h0", "liquid_partition"}
     back = pd.read_csv(out["regime_map_csv"])
     assert len(back) == 5 and back.slip_A.max() == pytest.approx(1.2)
-    assert all(p.stat().st_size > 3000 for p in out.values())
+    assert all(p.stat().st_size > 3000 for k, p in out.items() if k != "regime_map_csv")
 
 
 # ------------------------------------------------------------------ impacts (real LIGGGHTS)
