@@ -14,6 +14,7 @@
 #include "modify.h"
 #include "fix.h"
 #include "fix_wet_bridge.h"
+#include "fix_wetbridge_impacts.h"
 #include "wet_bridge_kernels.h"
 #include "fix_wetbridge_gas.h"
 #include "cfd_kernels.h"
@@ -38,6 +39,7 @@ FixWetbridgeGas *find_gas(void *ptr, const char *id) {
   if (ifix < 0) return NULL;
   return dynamic_cast<FixWetbridgeGas *>(lmp->modify->fix[ifix]);
 }
+Fix *create_impacts(LAMMPS *lmp, int narg, char **arg) { return new FixWetbridgeImpacts(lmp, narg, arg); }
 
 FixWetBridge *find_fix(void *ptr, const char *id) {
   LAMMPS *lmp = static_cast<LAMMPS *>(ptr);
@@ -49,12 +51,13 @@ FixWetBridge *find_fix(void *ptr, const char *id) {
 
 extern "C" {
 
-/* register "wet/bridge" with the LAMMPS instance from lammps_open(_no_mpi); returns 0 */
+/* register "wet/bridge" and "wetbridge/impacts" with the LAMMPS instance from lammps_open(_no_mpi); returns 0 */
 int wetbridge_register(void *ptr) {
   LAMMPS *lmp = static_cast<LAMMPS *>(ptr);
   std::map<std::string, Creator> *map = lmp->modify->*fix_map_member(FixMapTag());
   (*map)["wet/bridge"] = &create_wet_bridge;
   (*map)["wetbridge/gas"] = &create_wetbridge_gas;
+  (*map)["wetbridge/impacts"] = &create_impacts;
   return 0;
 }
 
@@ -100,6 +103,12 @@ int wetbridge_gas_write_vtk(void *ptr, const char *id, const char *path) {
 
 /* drag kernel: Beetstra F(phi, Re) (cfd_kernels.h) */
 double wetbridge_k_beetstra(double phi, double Re) { return wetbridge::beetstra_F(phi, Re); }
+
+/* this rank's bridges (tag_i < tag_j) and their volumes; returns the count (see bridge_pairs) */
+int wetbridge_bridge_pairs(void *ptr, const char *id, int *tags2, double *vol, int max) {
+  FixWetBridge *f = find_fix(ptr, id);
+  return f ? f->bridge_pairs(tags2, vol, max) : -1;
+}
 
 /* kernels, one point each (see wet_bridge_kernels.h) */
 double wetbridge_k_rupture_distance(double V, double theta) { return wetbridge::rupture_distance(V, theta); }
