@@ -53,8 +53,19 @@ $defs:
       nprocs: {type: integer, minimum: 1, maximum: 1024, description: "MPI ranks (1: in-process serial LIGGGHTS); 1"}
       max_bridges: {type: integer, minimum: 1, maximum: 64, description: "bridges per particle that fix wet/bridge holds; 12"}
       restart_every: {type: number, exclusiveMinimum: 0.0, maximum: 100000.0, description: "t_ref between restart files (a killed run resumes from the last one); 1"}
+      impacts: {type: boolean, description: "log every contact onset with fix wetbridge/impacts -> impacts.json, impacts.png (App. C); false"}
+      steady:
+        type: object
+        additionalProperties: false
+        description: "stop rule (wetbridge.regime.steady.StopRule on the slip series, checked after every vtk_every interval): the run ends when the 95% interval of the steady mean is narrow enough, or at t_end; a row's steady keys override the defaults' one by one"
+        properties:
+          stop: {type: boolean, description: "false: always run to t_end; true"}
+          tol: {type: number, exclusiveMinimum: 0.0, maximum: 10.0, description: "half-width of the 95% interval: a fraction of |mean| (relative) or in units of v_t; 0.05"}
+          relative: {type: boolean, description: "tol relative to |mean| (true) or absolute in v_t (false); true"}
+          min_time: {type: number, minimum: 0.0, maximum: 100000.0, description: "no stop by tolerance before this t/t_ref; 0"}
 properties:
   enabled: {type: boolean, default: false}
+  cost_per_particle_step: {type: number, exclusiveMinimum: 0.0, maximum: 1.0e-3, default: 5.0e-7, description: "CPU s per particle and DEM step (gas and bridges included), measured (study header): sets each run's SLURM runtime = N x steps to t_end x this / nprocs, x 1.5 margin"}
   defaults: {$ref: "#/$defs/cfddem_run", default: {}}
   runs:
     type: array

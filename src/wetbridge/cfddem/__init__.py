@@ -13,7 +13,7 @@ from pathlib import Path
 from .scene import CfdDemError, Run, expand_runs, run_from_dict
 
 #: per-run outputs under results/cfddem/<run>/
-OUTPUTS = ["slip.csv", "liquid.csv", "snapshot.png", "slip.png", "summary.json"]
+OUTPUTS = ["slip.csv", "liquid.csv", "snapshot.png", "slip.png", "agglomerates.csv", "agglomerates.png", "summary.json"]
 
 __all__ = ["CfdDemError", "OUTPUTS", "Run", "check_config", "expand_runs", "run_from_dict", "run_stage", "summary_table"]
 

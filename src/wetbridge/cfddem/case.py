@@ -24,8 +24,11 @@ from ..templating import fmt
 from .scene import CfdDemError, Run, place_particles, run_json, wet_mask, write_data_file
 
 FIX_WB, FIX_GAS = "wb", "gas"
+#: the impact log of a run with ``impacts: true``: post/impacts.<rank>, appended to across resumes
+#: (the fresh start removes old logs; wetbridge.regime.impacts.read drops repeated onsets)
+IMPACTS_FIX = "fix impacts all wetbridge/impacts file post/impacts append yes"
 #: run keys that a resumed case may change (the physics and the particles stay those it started with)
-RESUMABLE = {"t_end", "restart_every", "nprocs"}
+RESUMABLE = {"t_end", "restart_every", "nprocs", "steady"}
 #: the slip series as printed (thermo columns after step and atoms): name -> expression with gas /
 #: without gas (None: the same), per fix
 _GAS_SERIES = [("u_gx", "f_gas[1]", "0"), ("u_gy", "f_gas[2]", "0"), ("u_gz", "f_gas[3]", "0"),
@@ -74,7 +77,7 @@ def values(run: Run, impacts_fix: str | None = None) -> dict:
         per_atom += " " + " ".join(f"f_{FIX_GAS}[{i}]" for i in (1, 2, 3))
     return {
         "skin": 0.1 * run.d_p, "g": float(run.g), "wetbridge_fix": wetbridge_fix_line(run), "gas_fix": gas_fix_line(run),
-        "impacts_fix": impacts_fix or "# (no impact log)", "dt": float(run.dt_p), "sample_steps": run.sample_steps,
+        "impacts_fix": impacts_fix or (IMPACTS_FIX if run.impacts else "# (no impact log)"), "dt": float(run.dt_p), "sample_steps": run.sample_steps,
         "series_variables": "\n".join(lines), "series_columns": columns, "vtk_steps": run.vtk_steps,
         "peratom_columns": per_atom.strip(),
     }

@@ -150,14 +150,43 @@ def _latest(post: Path, pattern: str, outdir: Path) -> str | None:
     return str(files[-1].relative_to(outdir)) if files else None
 
 
+def impact_outputs(case, outdir, run: Run, t_min_s: float) -> dict:
+    """impacts.png and the statistics (wetbridge.regime.impacts) of the onsets after the transient
+    (t >= t_min_s), speeds over v_t; {"enabled": False} when the run has no impact log."""
+    from ..regime import impacts
+
+    if not run.impacts:
+        return {"enabled": False}
+    df = impacts.read(Path(case) / "post" / "impacts")
+    df["t"] = df["step"] * run.dt_p     # the fix's t restarts at every run command (each chunk)
+    st = impacts.statistics(df, run.v_t, t_min=t_min_s)
+    impacts.figure(st, Path(outdir) / "impacts.png", title=f"{run.name}: {st['n']} impacts after the transient, "
+                   f"v_t > v_n in {100 * st['fraction_vt_gt_vn']:.0f}%")
+    out = {"enabled": True, "onsets_logged": int(len(df))}
+    out.update({k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in st.items()})
+    return out
+
+
 def write_outputs(case, outdir, run: Run, timing: dict) -> dict:
     case, outdir = Path(case), Path(outdir)
     from ..scaling import film_to_liquid
 
-    df = slip_table(read_series(case), run)
+    from ..regime import plots as regime_plots
+    from ..regime.steady import estimate
+    from ..regime.verdict import spanning_fraction
+
+    timing = dict(timing)
+    pr = timing.pop("probe", None)
+    stop = timing.pop("stop", None)
+    steps = int(timing.get("steps", run.n_steps))
+    raw = read_series(case)
+    df = slip_table(raw[raw.step <= steps], run)
     step, atoms = read_dump(case / "post" / "particles.dump")
-    if step != run.n_steps:
-        raise CfdDemError(f"cfddem {run.name}: the final dump is at step {step}, not {run.n_steps}")
+    if step != steps:
+        raise CfdDemError(f"cfddem {run.name}: the final dump is at step {step}, not {steps}")
+    est = estimate(df.t_over_tref, df.slip_over_vt)
+    agg = pd.read_csv(case / "agglomerates.csv")
+    agg = agg[agg.step <= steps]
     part = liquid_partition(atoms, run)
     n_wet = int((atoms.type == 1).sum()) if run.wet else 0
     liquid0 = n_wet * float(film_to_liquid(run.h0_plus, 0.5 * run.d_p))
@@ -177,7 +206,20 @@ def write_outputs(case, outdir, run: Run, timing: dict) -> dict:
         "gas_cpu_s": float(df.gas_cpu_s.iloc[-1]), "coupling_cpu_s": float(df.coupling_cpu_s.iloc[-1]),
         "vtk_particles": _latest(case / "post", "particles_[0-9]*.vtk", outdir),
         "vtk_gas": _latest(case / "post", "gas_*.vtk", outdir) if run.gas else None,
+        "stop": stop,
+        "steady": est.to_dict(),
+        "t_over_tref_t_end": run.n_steps * run.dt_p / run.t_ref,
+        "agglomerates_final": {k: (v.item() if hasattr(v, "item") else v) for k, v in agg.iloc[-1].items()},
+        "spanning_fraction": spanning_fraction(agg.t_over_tref, agg.spans.astype(bool), est.t_transient),
     }
+    summary["false_fluidization"] = bool(summary["spanning_fraction"] > 0.5)
+    summary["impacts"] = impact_outputs(case, outdir, run, est.t_transient * run.t_ref)
+    write_csv(outdir / "agglomerates.csv", agg)
+    if pr is not None:
+        a = pr["agglomerates"]
+        regime_plots.snapshot(pr["x"] * 1e3, a, outdir / "agglomerates.png", axis=2,
+                              title=f"{run.name}, t/t_ref {pr['step'] * run.dt_p / run.t_ref:.3g}: {a.n_clusters} "
+                                    f"agglomerates, largest {a.largest} ({'spans' if a.false_fluidization else 'does not span'}) [mm]")
     write_csv(outdir / "slip.csv", df)
     write_csv(outdir / "liquid.csv", part)
     snapshot_figure(atoms, run, step, outdir / "snapshot.png")

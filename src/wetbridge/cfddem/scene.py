@@ -42,6 +42,12 @@ NAME_PATTERN = _PROJECT_NAME[1:-1]
 MIN_CENTRE_DISTANCE = 1.001
 
 
+#: the stop rule of a run (wetbridge.regime.steady.StopRule, checked after every output interval):
+#: stop: use it; tol: half-width of the 95% interval of the steady slip velocity, relative to
+#: |mean| (relative true) or in units of v_t; min_time: no stop by tolerance before this t/t_ref
+STEADY_DEFAULTS = {"stop": True, "tol": 0.05, "relative": True, "min_time": 0.0}
+
+
 class CfdDemError(ValueError):
     """A CFD-DEM setting outside its allowed range (names the key)."""
 
@@ -80,7 +86,17 @@ class Run:
     nprocs: int = 1                  # > 1: the MPI driver on that many ranks
     max_bridges: int = 12
     restart_every: float = 1.0       # t_ref between restart files
+    impacts: bool = False            # log every contact onset (fix wetbridge/impacts, App. C)
+    steady: dict = field(default_factory=dict, hash=False)   # stop rule settings (STEADY_DEFAULTS)
     extra: dict = field(default_factory=dict, compare=False, hash=False)
+
+    def __post_init__(self):
+        if not isinstance(self.steady or {}, dict):
+            raise CfdDemError(f"cfddem.steady: {self.steady!r} is not a mapping; allowed keys: {sorted(STEADY_DEFAULTS)}")
+        bad = sorted(set(self.steady or {}) - set(STEADY_DEFAULTS))
+        if bad:
+            raise CfdDemError(f"cfddem.steady: unknown keys {bad}; allowed: {sorted(STEADY_DEFAULTS)}")
+        object.__setattr__(self, "steady", {**STEADY_DEFAULTS, **(self.steady or {})})
 
     # ---------------------------------------------------------------- derived quantities
     @property
@@ -179,15 +195,26 @@ def expand_runs(section: dict) -> list[Run]:
     Cartesian product of the keys given as lists; box and cells vary as lists of lists). Each
     entry overrides ``defaults``; a repeated name is an error."""
     defaults = dict(section.get("defaults") or {})
+
+    def merged(row):   # a row's steady keys override the defaults' one by one
+        d = {**defaults, **row}
+        if isinstance(defaults.get("steady"), dict) and isinstance(row.get("steady"), dict):
+            d["steady"] = {**defaults["steady"], **row["steady"]}
+        return d
+
     out = []
     for row in section.get("runs") or []:
         row = dict(row)
         name = row.pop("name", None) or run_name(row, sorted(row))
-        out.append(run_from_dict({**defaults, **row, "name": name}))
-    for grid in section.get("sweeps") or []:
+        out.append(run_from_dict(merged({**row, "name": name})))
+    for i, grid in enumerate(section.get("sweeps") or []):
         grid = dict(grid)
         prefix = grid.pop("name", None)
         keys = sorted(grid)
+        for k in keys:
+            if isinstance(grid[k], list) and not grid[k]:
+                raise CfdDemError(f"cfddem.sweeps[{i}].{k}: an empty list (the grid would have no runs); "
+                                  "give at least one value")
 
         def as_list(k):
             v = grid[k]
@@ -202,7 +229,7 @@ def expand_runs(section: dict) -> list[Run]:
             name = run_name(values, varied)
             if prefix:
                 name = f"{prefix}_{name}" if varied else prefix
-            out.append(run_from_dict({**defaults, **values, "name": name}))
+            out.append(run_from_dict(merged({**values, "name": name})))
     seen = set()
     for r in out:
         if r.name in seen:
