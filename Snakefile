@@ -4,6 +4,8 @@
 #   closures  -> filling-model fits per case -> closures across sweeps -> closures.yaml
 #   dem       -> LIGGGHTS fix wet/bridge (models A, B, C) -> binary collisions, beds
 #   convergence -> run time against error of the dns + closures chain (Richardson, Pareto)
+#   cfddem    -> CFD-DEM wet fluidized beds (LIGGGHTS fix wet/bridge + wetbridge/gas), stop rule, agglomerates
+#   regime    -> the regime map (Fig. 6.17), slip against Bo/BoCa, liquid partition, impact statistics
 #   stability -> stress test of the dns runs (Re, density ratio, dt+, thin films) -> summary + map
 import sys
 from pathlib import Path
@@ -34,6 +36,7 @@ include: "workflow/rules/dem.smk"
 include: "workflow/rules/convergence.smk"
 include: "workflow/rules/stability.smk"
 include: "workflow/rules/cfddem.smk"
+include: "workflow/rules/regime.smk"
 
 
 rule all:

@@ -1,19 +1,25 @@
 # cfddem stage (thesis ch. 6, Tables 6.1-6.2): wet fluidized beds in a fully periodic box, CFD-DEM with
 # LIGGGHTS (fix wet/bridge + fix wetbridge/gas, built into build/ by dem_build).
 #   cfddem_run      one run: results/cfddem/<run>/case (LIGGGHTS case, restart files; a killed run
-#                   resumes from the last one) -> slip.csv, liquid.csv, snapshot.png, slip.png, summary.json
+#                   resumes from the last one; ends by the stop rule or at t_end) -> slip.csv, liquid.csv,
+#                   snapshot.png, slip.png, agglomerates.csv/png, summary.json (+ impacts.png with impacts)
+#                   resources: threads = nprocs (MPI ranks), mem_mb and runtime (min) from the scene
+#                   (wetbridge.cfddem.resources, cost_per_particle_step)
 #   cfddem_summary  results/cfddem/summary.csv, one row per run
 # Stage module: wetbridge.cfddem (run_stage, summary_table).
 import json
 
 from wetbridge.cfddem import OUTPUTS as CFDDEM_OUTPUTS
 from wetbridge.cfddem import expand_runs
+from wetbridge.cfddem import resources as cfddem_resources
 from wetbridge.cfddem.scene import NAME_PATTERN as CFDDEM_NAME
 
 C = config.get("cfddem", {"enabled": False})
 CFDDEM_DIR = f"{RESULTS}/cfddem"
 CFDDEM_RUNS = {r.name: r for r in expand_runs(C)} if C.get("enabled") else {}
 CFDDEM_PY = sys.executable
+CFDDEM_COST = C.get("cost_per_particle_step", 5.0e-7)  # CPU s per particle-step (measured: study header)
+CFDDEM_RES = {n: cfddem_resources(r, CFDDEM_COST) for n, r in CFDDEM_RUNS.items()}
 CFDDEM_EXT = [str(Path(workflow.basedir) / "build" / f) for f in ("libwetbridge_liggghts.so", "wetbridge-liggghts")]
 
 if CFDDEM_RUNS:
@@ -44,6 +50,9 @@ rule cfddem_run:
     params:
         run=lambda w: _cfddem_run_json(w.run),
     threads: lambda w: CFDDEM_RUNS[w.run].nprocs
+    resources:
+        mem_mb=lambda w: CFDDEM_RES[w.run]["mem_mb"],
+        runtime=lambda w: CFDDEM_RES[w.run]["runtime"],
     log:
         f"{RESULTS}/logs/cfddem/{{run}}.log",
     shell:

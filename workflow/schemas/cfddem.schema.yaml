@@ -65,6 +65,7 @@ $defs:
           min_time: {type: number, minimum: 0.0, maximum: 100000.0, description: "no stop by tolerance before this t/t_ref; 0"}
 properties:
   enabled: {type: boolean, default: false}
+  regime_map: {type: boolean, default: true, description: "the regime rule (workflow/rules/regime.smk) collects the runs into results/<study>/regime/"}
   cost_per_particle_step: {type: number, exclusiveMinimum: 0.0, maximum: 1.0e-3, default: 5.0e-7, description: "CPU s per particle and DEM step (gas and bridges included), measured (study header): sets each run's SLURM runtime = N x steps to t_end x this / nprocs, x 1.5 margin"}
   defaults: {$ref: "#/$defs/cfddem_run", default: {}}
   runs:

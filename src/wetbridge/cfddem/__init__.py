@@ -15,7 +15,7 @@ from .scene import CfdDemError, Run, expand_runs, run_from_dict
 #: per-run outputs under results/cfddem/<run>/
 OUTPUTS = ["slip.csv", "liquid.csv", "snapshot.png", "slip.png", "agglomerates.csv", "agglomerates.png", "summary.json"]
 
-__all__ = ["CfdDemError", "OUTPUTS", "Run", "check_config", "expand_runs", "run_from_dict", "run_stage", "summary_table"]
+__all__ = ["CfdDemError", "OUTPUTS", "Run", "check_config", "expand_runs", "resources", "run_from_dict", "run_stage", "summary_table"]
 
 
 def run_stage(run, outdir, impacts_fix: str | None = None, out=None) -> dict:
@@ -28,6 +28,24 @@ def run_stage(run, outdir, impacts_fix: str | None = None, out=None) -> dict:
     case = outdir / "case"
     timing = advance(case, run, impacts_fix=impacts_fix, out=out)
     return post.write_outputs(case, outdir, run, timing)
+
+
+#: CPU s per particle and DEM step when the config does not give cfddem.cost_per_particle_step
+COST_PER_PARTICLE_STEP = 5.0e-7
+
+
+def resources(run, cost_per_particle_step: float = COST_PER_PARTICLE_STEP) -> dict:
+    """SLURM resources of one run estimated from its scene: ranks (threads), memory (300 MB per
+    rank + 10 kB per particle + 1 kB per gas cell) and run time in minutes (N x steps to t_end x the
+    measured CPU cost per particle-step / ranks, x 1.5 margin, + 5 min of set-up and outputs; the
+    stop rule may end it sooner)."""
+    import math
+
+    n, ranks = run.n_particles, int(run.nprocs)
+    cells = math.prod(run.cells) if run.gas else 0
+    cpu_s = n * run.n_steps * float(cost_per_particle_step)
+    return {"threads": ranks, "mem_mb": int(300 * ranks + 0.01 * n + cells / 1000.0) + 1,
+            "runtime": int(math.ceil(1.5 * cpu_s / ranks / 60.0 + 5.0)), "cpu_h": cpu_s / 3600.0}
 
 
 def check_config(section: dict) -> list[str]:
