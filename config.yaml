@@ -124,15 +124,33 @@ dem:
 # fix wet/bridge and the gas phase fix wetbridge/gas (Beetstra drag, mean pressure gradient balancing
 # the weight). Keys left out take the Table 6.2 values (workflow/schemas/cfddem.schema.yaml); times in
 # t_ref = v_t/g = 0.051 s. results/cfddem/<run>/: slip.csv, liquid.csv, snapshot.png, slip.png,
-# summary.json, case/post/*.vtk. Demo: one small coupled run, 1565 particles, 51000 DEM steps (1 t_ref):
-# 23 s CPU (measured 2026-12-17 on a loaded 2-core machine, 82 s wall there).
+# agglomerates.csv/png, summary.json, case/post/*.vtk. A run ends when the stop rule (steady) finds the
+# 95% interval of the steady slip narrow enough, or at t_end. The regime rule collects the runs into
+# results/regime/ (regime_map.csv/png, slip_vs_Bo/BoCa.png, liquid_partition.png, impacts.csv).
+# Demo: a coarse map, Bo {10, 100} x BoCa {1, 100} x models {A, C} in a small box (10 x 40 x 10 d_p,
+# 382 particles, dt_p 5e-6 s), a wet-spot pair (retention) and a dry sedimenting suspension with its
+# impact log (App. C). DEMO_COST
 cfddem:
   enabled: true
+  regime_map: true            # results/regime/ (workflow/rules/regime.smk)
+  cost_per_particle_step: 5.0e-7   # CPU s (measured on the demo beds; sets the SLURM runtime)
   defaults:
-    box: [16, 64, 16]         # in d_p (Table 6.2: 55 x 221 x 55 d_p = 8 x 32 x 8 mm)
+    box: [10, 40, 10]         # in d_p (Table 6.2: 55 x 221 x 55 d_p = 8 x 32 x 8 mm)
     box_unit: d_p
-    cells: [4, 16, 4]         # 4 d_p per cell (Table 6.2: 3.1 d_p)
+    cells: [2, 8, 2]          # 5 d_p per cell (Table 6.2: 3.1 d_p)
+    dt_p: 5.0e-6              # 16 steps per contact (Table 6.2: 1e-6 s)
+    h0_plus: 0.036
+    v_rms: 0.05
+    t_end: 30.0               # t_ref; the stop rule may end a run sooner
+    sample_every: 0.1         # slip series: the correlation time of the slip is ~0.6 t_ref
+    vtk_every: 2.0            # output interval: VTK, agglomerates, a stop-rule check
+    restart_every: 2.0
+    steady: {stop: true, tol: 0.05, relative: true, min_time: 5.0, min_batch_tau: 2.0}   # demo: batches of
+                              # >= 2 autocorrelation times (default 10: ~130 t_ref at this correlation time)
   runs:
-    - {name: demo_C_Bo10, model: C, Bo: 10.0, BoCa: 10.0, h0_plus: 0.036, t_end: 1.0, sample_every: 0.01,
-       vtk_every: 0.25, restart_every: 0.25, v_rms: 0.05}
-  sweeps: []                  # grids, e.g. {name: bo, model: [A, C], Bo: [1.0, 10.0, 100.0]}
+    - {name: demo_sediment_dry, model: dry, impacts: true, box: [16, 64, 16], cells: [4, 16, 4], t_end: 6.0,
+       steady: {stop: false}}                 # App. C: impact speeds at contact onset, dry suspension
+    - {name: demo_spot_A, model: A, Bo: 100.0, BoCa: 1.0, liquid: wet_spot, wet_fraction: 0.25}   # retention:
+    - {name: demo_spot_C, model: C, Bo: 100.0, BoCa: 1.0, liquid: wet_spot, wet_fraction: 0.25}   # a wet spot
+  sweeps:                     # the coarse map: 2 x 2 cells, models A and C (demo_Bo10_BoCa1_modelA, ...)
+    - {name: demo, model: [A, C], Bo: [10.0, 100.0], BoCa: [1.0, 100.0]}

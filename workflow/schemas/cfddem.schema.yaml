@@ -63,6 +63,7 @@ $defs:
           tol: {type: number, exclusiveMinimum: 0.0, maximum: 10.0, description: "half-width of the 95% interval: a fraction of |mean| (relative) or in units of v_t; 0.05"}
           relative: {type: boolean, description: "tol relative to |mean| (true) or absolute in v_t (false); true"}
           min_time: {type: number, minimum: 0.0, maximum: 100000.0, description: "no stop by tolerance before this t/t_ref; 0"}
+          min_batch_tau: {type: number, minimum: 1.0, maximum: 1000.0, description: "each of the 20 batches at least this many integrated autocorrelation times of the slip series long (below 10 the 95% interval at the stop covers the mean less often: AR(1) tests in wetbridge.regime.steady); 10"}
 properties:
   enabled: {type: boolean, default: false}
   regime_map: {type: boolean, default: true, description: "the regime rule (workflow/rules/regime.smk) collects the runs into results/<study>/regime/"}

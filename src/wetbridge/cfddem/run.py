@@ -44,7 +44,8 @@ def stop_rule(run: Run):
     st = run.steady
     if not st["stop"]:
         return None
-    return StopRule(tol=float(st["tol"]), t_end=run.n_steps * run.dt_p / run.t_ref, relative=bool(st["relative"]))
+    return StopRule(tol=float(st["tol"]), t_end=run.n_steps * run.dt_p / run.t_ref, relative=bool(st["relative"]),
+                    min_batch_tau=float(st["min_batch_tau"]))
 
 
 def _resumable_step(case: Path, inp: Path) -> int:

@@ -44,8 +44,10 @@ MIN_CENTRE_DISTANCE = 1.001
 
 #: the stop rule of a run (wetbridge.regime.steady.StopRule, checked after every output interval):
 #: stop: use it; tol: half-width of the 95% interval of the steady slip velocity, relative to
-#: |mean| (relative true) or in units of v_t; min_time: no stop by tolerance before this t/t_ref
-STEADY_DEFAULTS = {"stop": True, "tol": 0.05, "relative": True, "min_time": 0.0}
+#: |mean| (relative true) or in units of v_t; min_time: no stop by tolerance before this t/t_ref;
+#: min_batch_tau: batches at least this many integrated autocorrelation times long (below 10 the
+#: interval at the stop covers the mean less often than stated: see wetbridge.regime.steady)
+STEADY_DEFAULTS = {"stop": True, "tol": 0.05, "relative": True, "min_time": 0.0, "min_batch_tau": 10.0}
 
 
 class CfdDemError(ValueError):
@@ -351,7 +353,7 @@ def wet_mask(run: Run, pos: np.ndarray) -> np.ndarray:
 
 
 def write_data_file(path, run: Run, pos: np.ndarray, wet: np.ndarray) -> Path:
-    """LIGGGHTS data file (atom_style granular): type 1 wet, type 2 dry; velocities uniform in
+    """LIGGGHTS data file (atom_style granular): type 1 wet, type 2 dry (a dry run: all type 1); velocities uniform in
     [-a, a] per component with a = v_rms (rms speed v_rms), zero mean, from the seed."""
     from ..io import write_text
 
@@ -365,7 +367,7 @@ def write_data_file(path, run: Run, pos: np.ndarray, wet: np.ndarray) -> Path:
     lines = ["LIGGGHTS data file: wetbridge cfddem run " + run.name, "", f"{n} atoms", "2 atom types", ""]
     lines += [f"0 {fmt(float(box[k]))} {a}lo {a}hi" for k, a in enumerate("xyz")]
     lines += ["", "Atoms", ""]
-    types = np.where(wet, 1, 2)
+    types = np.where(wet, 1, 2) if run.wet else np.ones(n, dtype=int)   # LIGGGHTS needs type 1 present
     d, rho = fmt(float(run.d_p)), fmt(float(run.rho_p))
     lines += [f"{i + 1} {types[i]} {d} {rho} {x:.17g} {y:.17g} {z:.17g}" for i, (x, y, z) in enumerate(pos.tolist())]
     lines += ["", "Velocities", ""]
