@@ -10,8 +10,8 @@ from wetbridge.cfddem import run_stage, summary_table
 
 if __name__ == "__main__":
     if sys.argv[1] == "run":
-        s = run_stage(json.loads(sys.argv[3]), sys.argv[2])
-        print(json.dumps({k: v for k, v in s.items() if k not in ("run", "derived")}, indent=2))
+        s = run_stage(json.loads(sys.argv[3]), sys.argv[2], out=sys.stdout)
+        print(json.dumps({k: v for k, v in s.items() if k not in ("run", "derived", "impacts")}, indent=2))
     elif sys.argv[1] == "summary":
         print(summary_table(sys.argv[3:], sys.argv[2]).to_string())
     else:

@@ -13,7 +13,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from wetbridge.cfddem import Run, expand_runs, run_stage
+from wetbridge.cfddem import Run, expand_runs, run_from_dict, run_stage
 from wetbridge.config import ConfigError, read_yaml, validate
 from wetbridge.dem import runner
 from wetbridge.regime.verdict import VERDICTS
@@ -113,19 +113,22 @@ def test_tiny_sweep_writes_the_map(tmp_path):
         assert (out / f).stat().st_size > 5000, f
     runs = pd.read_csv(out / "runs.csv")
     assert len(runs) == 4 and (runs.t_stop <= runs.t_end + 1e-9).all()
-    agg = pd.read_csv(tmp_path / "results" / "cfddem" / "m_BoCa1_modelC" / "agglomerates.csv")
-    assert agg.step.tolist() == [2040, 4080]          # one row per output interval (0.1 t_ref = 2040 steps)
+    d = tmp_path / "results" / "cfddem" / "m_BoCa1_modelC"
+    run = run_from_dict(json.loads((d / "summary.json").read_text())["run"])
+    agg = pd.read_csv(d / "agglomerates.csv")
+    assert agg.step.tolist() == list(range(run.vtk_steps, run.n_steps + 1, run.vtk_steps))   # one per output
     assert (agg.largest >= 1).all() and (agg.clusters <= 330).all()
 
 
 @needs_ext
 def test_stop_rule_ends_a_run_early(tmp_path):
-    """A dry suspension with the gas phase reaches its steady slip within about a t_ref; with a loose
-    absolute tolerance (0.5 v_t) and batches of one autocorrelation time the stop rule ends it long
-    before t_end, records why, and a second call (the rule rebuilt from the series on disk) runs
-    nothing more and gives the same record."""
+    """A dry suspension with the gas phase reaches its steady slip within about a t_ref (its slip
+    series has a correlation time of ~0.6 t_ref, a few samples 0.2 t_ref apart); with a loose
+    absolute tolerance (0.5 v_t) and batches of one autocorrelation time the stop rule ends it
+    once it has its 100 samples (~20 t_ref), long before t_end, records why, and a second call
+    (the rule rebuilt from the series on disk) runs nothing more and gives the same record."""
     run = Run(**{**TINY, "box": (12, 24, 12), "cells": (3, 6, 3), "name": "stop", "model": "dry", "dt_p": 5.0e-6,
-                 "t_end": 8.0, "sample_every": 0.01, "vtk_every": 0.25, "restart_every": 0.25,
+                 "t_end": 80.0, "sample_every": 0.2, "vtk_every": 2.0, "restart_every": 2.0,
                  "steady": {"stop": True, "tol": 0.5, "relative": False, "min_batch_tau": 1.0}})
     s = run_stage(run, tmp_path / "out")
     st = s["stop"]

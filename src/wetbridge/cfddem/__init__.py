@@ -3,7 +3,9 @@
 LIGGGHTS with ``fix wet/bridge`` (models A, B, C; or dry) and the gas phase ``fix wetbridge/gas``
 (src/liggghts), whose drag law has its Python reference in :mod:`.drag`. A run of the ``cfddem`` configuration section (:mod:`.scene`: parameters, derived
 values, particle placement) is rendered into a case folder (:mod:`.case`), run in restartable
-chunks with progress lines (:mod:`.run`) and turned into its outputs (:mod:`.post`).
+chunks with progress lines, the stop rule and the agglomerates of every output interval
+(:mod:`.run`) and turned into its outputs (:mod:`.post`). :func:`resources` estimates a run's
+SLURM resources from its scene; the regime stage (:mod:`wetbridge.regime.collect`) reads the runs.
 :func:`run_stage` does all of it for one run; :func:`check_config` checks the section.
 """
 from __future__ import annotations

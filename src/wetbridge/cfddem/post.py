@@ -11,8 +11,18 @@
 * ``snapshot.png`` (like Fig. 6.5: a slice of the bed, particles coloured by their bridges and by
   their surface liquid; dry runs by the vertical velocity), ``slip.png`` (slip/v_t and bridges per
   particle against t/t_ref).
-* ``summary.json``: the run, derived values, the final/late-time averages, conservation checks
-  and the VTK files (particles with their liquid: ``case/post/particles_<step>.vtk``; gas field
+* ``agglomerates.csv``: one row per output interval (step, t/t_ref and
+  :meth:`wetbridge.regime.agglomerates.Agglomerates.summary`: clusters, largest, largest_fraction,
+  mean_size = M1/M0 and mean_size_weighted = M2/M1 of the size distribution, singles, bonds,
+  spans, span_dim; liquid_spread: coefficient of variation of the surface liquid), from
+  :func:`wetbridge.cfddem.run.probe`; ``agglomerates.png`` (Fig. 6.5-like, the final state,
+  particles coloured by the size of their agglomerate, the largest in red);
+* ``impacts.png`` (runs with ``impacts: true``): histograms of the impact speeds at contact onset
+  over v_t after the transient (:mod:`wetbridge.regime.impacts`);
+* ``summary.json``: the run, derived values, the final/late-time averages, the stop rule's record
+  (``stop``: reason tolerance | t_end, t_stop, mean, half-width, transient end, tau), the steady
+  estimate of the whole series (``steady``), the spanning fraction after the transient and the
+  false-fluidization flag (> 0.5), the impact statistics, conservation checks and the VTK files (particles with their liquid: ``case/post/particles_<step>.vtk``; gas field
   on its grid: ``case/post/gas_<step>.vtk``; both legacy VTK, ParaView's legacy reader).
 """
 from __future__ import annotations
