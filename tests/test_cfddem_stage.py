@@ -278,11 +278,11 @@ def test_two_ranks_follow_the_serial_run(tmp_path):
 
 
 def test_thesis_ch6_study_is_table_6_2():
-    """The chapter 6 study validates and runs one Table 6.2 bed per model: 64150 particles in
+    """The chapter 6 study validates and runs Table 6.2 beds of every model: 64150 particles in
     8 x 32 x 8 mm on 18 x 72 x 18 cells, 100 t_ref = 5.1e6 steps of 1e-6 s."""
     cfg = validate(read_yaml(REPO / "workflow" / "studies" / "thesis-ch6.yaml"))
     runs = expand_runs(cfg["cfddem"])
-    assert sorted(r.model for r in runs) == ["A", "B", "C", "dry"]
+    assert sorted({r.model for r in runs}) == ["A", "B", "C", "dry"]
     for r in runs:
         assert r.box_m == pytest.approx((0.008, 0.032, 0.008), rel=1e-15) and tuple(r.cells) == (18, 72, 18)
         assert r.n_particles == 64150 and r.n_steps == 5_100_000
