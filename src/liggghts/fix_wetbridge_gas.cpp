@@ -29,7 +29,7 @@
      volume, K_i and K_i v_i (K_i from the gas field of the previous coupling), one
      MPI_Allreduce, every rank advances the same gas problem one dt_g (explicit upwind
      advection and viscous term, implicit drag, projection: variable-coefficient pressure
-     Poisson equation on the faces, Jacobi-preconditioned CG), then each particle gets
+     Poisson equation on the faces, CG with an aggregation-multigrid V-cycle), then each particle gets
      F_i = K_i (u(x_i) - v_i) - V_p (G + grad p'(x_i)), held for the next N steps. Deposit and
      force use the same weights and positions, so the gas receives exactly the opposite
      impulse: the total momentum of gas + particles changes by round-off only.
@@ -162,6 +162,7 @@ FixWetbridgeGas::FixWetbridgeGas(LAMMPS *lmp, int narg, char **arg)
         nbr[5][c] = i + nx * (j + ny * (k == 0 ? nz - 1 : k - 1));
       }
   dep.assign(5 * (size_t)nc + 8, 0.0);
+  mg_build();
   gath.assign(8 * (size_t)nc, 0.0);
 
   vector_flag = 1; size_vector = NVEC; global_freq = 1; extvector = 0;
@@ -533,43 +534,165 @@ double FixWetbridgeGas::apply_A(const std::vector<double> &xv, std::vector<doubl
   return dot;
 }
 
-/* Jacobi-preconditioned CG for A dp = b, started from the previous step's dp; returns iterations.
-   Loops fused (the solve is memory bound). Measured alternative: periodic tridiagonal line solves
-   along the 72-cell direction of Table 6.2 as preconditioner cut the iterations only from 99 to
-   81 at 1.5x the cost per iteration (the short directions' modes dominate the conditioning). */
+/* ---------------- multigrid preconditioner ----------------
+   Aggregation multigrid on the periodic grid: cells are merged in blocks of 2 (or 3 where the
+   count is odd and divisible by 3) per direction; the coarse face coefficient is the sum of the
+   fine face coefficients across the aggregate face over the aggregate length f_d (the
+   piecewise-constant Galerkin operator is too stiff by f_d per direction; this rescaling makes it
+   the coarse-grid discretisation). One V-cycle with damped Jacobi (one sweep before and after,
+   omega 0.8), 20 sweeps on the coarsest level: a fixed, symmetric positive definite linear
+   operator, so CG keeps its properties. */
+void FixWetbridgeGas::mg_build() {
+  mg.clear();
+  MGLevel L0;
+  L0.n[0] = nx; L0.n[1] = ny; L0.n[2] = nz;
+  mg.push_back(L0);
+  while (true) {
+    MGLevel &f = mg.back();
+    int fac[3], m[3], any = 0;
+    for (int d = 0; d < 3; ++d) {
+      fac[d] = (f.n[d] % 2 == 0 && f.n[d] >= 4) ? 2 : (f.n[d] % 3 == 0 && f.n[d] >= 3) ? 3 : 1;
+      m[d] = f.n[d] / fac[d];
+      any |= fac[d] > 1;
+    }
+    if (!any || f.n[0] * f.n[1] * f.n[2] <= 16) break;
+    for (int d = 0; d < 3; ++d) f.f[d] = fac[d];
+    MGLevel c;
+    c.n[0] = m[0]; c.n[1] = m[1]; c.n[2] = m[2];
+    mg.push_back(c);
+  }
+  for (MGLevel &l : mg) {
+    l.nc = l.n[0] * l.n[1] * l.n[2];
+    if (&l != &mg[0]) for (int d = 0; d < 3; ++d) l.cf[d].assign(l.nc, 0.0);
+    l.dinv.assign(l.nc, 0.0); l.x.assign(l.nc, 0.0); l.b.assign(l.nc, 0.0); l.r.assign(l.nc, 0.0);
+  }
+  for (size_t lev = 0; lev + 1 < mg.size(); ++lev) {   // fine cell -> its aggregate on the next level
+    MGLevel &l = mg[lev];
+    const MGLevel &c = mg[lev + 1];
+    l.agg.resize(l.nc);
+    for (int k = 0; k < l.n[2]; ++k)
+      for (int j = 0; j < l.n[1]; ++j)
+        for (int i = 0; i < l.n[0]; ++i)
+          l.agg[i + l.n[0] * (j + l.n[1] * k)] = i / l.f[0] + c.n[0] * (j / l.f[1] + c.n[1] * (k / l.f[2]));
+  }
+}
+
+void FixWetbridgeGas::mg_setup() {
+  for (size_t l = 0; l + 1 < mg.size(); ++l) {
+    const MGLevel &f = mg[l];
+    const std::vector<double> *fcf = l == 0 ? cf : f.cf;   // level 0: the fix's own coefficients
+    MGLevel &c = mg[l + 1];
+    for (int d = 0; d < 3; ++d) std::fill(c.cf[d].begin(), c.cf[d].end(), 0.0);
+    for (int k = 0; k < f.n[2]; ++k)
+      for (int j = 0; j < f.n[1]; ++j)
+        for (int i = 0; i < f.n[0]; ++i) {
+          const int fc = i + f.n[0] * (j + f.n[1] * k);
+          const int I = i / f.f[0], J = j / f.f[1], K = k / f.f[2];
+          const int cc = I + c.n[0] * (J + c.n[1] * K);
+          const int idx[3] = {i, j, k};
+          for (int d = 0; d < 3; ++d)
+            if (idx[d] % f.f[d] == f.f[d] - 1 && c.n[d] > 1) c.cf[d][cc] += fcf[d][fc] / f.f[d];
+        }
+  }
+  for (MGLevel &l : mg) {
+    const std::vector<double> *lcf = &l == &mg[0] ? cf : l.cf;
+    for (int k = 0; k < l.n[2]; ++k)
+      for (int j = 0; j < l.n[1]; ++j)
+        for (int i = 0; i < l.n[0]; ++i) {
+          const int c = i + l.n[0] * (j + l.n[1] * k);
+          const int im = (i == 0 ? l.n[0] - 1 : i - 1) + l.n[0] * (j + l.n[1] * k);
+          const int jm = i + l.n[0] * ((j == 0 ? l.n[1] - 1 : j - 1) + l.n[1] * k);
+          const int km = i + l.n[0] * (j + l.n[1] * (k == 0 ? l.n[2] - 1 : k - 1));
+          double s = 0.0;
+          if (l.n[0] > 1) s += lcf[0][c] + lcf[0][im];
+          if (l.n[1] > 1) s += lcf[1][c] + lcf[1][jm];
+          if (l.n[2] > 1) s += lcf[2][c] + lcf[2][km];
+          l.dinv[c] = s > 0.0 ? 1.0 / s : 0.0;
+        }
+  }
+}
+
+/* y = A_l x on level l (generic periodic 7-point; a direction of one cell has no coupling) */
+void FixWetbridgeGas::mg_apply(const MGLevel &l, const std::vector<double> &xv, std::vector<double> &yv) const {
+  if (&l == &mg[0]) { apply_A(xv, yv); return; }
+  const int n0 = l.n[0], n1 = l.n[1], n2 = l.n[2];
+  for (int k = 0; k < n2; ++k) {
+    const int kp = k + 1 == n2 ? 0 : k + 1, km = k == 0 ? n2 - 1 : k - 1;
+    for (int j = 0; j < n1; ++j) {
+      const int jp = j + 1 == n1 ? 0 : j + 1, jm = j == 0 ? n1 - 1 : j - 1;
+      for (int i = 0; i < n0; ++i) {
+        const int ip = i + 1 == n0 ? 0 : i + 1, im = i == 0 ? n0 - 1 : i - 1;
+        const int c = i + n0 * (j + n1 * k);
+        const double xc = xv[c];
+        double s = 0.0;
+        if (n0 > 1) { const int a = ip + n0 * (j + n1 * k), b = im + n0 * (j + n1 * k); s += l.cf[0][c] * (xc - xv[a]) + l.cf[0][b] * (xc - xv[b]); }
+        if (n1 > 1) { const int a = i + n0 * (jp + n1 * k), b = i + n0 * (jm + n1 * k); s += l.cf[1][c] * (xc - xv[a]) + l.cf[1][b] * (xc - xv[b]); }
+        if (n2 > 1) { const int a = i + n0 * (j + n1 * kp), b = i + n0 * (j + n1 * km); s += l.cf[2][c] * (xc - xv[a]) + l.cf[2][b] * (xc - xv[b]); }
+        yv[c] = s;
+      }
+    }
+  }
+}
+
+/* x_l = V-cycle(b_l) (x_l starts from zero) */
+void FixWetbridgeGas::mg_vcycle(size_t lev) {
+  MGLevel &l = mg[lev];
+  const double om = 0.8;
+  if (lev + 1 == mg.size()) {
+    for (int c = 0; c < l.nc; ++c) l.x[c] = om * l.dinv[c] * l.b[c];
+    for (int s = 1; s < 20; ++s) {
+      mg_apply(l, l.x, l.r);
+      for (int c = 0; c < l.nc; ++c) l.x[c] += om * l.dinv[c] * (l.b[c] - l.r[c]);
+    }
+    return;
+  }
+  for (int c = 0; c < l.nc; ++c) l.x[c] = om * l.dinv[c] * l.b[c];
+  mg_apply(l, l.x, l.r);
+  for (int c = 0; c < l.nc; ++c) l.r[c] = l.b[c] - l.r[c];
+  MGLevel &cl = mg[lev + 1];
+  std::fill(cl.b.begin(), cl.b.end(), 0.0);
+  for (int c = 0; c < l.nc; ++c) cl.b[l.agg[c]] += l.r[c];
+  mg_vcycle(lev + 1);
+  for (int c = 0; c < l.nc; ++c) l.x[c] += cl.x[l.agg[c]];
+  mg_apply(l, l.x, l.r);
+  for (int c = 0; c < l.nc; ++c) l.x[c] += om * l.dinv[c] * (l.b[c] - l.r[c]);
+}
+
+/* multigrid-preconditioned CG for A dp = b, started from the previous step's dp; returns
+   iterations. Measured on Table 6.2's grid (18 x 72 x 18): Jacobi-CG needed ~50 iterations (tol
+   1e-8), periodic tridiagonal line solves along the 72-cell direction as preconditioner cut 99 to
+   81 iterations (tol 1e-10) at 1.5x the cost each. */
 int FixWetbridgeGas::cg_solve(double dt) {
-  for (int c = 0; c < nc; ++c) {
-    double sum = 0.0;
-    for (int d = 0; d < 3; ++d) sum += cf[d][c] + cf[d][nbr[2 * d + 1][c]];
-    dinv[c] = 1.0 / sum;
-  }
+  mg_setup();
   apply_A(dp, qv);
-  double rmax = 0.0, rz = 0.0;
-  for (int c = 0; c < nc; ++c) {
-    r[c] = bvec[c] - qv[c];
-    rmax = std::max(rmax, std::fabs(r[c]));
-    pv[c] = dinv[c] * r[c];
-    rz += r[c] * pv[c];
-  }
+  double rmax = 0.0;
+  for (int c = 0; c < nc; ++c) { r[c] = bvec[c] - qv[c]; rmax = std::max(rmax, std::fabs(r[c])); }
   if (rmax * dt <= tol) return 0;
+  MGLevel &L0 = mg[0];
+  L0.b = r;
+  mg_vcycle(0);
+  double rz = 0.0;
+  for (int c = 0; c < nc; ++c) { pv[c] = L0.x[c]; rz += r[c] * L0.x[c]; }
   int it = 0;
   for (it = 1; it <= maxiter; ++it) {
     const double pq = apply_A(pv, qv);
     if (!(pq > 0.0)) break;
     const double alpha = rz / pq;
     rmax = 0.0;
-    double rz1 = 0.0;
     for (int c = 0; c < nc; ++c) {
       dp[c] += alpha * pv[c];
       const double rc = r[c] - alpha * qv[c];
       r[c] = rc;
       rmax = std::max(rmax, std::fabs(rc));
-      rz1 += rc * dinv[c] * rc;
     }
     if (rmax * dt <= tol) break;
+    L0.b = r;
+    mg_vcycle(0);
+    double rz1 = 0.0;
+    for (int c = 0; c < nc; ++c) rz1 += r[c] * L0.x[c];
     const double beta = rz1 / rz;
     rz = rz1;
-    for (int c = 0; c < nc; ++c) pv[c] = dinv[c] * r[c] + beta * pv[c];
+    for (int c = 0; c < nc; ++c) pv[c] = L0.x[c] + beta * pv[c];
   }
   if (it > maxiter && comm->me == 0)
     error->warning(FLERR, "fix wetbridge/gas: pressure CG did not converge (maxiter)");

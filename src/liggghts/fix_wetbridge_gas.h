@@ -80,6 +80,17 @@ class FixWetbridgeGas : public Fix {
   void apply_held();
   void remove_half_step_offset();
   int cg_solve(double dtg);
+  struct MGLevel {
+    int n[3], nc, f[3];                       // cells per direction, count, aggregation to the next
+    std::vector<double> cf[3], dinv, x, b, r;
+    std::vector<int> agg;                     // cell -> aggregate on the next level
+    MGLevel() : nc(0) { n[0] = n[1] = n[2] = 1; f[0] = f[1] = f[2] = 1; }
+  };
+  std::vector<MGLevel> mg;
+  void mg_build();
+  void mg_setup();
+  void mg_apply(const MGLevel &l, const std::vector<double> &x, std::vector<double> &y) const;
+  void mg_vcycle(size_t lev);
   double apply_A(const std::vector<double> &x, std::vector<double> &y) const;
   void grad_c(const std::vector<double> &q, int c, double *g) const;
   void weights(const double *x, int *cell, double *w) const;
