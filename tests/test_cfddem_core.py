@@ -173,7 +173,7 @@ def test_fixed_array_reproduces_beetstra(tmp_path, phi, slip_target):
 
 
 # ---------------------------------------------------------------- small bed: momentum, MPI, restart
-def _bed(steps, extra="", thermo=100, head=None):
+def _bed(steps, extra="", thermo=100, head=None, gas_extra=""):
     """6 x 24 x 6 cells of Table 6.2's size (0.444 mm), particles on a cubic lattice at phi 0.05
     with deterministic random velocities (same on any number of ranks), gravity, balanced mean
     pressure gradient; dt_p 1e-6, dt_g 1e-5."""
@@ -191,7 +191,7 @@ def _bed(steps, extra="", thermo=100, head=None):
         "variable vx0 atom 0.3*(2.0*(v_ux-floor(v_ux))-1.0)", "variable vy0 atom 0.3*(2.0*(v_uy-floor(v_uy))-1.0)",
         "variable vz0 atom 0.3*(2.0*(v_uz-floor(v_uz))-1.0)"])
     vel = "velocity all set v_vx0 v_vy0 v_vz0 units box"
-    gas = f"grid {n[0]} {n[1]} {n[2]} rho_g {RHO_G!r} mu_g {MU_G!r} couple_every 10 gravity 0 0 {-G!r}"
+    gas = f"grid {n[0]} {n[1]} {n[2]} rho_g {RHO_G!r} mu_g {MU_G!r} couple_every 10 gravity 0 0 {-G!r} {gas_extra}"
     text = _script(box, atoms, gas, steps, 1e-6, 5e-5, thermo=thermo, extra=extra, head=head)
     # velocities after 'set' (density), before the fixes
     return text.replace("fix grav all gravity", vel + "\nfix grav all gravity", 1) if head is None else text
@@ -248,3 +248,21 @@ def test_restart_resumes(tmp_path):
     assert len(res) == len(ref_tail) and np.all(res[:, 0] == ref_tail[:, 0])
     np.testing.assert_allclose(res[:, 1:8], ref_tail[:, 1:8], rtol=0, atol=0.3e-9)
     assert res[-1][17] == ref_tail[-1][17]                                   # couplings counted on
+
+
+@needs_ext
+def test_vtk_gas_field(tmp_path):
+    """legacy VTK of the gas field (ParaView's reader; here meshio): one point per cell at the cell
+    centres, and its fields agree with the fix's own averages of the same step"""
+    meshio = pytest.importorskip("meshio")
+    rows = _thermo_checked(_run(tmp_path, "vtk", _bed(100, thermo=50, gas_extra="vtk 50 gas")))
+    m = meshio.read(tmp_path / "vtk" / "gas_100.vtk")
+    h = 0.008 / 18
+    assert m.points.shape == (6 * 24 * 6, 3)
+    np.testing.assert_allclose(m.points.min(axis=0), [h / 2] * 3, rtol=1e-9)
+    np.testing.assert_allclose(m.points.max(axis=0), [5.5 * h, 23.5 * h, 5.5 * h], rtol=1e-9)
+    eps, U = np.ravel(m.point_data["eps"]), m.point_data["U"]
+    last = rows[-1]
+    # the file holds 10 significant digits: 1e-9
+    assert 1 - eps.mean() == pytest.approx(last[19], rel=1e-8)
+    np.testing.assert_allclose((eps[:, None] * U).sum(axis=0) / eps.sum(), last[1:4], rtol=0, atol=1e-9)
