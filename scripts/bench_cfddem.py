@@ -8,10 +8,14 @@ random velocities of 0.3 m/s):
   thesis  18 x 72 x 18 cells (8 x 32 x 8 mm, Table 6.2), ~63k particles
 Each run: setup (first coupling) untimed, then STEPS timed DEM steps (timed.in through the driver's
 WETBRIDGE_TIMED_INPUT: CPU time of the process). The fix counts its own CPU time (output vector
-entries 15: gas solve, 16: coupling = deposit + allreduce + interpolation + forces); DEM = total
-- gas - coupling. The machine is shared, so CPU (not wall) time; best of --repeat runs.
+entries 15: gas solve, 16: coupling = deposit + allreduce + interpolation + forces, rank 0); DEM =
+total - gas - coupling, total = the largest CPU time over the ranks. With several ranks every rank
+solves the same gas problem, so the gas share grows with the ranks; the coupling time includes the
+wait in the allreduce for the slower rank. MPI ranks yield while waiting. The machine is shared, so CPU
+(not wall) time; best of --repeat runs.
 
-    PYTHONPATH=src .venv/bin/python scripts/bench_cfddem.py [OUTDIR] [--steps 300] [--scenes small,thesis] [--repeat 2]
+    PYTHONPATH=src .venv/bin/python scripts/bench_cfddem.py [OUTDIR] [--steps 300] [--scenes small,thesis]
+        [--repeat 2] [--ranks 1,2]
 """
 import argparse
 import math
@@ -91,14 +95,14 @@ def parse_rows(stdout):
     return rows
 
 
-def run_one(case, cells, steps):
+def run_one(case, cells, steps, nprocs=1):
     case.mkdir(parents=True, exist_ok=True)
     write_text(case / "in.case", scene_input(cells))
     write_text(case / "timed.in", f"thermo {steps}\nrun {steps}\n")
     env_old = os.environ.get("WETBRIDGE_TIMED_INPUT")
     os.environ["WETBRIDGE_TIMED_INPUT"] = "timed.in"
     try:
-        out = run_driver("in.case", cwd=case, log="log.liggghts", timeout=3600)
+        out = run_driver("in.case", cwd=case, nprocs=nprocs, log="log.liggghts", timeout=3600)
     finally:
         if env_old is None:
             os.environ.pop("WETBRIDGE_TIMED_INPUT", None)
@@ -111,7 +115,7 @@ def run_one(case, cells, steps):
     gas = last[1 + 15] - first[1 + 15]
     cpl = last[1 + 16] - first[1 + 16]
     ncpl = last[1 + 17] - first[1 + 17]
-    return {"atoms": int(last[1]), "cells": cells[0] * cells[1] * cells[2], "steps": steps, "couplings": int(ncpl),
+    return {"ranks": nprocs, "atoms": int(last[1]), "cells": cells[0] * cells[1] * cells[2], "steps": steps, "couplings": int(ncpl),
             "cpu_total_s": total, "cpu_gas_s": gas, "cpu_coupling_s": cpl, "cpu_dem_s": total - gas - cpl,
             "cg_iterations_last": int(last[1 + 18]), "wall_s": float(m.group(3))}
 
@@ -122,17 +126,24 @@ def main():
     ap.add_argument("--steps", type=int, default=300)
     ap.add_argument("--scenes", default="small,thesis")
     ap.add_argument("--repeat", type=int, default=2)
+    ap.add_argument("--ranks", default="1", help="MPI ranks to run, e.g. 1,2 (every rank solves the same gas problem)")
     a = ap.parse_args()
+    # MPI ranks yield the core while they wait (as in bench_dem.py): with the cores shared, a
+    # busy-polling rank would count other jobs' time as its own CPU time
+    os.environ["OMPI_MCA_mpi_yield_when_idle"] = "1"
     out = Path(a.outdir)
     recs = []
-    for name in a.scenes.split(","):
+    ranks = [int(x) for x in a.ranks.split(",")]
+    if any(n < 1 for n in ranks):
+        raise SystemExit("--ranks: each entry must be an integer >= 1")
+    for name, nprocs in [(n, r) for n in a.scenes.split(",") for r in ranks]:
         if name not in SCENES:
             raise SystemExit(f"--scenes: unknown scene '{name}' (allowed: {', '.join(SCENES)})")
         best = None
         for k in range(a.repeat):
-            r = run_one(out / f"{name}_{k}", SCENES[name], a.steps)
-            print(f"{name} run {k + 1}/{a.repeat}: total {r['cpu_total_s']:.3f} s, gas {r['cpu_gas_s']:.3f} s, "
-                  f"coupling {r['cpu_coupling_s']:.3f} s", flush=True)
+            r = run_one(out / f"{name}_np{nprocs}_{k}", SCENES[name], a.steps, nprocs)
+            print(f"{name} {nprocs} rank(s) run {k + 1}/{a.repeat}: total {r['cpu_total_s']:.3f} s, gas "
+                  f"{r['cpu_gas_s']:.3f} s, coupling {r['cpu_coupling_s']:.3f} s", flush=True)
             if best is None or r["cpu_total_s"] < best["cpu_total_s"]:
                 best = r
         n = best["couplings"]
@@ -143,7 +154,7 @@ def main():
         recs.append(best)
     df = pd.DataFrame(recs)
     write_csv(out / "bench.csv", df, index=False)
-    cols = ["scene", "atoms", "cells", "steps", "dem_per_coupling_ms", "gas_per_coupling_ms",
+    cols = ["scene", "ranks", "atoms", "cells", "steps", "dem_per_coupling_ms", "gas_per_coupling_ms",
             "coupling_per_coupling_ms", "gas_plus_coupling_over_dem", "cg_iterations_last"]
     text = df[cols].to_string(index=False, float_format=lambda v: f"{v:.4g}")
     write_text(out / "bench.md", "CPU time per coupling interval (10 DEM steps), best of runs\n\n" + text + "\n")
