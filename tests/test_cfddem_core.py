@@ -266,3 +266,28 @@ def test_vtk_gas_field(tmp_path):
     # the file holds 10 significant digits: 1e-9
     assert 1 - eps.mean() == pytest.approx(last[19], rel=1e-8)
     np.testing.assert_allclose((eps[:, None] * U).sum(axis=0) / eps.sum(), last[1:4], rtol=0, atol=1e-9)
+
+
+@needs_ext
+def test_c_api_grid_fields(tmp_path):
+    """wetbridge_gas_grid / wetbridge_gas_field give the replicated gas grid to Python (zero copy);
+    its void fraction agrees with the fix's mean solids fraction (output vector entry 19)"""
+    (tmp_path / "in.case").write_text(_bed(20, thermo=10))
+    with runner.Liggghts() as lmp:
+        lmp.file(tmp_path / "in.case")
+        wb, lib = lmp._wb, lmp._lib
+        dp = ctypes.POINTER(ctypes.c_double)
+        wb.wetbridge_gas_grid.argtypes = [ctypes.c_void_p, ctypes.c_char_p, ctypes.POINTER(ctypes.c_int), dp, dp]
+        wb.wetbridge_gas_field.argtypes = [ctypes.c_void_p, ctypes.c_char_p, ctypes.c_char_p]
+        wb.wetbridge_gas_field.restype = dp
+        n3, lo, h = (ctypes.c_int * 3)(), (ctypes.c_double * 3)(), (ctypes.c_double * 3)()
+        assert wb.wetbridge_gas_grid(lmp.ptr, b"gas", n3, lo, h) == 0
+        assert wb.wetbridge_gas_grid(lmp.ptr, b"nofix", n3, lo, h) == -1
+        assert list(n3) == [6, 24, 6]
+        np.testing.assert_allclose(list(h), [0.008 / 18] * 3, rtol=1e-12)
+        nc = 6 * 24 * 6
+        eps = np.ctypeslib.as_array(wb.wetbridge_gas_field(lmp.ptr, b"gas", b"eps"), shape=(nc,))
+        assert not wb.wetbridge_gas_field(lmp.ptr, b"gas", b"nofield")
+        p = lib.lammps_extract_fix(lmp.ptr, b"gas", 0, 1, 18, 0)
+        phi_mean = ctypes.cast(p, dp)[0]
+        assert 1 - eps.mean() == pytest.approx(phi_mean, rel=1e-12)
