@@ -35,11 +35,12 @@ inline double beetstra_K(double phi, double slip, double d, double rho_g, double
    cells i0, i1 (wrapped into [0, n)) and the weight w1 of i1 (w0 = 1 - w1). s = (x - lo)/h. */
 inline void cic_1d(double s, int n, int &i0, int &i1, double &w1) {
   const double t = s - 0.5;
-  const double fl = std::floor(t);
-  w1 = t - fl;
-  int k = (int)fl;                      // atoms are at most a skin outside the box: wrap by
-  if (k < 0) k += n;                     // one period without an integer division, and by the
-  else if (k >= n) k -= n;               // division only for a point further out
+  // floor(t) without a libm call (baseline x86-64 has no SSE4.1 round): truncation of the
+  // positive t + n for points less than a period below the box (atoms are at most a skin outside)
+  int k = t + n > 0.0 ? (int)(t + n) - n : (int)std::floor(t);
+  w1 = t - k;
+  if (k < 0) k += n;                     // wrap by one period without an integer division,
+  else if (k >= n) k -= n;               // and by the division only for a point further out
   if (k < 0 || k >= n) { k %= n; if (k < 0) k += n; }
   i0 = k;
   i1 = k + 1 == n ? 0 : k + 1;
