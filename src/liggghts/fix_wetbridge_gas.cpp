@@ -318,16 +318,17 @@ void FixWetbridgeGas::couple() {
   double **x = atom->x, **v = atom->v, *radius = atom->radius, *rmass = atom->rmass;
   const int nlocal = atom->nlocal, *mask = atom->mask;
   const double Vc = h[0] * h[1] * h[2];
-  if ((int)Kp.size() < nlocal) Kp.resize(nlocal);
+  if ((int)Kp.size() < nlocal) { Kp.resize(nlocal); wcell.resize(8 * (size_t)nlocal); wwt.resize(8 * (size_t)nlocal); }
   std::fill(dep.begin(), dep.end(), 0.0);
   // per cell interleaved (one cache line per cell visit): deposit V, K, K v; gathered eps, u
   double *dc = dep.data(), *tail = dc + 5 * (size_t)nc;
   double *gc4 = gath.data();
   for (int c = 0; c < nc; ++c) { gc4[4 * c] = eps[c]; gc4[4 * c + 1] = u[0][c]; gc4[4 * c + 2] = u[1][c]; gc4[4 * c + 3] = u[2][c]; }
-  int cell[8]; double w[8];
   for (int i = 0; i < nlocal; ++i) {
     if (!(mask[i] & groupbit)) { Kp[i] = 0.0; continue; }
     const double d = 2.0 * radius[i], Vp = M_PI / 6.0 * d * d * d;
+    int *cell = &wcell[8 * (size_t)i];      // weights kept for the force pass (same positions)
+    double *w = &wwt[8 * (size_t)i];
     weights(x[i], cell, w);
     double e = 0.0, ug[3] = {0.0, 0.0, 0.0};
     for (int q = 0; q < 8; ++q) {
@@ -383,7 +384,8 @@ void FixWetbridgeGas::couple() {
   for (int i = 0; i < nlocal; ++i) {
     if (!(mask[i] & groupbit)) { fheld[i][0] = fheld[i][1] = fheld[i][2] = 0.0; continue; }
     const double d = 2.0 * radius[i], Vp = M_PI / 6.0 * d * d * d;
-    weights(x[i], cell, w);
+    const int *cell = &wcell[8 * (size_t)i];
+    const double *w = &wwt[8 * (size_t)i];
     double ug[3] = {0.0, 0.0, 0.0}, gp[3] = {0.0, 0.0, 0.0};
     for (int q = 0; q < 8; ++q) {
       const double *g = gc8 + 8 * cell[q];
