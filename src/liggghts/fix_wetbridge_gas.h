@@ -62,6 +62,8 @@ class FixWetbridgeGas : public Fix {
   std::vector<double> gath;                   // gas values per cell, interleaved for the particle passes
   std::vector<double> epsn, acoef, dinv, ustar[3], cf[3], bvec, dp, r, pv, qv, gpd[3];
   std::vector<double> Kp;                     // drag coefficient per owned atom (one coupling)
+  std::vector<int> wcell;                     // its 8 cells and trilinear weights (one coupling)
+  std::vector<double> wwt;
 
   double **fheld;                             // per atom: gas force (drag + pressure gradient), held
   int nmax;
@@ -80,6 +82,17 @@ class FixWetbridgeGas : public Fix {
   void apply_held();
   void remove_half_step_offset();
   int cg_solve(double dtg);
+  struct MGLevel {
+    int n[3], nc, f[3];                       // cells per direction, count, aggregation to the next
+    std::vector<double> cf[3], dinv, x, b, r;
+    std::vector<int> agg;                     // cell -> aggregate on the next level
+    MGLevel() : nc(0) { n[0] = n[1] = n[2] = 1; f[0] = f[1] = f[2] = 1; }
+  };
+  std::vector<MGLevel> mg;
+  void mg_build();
+  void mg_setup();
+  void mg_apply(const MGLevel &l, const std::vector<double> &x, std::vector<double> &y) const;
+  void mg_vcycle(size_t lev);
   double apply_A(const std::vector<double> &x, std::vector<double> &y) const;
   void grad_c(const std::vector<double> &q, int c, double *g) const;
   void weights(const double *x, int *cell, double *w) const;
