@@ -1,5 +1,5 @@
 # wetbridge default study: a small demo of every stage (measured: 1 min 58 s for `make demo` on an idle 2-core machine
-# before the cfddem run was added; that run alone: 19-21 s CPU, 67-82 s wall on a loaded 2-core machine).
+# before the cfddem map was added; the map's 11 runs: 631 s CPU, ~5.5 min on 2 idle cores, see the cfddem section).
 # Edit one copy of this file per study; `snakemake -n` shows what would run.
 # Every key is checked against workflow/schemas/ before any job starts.
 study:
@@ -129,7 +129,11 @@ dem:
 # results/regime/ (regime_map.csv/png, slip_vs_Bo/BoCa.png, liquid_partition.png, impacts.csv).
 # Demo: a coarse map, Bo {10, 100} x BoCa {1, 100} x models {A, C} in a small box (10 x 40 x 10 d_p,
 # 382 particles, dt_p 5e-6 s), a wet-spot pair (retention) and a dry sedimenting suspension with its
-# impact log (App. C). DEMO_COST
+# impact log (App. C). Measured 2026-12-17 (snakemake --cores 2 on the cfddem + regime targets, a 2-core
+# machine loaded by other work, load 7-10): 600 s user + 31 s system CPU for the 11 runs and the map,
+# 22 min 41 s wall there (CPU-bound: ~5.5 min on 2 idle cores). In this 10 d_p wide box every wet
+# run's largest agglomerate spans the periodic box (every cell: false fluidization), and no run is
+# stopped by tolerance (slip correlation time 0.7-1.1 t_ref: the 20 batches stay shorter than 2 tau).
 cfddem:
   enabled: true
   regime_map: true            # results/regime/ (workflow/rules/regime.smk)
