@@ -228,8 +228,8 @@ def write_outputs(case, outdir, run: Run, timing: dict) -> dict:
     if pr is not None:
         a = pr["agglomerates"]
         regime_plots.snapshot(pr["x"] * 1e3, a, outdir / "agglomerates.png", axis=2,
-                              title=f"{run.name}, t/t_ref {pr['step'] * run.dt_p / run.t_ref:.3g}: {a.n_clusters} "
-                                    f"agglomerates, largest {a.largest} ({'spans' if a.false_fluidization else 'does not span'}) [mm]")
+                              title=f"{run.name}\nt/t_ref {pr['step'] * run.dt_p / run.t_ref:.3g}: {a.n_clusters} "
+                                    f"agglomerates,\nlargest {a.largest} ({'spans' if a.false_fluidization else 'does not span'}); x, y [mm]")
     write_csv(outdir / "slip.csv", df)
     write_csv(outdir / "liquid.csv", part)
     snapshot_figure(atoms, run, step, outdir / "snapshot.png")
