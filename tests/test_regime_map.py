@@ -140,3 +140,18 @@ def test_stop_rule_ends_a_run_early(tmp_path):
     again = run_stage(run, tmp_path / "out")
     assert again["timing"]["cpu_s"] == 0.0 and again["stop"]["t_stop"] == st["t_stop"]
     assert again["stop"]["mean"] == pytest.approx(st["mean"], rel=1e-12)
+
+
+@needs_ext
+def test_agglomerates_of_a_two_rank_run_are_its_bridges(tmp_path):
+    """The agglomerates come from the restart file read serially: a 2-rank run gives the bonds of the
+    serial run (the same placement and, over 0.1 t_ref, the same bridges), and every bridge the fix
+    counts is a bond (bonds = bridges + touching pairs without a bridge >= bridges)."""
+    base = dict(box=(12, 24, 12), box_unit="d_p", cells=(3, 6, 3), model="C", Bo=100.0, BoCa=1.0, v_rms=0.3,
+                t_end=0.1, sample_every=0.01, vtk_every=0.05, restart_every=0.05)
+    out = [run_stage(Run(name=f"r{n}", nprocs=n, **base), tmp_path / f"r{n}") for n in (1, 2)]
+    for s in out:
+        bridges = round(s["bridges_per_particle_final"] * s["derived"]["n_particles"] / 2)
+        assert bridges > 100 and s["agglomerates_final"]["bonds"] >= bridges
+    assert out[1]["agglomerates_final"]["bonds"] == out[0]["agglomerates_final"]["bonds"]
+    assert out[1]["agglomerates_final"]["clusters"] == out[0]["agglomerates_final"]["clusters"]
