@@ -19,7 +19,8 @@
 # per step grows up to ~2.7x once bridges and agglomerates form, hence cost_per_particle_step 3.5e-7
 # below. The stop rule's typical stop: the slip series of small beds (1565 particles, model C, Bo 50,
 # BoCa 10, 3 t_ref; 330 dry particles, 8 t_ref) have an integrated autocorrelation time of ~0.6 t_ref
-# (tau 63-64 samples of 0.01 t_ref), so with batches of >= 10 tau
+# (tau 63-64 samples of 0.01 t_ref; the demo map's 382-particle beds: 0.66-0.87 t_ref, 30 t_ref
+# each, none stopped), so with batches of >= 10 tau
 # the rule needs ~120 t_ref of steady series: at this correlation time a run goes to t_end (100 t_ref)
 # and the stop saves nothing; it saves time only where the bed's correlation time is shorter.
 # One run: 11.8 h CPU without bridges, ~32 h with (100 t_ref); the study (315 runs x 3.3e11

@@ -8,7 +8,8 @@ interval), slip.csv (the liquid totals over time).
 Products (:func:`write_stage`):
 
 * ``runs.csv``: one row per run: parameters, steady slip (m/s and over v_t) with its 95%
-  half-width, tau, the transient's end, what ended the run (tolerance / t_end) and when, the
+  half-width, tau, the batch length over tau (below ~10 the interval is likely too narrow: the
+  stop rule's condition, see :mod:`wetbridge.regime.steady`), the transient's end, what ended the run (tolerance / t_end) and when, the
   share of the run time to t_end that the stop saved, the spanning fraction, the final
   agglomerate statistics, the retention statistics (non-uniform initial liquid);
 * through :func:`wetbridge.regime.verdict.write_outputs`: ``regime_map.csv`` / ``.png`` (uniform
@@ -66,6 +67,7 @@ def run_row(run_dir) -> dict:
            "slip_over_vt": st["mean"], "slip_over_vt_hw": st["halfwidth"],
            "slip": st["mean"] * r["v_t"], "slip_hw": st["halfwidth"] * r["v_t"],
            "steady": st["steady"], "t_transient": st["t_transient"], "tau_samples": st["tau"],
+           "batch_over_tau": st["n_used"] / st["batches"] / st["tau"] if st["tau"] and st["tau"] > 0 else math.nan,
            "stop_reason": stop.get("reason"), "t_stop": t_stop, "t_end": t_end,
            "saved_fraction": (t_end - t_stop) / t_end if t_end > 0 else 0.0,
            "cpu_s": s["timing"].get("cpu_s"), "spanning": s["spanning_fraction"],
