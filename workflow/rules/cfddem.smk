@@ -7,21 +7,19 @@
 #                   (wetbridge.cfddem.resources, cost_per_particle_step)
 #   cfddem_summary  results/cfddem/summary.csv, one row per run
 # Stage module: wetbridge.cfddem (run_stage, summary_table).
-import json
-
 from wetbridge.cfddem import OUTPUTS as CFDDEM_OUTPUTS
 from wetbridge.cfddem import expand_runs
 from wetbridge.cfddem import resources as cfddem_resources
-from wetbridge.cfddem.scene import NAME_PATTERN as CFDDEM_NAME
 
 C = config.get("cfddem", {"enabled": False})
 CFDDEM_DIR = f"{RESULTS}/cfddem"
 CFDDEM_RUNS = {r.name: r for r in expand_runs(C)} if C.get("enabled") else {}
-CFDDEM_PY = sys.executable
 CFDDEM_COST = C.get("cost_per_particle_step", 5.0e-7)  # CPU s per particle-step (measured: study header)
 CFDDEM_RES = {n: cfddem_resources(r, CFDDEM_COST) for n, r in CFDDEM_RUNS.items()}
 CFDDEM_EXT = [str(Path(workflow.basedir) / "build" / f) for f in ("libwetbridge_liggghts.so", "wetbridge-liggghts")]
 
+for _r in CFDDEM_RUNS:  # each run's folder stays under the results (names: wetbridge.config.NAME_PATTERN)
+    under_results(f"{CFDDEM_DIR}/{_r}")
 if CFDDEM_RUNS:
     ALL.extend(f"{CFDDEM_DIR}/{r}/{f}" for r in CFDDEM_RUNS for f in CFDDEM_OUTPUTS)
     ALL.append(f"{CFDDEM_DIR}/summary.csv")
@@ -31,7 +29,7 @@ def _cfddem_run_json(name):
     d = CFDDEM_RUNS[name].to_dict()
     if d["closure"] == "fitted":
         d["closure"] = f"{RESULTS}/closures/closures.yaml"
-    return json.dumps(d)
+    return canonical(d)
 
 
 def _cfddem_closure_input(w):
@@ -43,10 +41,11 @@ rule cfddem_run:
     input:
         CFDDEM_EXT,
         _cfddem_closure_input,
+        code("cfddem_run.py"),
     output:
-        [f"{CFDDEM_DIR}/{{run}}/{f}" for f in CFDDEM_OUTPUTS],
+        reported([f"{CFDDEM_DIR}/{{run}}/{f}" for f in CFDDEM_OUTPUTS], "cfddem_run.rst", "cfddem"),
     wildcard_constraints:
-        run=CFDDEM_NAME,
+        run=NAME,
     params:
         run=lambda w: _cfddem_run_json(w.run),
     threads: lambda w: CFDDEM_RUNS[w.run].nprocs
@@ -56,13 +55,14 @@ rule cfddem_run:
     log:
         f"{RESULTS}/logs/cfddem/{{run}}.log",
     shell:
-        "{CFDDEM_PY:q} -u {SCRIPTS}/cfddem_run.py run {CFDDEM_DIR}/{wildcards.run} {params.run:q} > {log:q} 2>&1"
+        "{PY:q} -u {SCRIPTS}/cfddem_run.py run {CFDDEM_DIR}/{wildcards.run} {params.run:q} > {log:q} 2>&1"
 
 
 rule cfddem_summary:
     input:
-        [f"{CFDDEM_DIR}/{r}/summary.json" for r in CFDDEM_RUNS],
+        summaries=[f"{CFDDEM_DIR}/{r}/summary.json" for r in CFDDEM_RUNS],
+        code=code("cfddem_run.py"),
     output:
         f"{CFDDEM_DIR}/summary.csv",
     shell:
-        "{CFDDEM_PY:q} {SCRIPTS}/cfddem_run.py summary {output:q} {input}"
+        "{PY:q} {SCRIPTS}/cfddem_run.py summary {output:q} {input.summaries}"

@@ -15,11 +15,12 @@ if REGIME_ON:
 rule regime_map:
     input:
         [f"{CFDDEM_DIR}/{r}/{f}" for r in CFDDEM_RUNS for f in ("summary.json", "agglomerates.csv", "slip.csv")],
+        code("regime_map.py"),
     output:
-        [f"{REGIME_DIR}/{f}" for f in REGIME_OUTPUTS],
+        reported([f"{REGIME_DIR}/{f}" for f in REGIME_OUTPUTS], "regime_map.rst", "regime"),
     log:
         f"{RESULTS}/logs/regime/regime_map.log",
     params:
         runs=[f"{CFDDEM_DIR}/{r}" for r in CFDDEM_RUNS],
     shell:
-        "{CFDDEM_PY:q} {SCRIPTS}/regime_map.py {REGIME_DIR:q} {params.runs} > {log:q} 2>&1"
+        "{PY:q} {SCRIPTS}/regime_map.py {REGIME_DIR:q} {params.runs} > {log:q} 2>&1"

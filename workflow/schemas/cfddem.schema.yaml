@@ -11,7 +11,7 @@ $defs:
     type: object
     additionalProperties: false
     properties:
-      name: {type: string, pattern: "^(?!.*\\.\\.)[A-Za-z0-9][A-Za-z0-9_.+-]*$", description: "run folder results/cfddem/<name> (the project's name pattern of wetbridge.config)"}
+      name: {$ref: "#/$defs/name", description: "run folder results/cfddem/<name> (the project's name pattern of wetbridge.config)"}
       model: {enum: [A, B, C, dry], description: "bridge model A (6.5), B (6.10), C (6.11) or dry particles; C"}
       Bo: {type: number, exclusiveMinimum: 0.0, maximum: 10000.0, description: "6 sigma/(d_p^2 rho_p g), thesis 0.1-100; 10"}
       BoCa: {type: number, exclusiveMinimum: 0.0, maximum: 100000.0, description: "6 mu_l v_t/(d_p^2 rho_p g), thesis 0.1-1e4; 10"}

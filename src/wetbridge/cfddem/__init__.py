@@ -65,10 +65,11 @@ def check_config(section: dict) -> list[str]:
         return ["cfddem: enabled but no runs (give cfddem.runs or cfddem.sweeps)"]
     import jsonschema
 
-    from ..config import SCHEMA_DIR, describe, read_yaml
+    from ..config import describe, load_schema
 
-    run_schema = read_yaml(SCHEMA_DIR / "cfddem.schema.yaml")["$defs"]["cfddem_run"]
-    validator = jsonschema.Draft202012Validator(run_schema)
+    # one run against the run schema, its "#/$defs/..." references resolved in the whole schema
+    root = load_schema()
+    validator = jsonschema.Draft202012Validator({**root["$defs"]["cfddem_run"], "$defs": root["$defs"]})
     out = []
     for r in runs:
         where = f"cfddem.runs[{r.name}]"

@@ -32,10 +32,8 @@ from ..templating import fmt
 
 MODELS = ("A", "B", "C", "dry")
 LIQUID_MODES = ("uniform", "wetted_fraction", "wet_spot")
-try:  # the project's one name pattern (a letter or digit first, then letters, digits, _ . + -, no "..")
-    from ..config import NAME_PATTERN as _PROJECT_NAME
-except ImportError:
-    _PROJECT_NAME = r"^(?!.*\.\.)[A-Za-z0-9][A-Za-z0-9_.+-]*$"
+from ..config import NAME_PATTERN as _PROJECT_NAME  # the project's one name pattern
+
 #: a run name (folder and wildcard), without the anchors
 NAME_PATTERN = _PROJECT_NAME[1:-1]
 #: placement: no two centres closer than this many diameters (no contact at t = 0)
