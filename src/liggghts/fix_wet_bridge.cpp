@@ -331,7 +331,10 @@ void FixWetBridge::refresh_hot_owned() {
     h.R = atom->radius[i]; h.tag = atom->tag[i]; h.in = (atom->mask[i] & groupbit) != 0;
     h.L0 = liquid[i]; h.n0 = nbridge[i]; h.share = nbridge[i] > 0 ? liquid[i] / h.n0 : 0.0;
     h.dl = 0.0; h.bl = 0.0;
+    h.ob = NAN;                // out[i][1] written at the next step if i has entries or bridges
     out[i][0] = liquid[i] > 0.0 ? liquid[i] : 0.0;
+    if (nbridge[i] == 0) out[i][1] = 0.0;
+    out[i][2] = nbridge[i];
   }
 }
 
@@ -511,26 +514,32 @@ void FixWetBridge::post_force(int) {
   // ghosts or found by tag (one side), and owned partners of larger index (both sides); an atom
   // is finished after its own entries, and the pairs it shares with atoms of smaller index were
   // done in their (earlier) iterations
-  const int *ps = pstart.data(), *pj = pnbr.data(), *ac = act.data();
-  const int nact = (int)act.size();
+  const int *pj = pnbr.data(), *ac = act.data();
+  const double *et = etouch.data();
+  const int nact = (int)act.size() / 3;
   const int PQ = 8;                     // prefetch distance (entries) for the partners' data
   const int nent = (int)pnbr.size();
   changed.clear();
   for (int a = 0; a < nact; ++a) {
-    const int i = ac[a];
+    const int i = ac[3 * a], q1 = ac[3 * a + 2];
     const double xi = x0[3 * i], yi = x0[3 * i + 1], zi = x0[3 * i + 2];
-    for (int q = ps[i]; q < ps[i + 1]; ++q) {
-      if (q + PQ < nent) {              // the partner's data for an entry PQ ahead (any atom's)
-        const int e = pj[q + PQ], jf = e < 0 ? -e - 1 : e;
-        __builtin_prefetch(H + jf, 1, 3);
+    for (int q = ac[3 * a + 1]; q < q1; ++q) {
+      if (q + PQ < nent) {              // the partner's data for an entry PQ ahead (any atom's): its
+        const int e = pj[q + PQ], jf = e < 0 ? -e - 1 : e;   // position; with a bridge also the rest
         __builtin_prefetch(x0 + 3 * jf, 0, 3);
-        if (viscous) __builtin_prefetch(v0 + 3 * jf, 0, 3);
-        if (e < 0 && forces) __builtin_prefetch(f0 + 3 * jf, 1, 3);
+        if (es[(size_t)(q + PQ) * ES + R_TAG] != 0.0) {
+          __builtin_prefetch(H + jf, 1, 3);
+          if (viscous) __builtin_prefetch(v0 + 3 * jf, 0, 3);
+          if (e < 0 && forces) __builtin_prefetch(f0 + 3 * jf, 1, 3);
+        }
       }
       const bool two = pj[q] < 0;
       const int j = two ? -pj[q] - 1 : pj[q];
+      double *s = es + (size_t)q * ES;
+      const double dx = xi - x0[3 * j], dy = yi - x0[3 * j + 1], dz = zi - x0[3 * j + 2];
+      const double rsq = dx * dx + dy * dy + dz * dz;
+      if (s[R_TAG] == 0.0 && rsq >= et[q]) continue;   // no bridge, not touching: pair's first test
       if (!H[j].in) {                   // partner left the group (between runs): its bridge is lost
-        double *s = es + (size_t)q * ES;
         if (s[R_TAG] != 0.0) {
           H[i].dl += 0.5 * s[R_V]; --nbridge[i]; ++nlost;
           if (two) {                    // j is not visited (not in act): its change at step end
@@ -542,14 +551,14 @@ void FixWetBridge::post_force(int) {
         }
         continue;
       }
-      const double dx = xi - x0[3 * j], dy = yi - x0[3 * j + 1], dz = zi - x0[3 * j + 2];
-      pair(i, j, two, es + (size_t)q * ES, dx, dy, dz, dx * dx + dy * dy + dz * dz);
+      pair(i, j, two, s, dx, dy, dz, rsq);
     }
-    // all pairs of i are done: outputs; atoms whose liquid or bridge count changed
+    // all pairs of i are done: its bridge liquid (written only when it changed); atoms whose
+    // liquid or bridge count changed
     Hot &hi = H[i];
-    o0[3 * i + 1] = 0.5 * hi.bl;
+    const double ob = 0.5 * hi.bl;
     hi.bl = 0.0;
-    o0[3 * i + 2] = nbridge[i];
+    if (!(ob == hi.ob)) { o0[3 * i + 1] = ob; hi.ob = ob; }
     if (hi.dl != 0.0 || nbridge[i] != hi.n0) changed.push_back(i);
   }
   flush_forces(f0);
@@ -559,6 +568,7 @@ void FixWetBridge::post_force(int) {
     liquid[i] += h.dl;
     h.dl = 0.0;
     o0[3 * i] = liquid[i] > 0.0 ? liquid[i] : 0.0;
+    o0[3 * i + 2] = nbridge[i];
     h.L0 = liquid[i];
     h.n0 = nbridge[i];
     h.share = nbridge[i] > 0 ? liquid[i] / h.n0 : 0.0;
@@ -642,9 +652,13 @@ void FixWetBridge::build_pairs() {
   // records found are marked in touched (zero for every record outside build_pairs)
   const int cap = maxb + 2;
   std::vector<int> &ls = w_ls, &ln = w_ln, &lki = w_lki, &fl = w_fl, &extra = w_extra, &eki = w_eki;
-  std::vector<char> &seen = w_seen, &lost = w_lost;   // work arrays (members: no allocation per build)
+  std::vector<int> &withb = w_withb;
+  std::vector<char> &seen = w_seen;   // work arrays (members: no allocation per build)
   ls.assign(nlocal + 1, 0); ln.resize(np); lki.assign(np, -1);
   seen.assign(nlocal, 0);
+  withb.clear();               // the atoms with bridges (the passes over records visit only these)
+  for (int i = 0; i < nlocal; ++i)
+    if (nbridge[i] > 0) { withb.push_back(i); seen[i] = 1; }
   for (int p = 0; p < np; ++p) {
     ++ls[pairs[2 * p] + 1];
     seen[pairs[2 * p]] = 1;
@@ -669,8 +683,7 @@ void FixWetBridge::build_pairs() {
   // one entry for both sides (-j-1, as a list pair of two owned atoms); otherwise one side each
   // (each atom finds its own). Other unmatched records: lost (partner not on this process)
   extra.clear();               // (i, encoded j, slot)
-  lost.assign(nlocal, 0);
-  for (int i = 0; i < nlocal; ++i) {
+  for (const int i : withb) {
     char *t = touched + (size_t)i * cap;
     for (int k = 0; k < nbridge[i]; ++k) {
       if (t[k]) continue;
@@ -715,24 +728,32 @@ void FixWetBridge::build_pairs() {
     es = (double *)p;
   }
   memset(es, 0, n * ES * sizeof(double));
-  for (int i = 0; i < nlocal; ++i)
+  for (const int i : withb)
     for (int q = pstart[i]; q < pstart[i + 1]; ++q)
       if (eki[q] >= 0) memcpy(es + (size_t)q * ES, rec[i] + eki[q] * nb, nb * sizeof(double));
   // records without an entry: lost, their half back to the atom with this step's changes
-  for (int i = 0; i < nlocal; ++i) {
-    if (nbridge[i] == 0) continue;       // touched is zero beyond an atom's bridges
+  for (const int i : withb) {   // touched is zero beyond an atom's bridges
     char *t = touched + (size_t)i * cap;
     for (int k = nbridge[i] - 1; k >= 0; --k) {
       if (t[k]) { t[k] = 0; continue; }
       hot[i].dl += 0.5 * rec[i][k * nb + R_V];
       remove_bridge(i, k);     // moves the last record (already reset) into k
       nlost += 1;
-      lost[i] = 1;
     }
   }
+  // act: seen marks every atom with list entries (either side) or bridges (extras, lost ones);
+  // with each of its entries' touching distance squared, as pair computes it (R_i + R_j + form_gap)^2
   act.clear();
+  etouch.resize(n);
   for (int i = 0; i < nlocal; ++i)
-    if ((mask[i] & groupbit) && (seen[i] || lost[i] || pstart[i + 1] > pstart[i] || nbridge[i] > 0)) act.push_back(i);
+    if (seen[i] && (mask[i] & groupbit)) {
+      act.push_back(i); act.push_back(pstart[i]); act.push_back(pstart[i + 1]);
+      for (int q = pstart[i]; q < pstart[i + 1]; ++q) {
+        const int e = pnbr[q], j = e < 0 ? -e - 1 : e;
+        const double t = hot[i].R + hot[j].R + form_gap;
+        etouch[q] = t * t;
+      }
+    }
   stale = false;               // records and entries agree
 }
 

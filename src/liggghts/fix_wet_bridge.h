@@ -73,13 +73,15 @@ class FixWetBridge : public Fix {
   double **out;               // per-atom output: surface liquid, bridge liquid (half of each V_b), bridges
   char *touched;              // [nmax*maxb] (build_pairs only)
   // per atom (owned + ghost), one cache line: what a pair reads of its partner, and the
-  // accumulators of an owned atom. Step-start values L0, n0, share of ghosts by forward comm
-  struct Hot { double R, L0, n0, share, dl, bl; int tag, in; double pad; };
+  // accumulators of an owned atom. Step-start values L0, n0, share of ghosts by forward comm;
+  // ob: the bridge liquid last written to out[i][1] (NaN: to be written)
+  struct Hot { double R, L0, n0, share, dl, bl; int tag, in; double ob; };
   Hot *hot;
   int nmax, ncomm_max;
   class NeighList *list;
   std::vector<int> pairs;     // (i, j) of the list entries that can matter until the next build
   std::vector<int> pstart, pnbr;   // entries of each owned atom (CSR) from pairs
+  std::vector<double> etouch;      // per entry: (R_i + R_j + form_gap)^2, the touching test
   // the state of each entry's bridge (ES doubles per entry, layout of rec; partner tag 0: none):
   // a pair of two owned atoms holds its one bridge here; a one-sided entry its own copy
   enum { ES = 8 };
@@ -89,10 +91,12 @@ class FixWetBridge : public Fix {
   bigint pairs_ncalls;        // neighbor->ncalls when pairs was built
   void build_pairs();
   std::vector<int> w_ls, w_ln, w_lki, w_fl, w_extra, w_eki, w_count;   // work arrays of build_pairs
-  std::vector<char> w_seen, w_lost;                                  // and sync_records
+  std::vector<int> w_withb;                                          // and sync_records
+  std::vector<char> w_seen;
   void sync_records();
   void refresh_hot_owned();
-  std::vector<int> act;       // owned atoms with entries or bridges, memory order (build_pairs)
+  std::vector<int> act;       // (i, first entry, end) of the owned atoms with entries or bridges,
+                              // memory order (build_pairs)
   bool scan_all;              // new atoms or liquid written from outside: one pass over all atoms
   std::vector<int> changed;   // atoms whose liquid or bridge count changed in this step
   void reset_step_state(int i);
