@@ -68,7 +68,9 @@
      in entry order: a pair of two owned atoms holds its one bridge once), and what a pair reads
      of its partner (radius, tag, step-start liquid, bridge count, share) sits in one cache line
      per atom (Hot); the records are written back from the entries (sync_records) before the
-     atoms move (pre_exchange) and before anything else reads them (restart, totals, copies).
+     atoms move (pre_exchange) and before anything else reads them (restart, totals, copies);
+     the write-back visits only the atoms seen at the last build (entries or bridges), and the
+     owned atoms' hot state is read anew at a build only when atoms moved in memory (exchange, sort).
      Records travel with their atom (pack_exchange) and are written to restart files (pack_restart).
      Per step and ghost the fix communicates the step-start liquid and bridge count (model C also
      the share liquid/count each bridge sees); no per-bridge state is communicated per step.
@@ -123,7 +125,7 @@ FixWetBridge::FixWetBridge(LAMMPS *lmp, int narg, char **arg)
       liquid(NULL), model(MODEL_A), maxb(8), sigma(0.0), mu(0.0), theta(0.0),
       roughness(0.05), cutoff_factor(-1.0), form_gap(0.0), capillary(true), viscous(true),
       film_all(-1.0), nbridge(NULL), rec(NULL), recblk(NULL), btag(NULL), out(NULL),
-      touched(NULL), hot(NULL), nmax(0), ncomm_max(0), list(NULL), es(NULL), es_cap(0), stale(false), pairs_ncalls(-1),
+      touched(NULL), hot(NULL), moved(true), nmax(0), ncomm_max(0), list(NULL), es(NULL), es_cap(0), stale(false), pairs_ncalls(-1),
       nfbuf(0), simd(true), nformed(0), nruptured(0), nlost(0), last_vector_step(-1) {
   clo = wb::published_mono();
   if (!atom->radius_flag) error->all(FLERR, "fix wet/bridge requires atom_style granular (radius)");
@@ -386,11 +388,12 @@ void FixWetBridge::post_force(int) {
   double *const x0 = x[0], *const v0 = v[0], *const f0 = f[0], *const o0 = out[0];
   Hot *const H = hot;
   // step-start state of the owned atoms (hot): kept by the previous step's updates; written
-  // afresh after a neighbour build (atoms moved between processes and were sorted), new atoms
-  // (set_arrays) or a write access to the liquid (liquid_for_write)
+  // afresh after a neighbour build at which atoms moved in memory (exchange, sort: moved), new
+  // atoms (set_arrays) or a write access to the liquid (liquid_for_write)
   const bool rebuild = pairs_ncalls != neighbor->ncalls;
-  if (scan_all || rebuild) refresh_hot_owned();
+  if (scan_all || (rebuild && moved)) refresh_hot_owned();
   scan_all = false;
+  if (rebuild) moved = false;
   comm->forward_comm_fix(this);  // liquid, bridge count, share at step start, for ghosts
   if (rebuild) build_pairs();     // the entries and their bridges from the records
   stale = true;
@@ -744,9 +747,12 @@ void FixWetBridge::build_pairs() {
   // act: seen marks every atom with list entries (either side) or bridges (extras, lost ones);
   // with each of its entries' touching distance squared, as pair computes it (R_i + R_j + form_gap)^2
   act.clear();
+  w_seenl.clear();
   etouch.resize(n);
   for (int i = 0; i < nlocal; ++i)
-    if (seen[i] && (mask[i] & groupbit)) {
+    if (seen[i]) w_seenl.push_back(i);
+  for (const int i : w_seenl)
+    if (mask[i] & groupbit) {
       act.push_back(i); act.push_back(pstart[i]); act.push_back(pstart[i + 1]);
       for (int q = pstart[i]; q < pstart[i + 1]; ++q) {
         const int e = pnbr[q], j = e < 0 ? -e - 1 : e;
@@ -761,12 +767,15 @@ void FixWetBridge::build_pairs() {
    before anything reads the records: exchange and sort of atoms, restart files, totals */
 void FixWetBridge::sync_records() {
   if (!stale) return;
-  const int n = (int)pstart.size() - 1;   // owned atoms at the last build
+  // only the atoms seen at the last build (memory order) can have entries or bridges: the others
+  // had none then, and a bridge forms only on an entry
+  const std::vector<int> &sl = w_seenl;
+  const int n = (int)sl.size();
   std::vector<int> &count = w_count;
-  count.assign(nbridge, nbridge + n);
-  for (int i = 0; i < n; ++i) nbridge[i] = 0;
+  count.resize(n);
+  for (int k = 0; k < n; ++k) { count[k] = nbridge[sl[k]]; nbridge[sl[k]] = 0; }
   int *tag = atom->tag;
-  for (int i = 0; i < n; ++i)
+  for (const int i : sl)
     for (int q = pstart[i]; q < pstart[i + 1]; ++q) {
       const double *s = es + (size_t)q * ES;
       if (s[R_TAG] == 0.0) continue;
@@ -774,8 +783,8 @@ void FixWetBridge::sync_records() {
       append_record(i, s, (int)s[R_TAG], false);
       if (two) append_record(-pnbr[q] - 1, s, tag[i], true);
     }
-  for (int i = 0; i < n; ++i)
-    if (nbridge[i] != count[i]) error->one(FLERR, "fix wet/bridge: bridge count and entries disagree (internal error)");
+  for (int k = 0; k < n; ++k)
+    if (nbridge[sl[k]] != count[k]) error->one(FLERR, "fix wet/bridge: bridge count and entries disagree (internal error)");
   stale = false;
 }
 void FixWetBridge::update_output() {
@@ -853,6 +862,7 @@ void FixWetBridge::copy_arrays(int i, int j, int) {
   memcpy(btag[j], btag[i], sizeof(int) * nbridge[i]);
   out[j][0] = out[i][0]; out[j][1] = out[i][1]; out[j][2] = out[i][2];
   reset_step_state(j);
+  moved = true;
 }
 
 /* an atom whose arrays were just written: no record marked (its step-start state in hot is
@@ -885,6 +895,7 @@ int FixWetBridge::unpack_exchange(int nlocal, double *buf) {
   for (int q = 0; q < nb * nbridge[nlocal]; ++q) rec[nlocal][q] = buf[m++];
   for (int k = 0; k < nbridge[nlocal]; ++k) btag[nlocal][k] = (int)rec[nlocal][k * nb + R_TAG];
   reset_step_state(nlocal);
+  moved = true;
   return m;
 }
 

@@ -77,6 +77,8 @@ class FixWetBridge : public Fix {
   // ob: the bridge liquid last written to out[i][1] (NaN: to be written)
   struct Hot { double R, L0, n0, share, dl, bl; int tag, in; double ob; };
   Hot *hot;
+  bool moved;                 // atoms moved in memory (copy_arrays, unpack_exchange) since the last
+                              // refresh of hot: radius, tag, group of the owned atoms read anew
   int nmax, ncomm_max;
   class NeighList *list;
   std::vector<int> pairs;     // (i, j) of the list entries that can matter until the next build
@@ -91,7 +93,7 @@ class FixWetBridge : public Fix {
   bigint pairs_ncalls;        // neighbor->ncalls when pairs was built
   void build_pairs();
   std::vector<int> w_ls, w_ln, w_lki, w_fl, w_extra, w_eki, w_count;   // work arrays of build_pairs
-  std::vector<int> w_withb;                                          // and sync_records
+  std::vector<int> w_withb, w_seenl;                                        // and sync_records
   std::vector<char> w_seen;
   void sync_records();
   void refresh_hot_owned();
