@@ -68,7 +68,9 @@
      in entry order: a pair of two owned atoms holds its one bridge once), and what a pair reads
      of its partner (radius, tag, step-start liquid, bridge count, share) sits in one cache line
      per atom (Hot); the records are written back from the entries (sync_records) before the
-     atoms move (pre_exchange) and before anything else reads them (restart, totals, copies).
+     atoms move (pre_exchange) and before anything else reads them (restart, totals, copies);
+     the write-back visits only the atoms seen at the last build (entries or bridges), and the
+     owned atoms' hot state is read anew at a build only when atoms moved in memory (exchange, sort).
      Records travel with their atom (pack_exchange) and are written to restart files (pack_restart).
      Per step and ghost the fix communicates the step-start liquid and bridge count (model C also
      the share liquid/count each bridge sees); no per-bridge state is communicated per step.
@@ -123,7 +125,7 @@ FixWetBridge::FixWetBridge(LAMMPS *lmp, int narg, char **arg)
       liquid(NULL), model(MODEL_A), maxb(8), sigma(0.0), mu(0.0), theta(0.0),
       roughness(0.05), cutoff_factor(-1.0), form_gap(0.0), capillary(true), viscous(true),
       film_all(-1.0), nbridge(NULL), rec(NULL), recblk(NULL), btag(NULL), out(NULL),
-      touched(NULL), hot(NULL), nmax(0), ncomm_max(0), list(NULL), es(NULL), es_cap(0), stale(false), pairs_ncalls(-1),
+      touched(NULL), hot(NULL), moved(true), nmax(0), ncomm_max(0), list(NULL), es(NULL), es_cap(0), stale(false), pairs_ncalls(-1),
       nfbuf(0), simd(true), nformed(0), nruptured(0), nlost(0), last_vector_step(-1) {
   clo = wb::published_mono();
   if (!atom->radius_flag) error->all(FLERR, "fix wet/bridge requires atom_style granular (radius)");
@@ -331,7 +333,10 @@ void FixWetBridge::refresh_hot_owned() {
     h.R = atom->radius[i]; h.tag = atom->tag[i]; h.in = (atom->mask[i] & groupbit) != 0;
     h.L0 = liquid[i]; h.n0 = nbridge[i]; h.share = nbridge[i] > 0 ? liquid[i] / h.n0 : 0.0;
     h.dl = 0.0; h.bl = 0.0;
+    h.ob = NAN;                // out[i][1] written at the next step if i has entries or bridges
     out[i][0] = liquid[i] > 0.0 ? liquid[i] : 0.0;
+    if (nbridge[i] == 0) out[i][1] = 0.0;
+    out[i][2] = nbridge[i];
   }
 }
 
@@ -383,11 +388,12 @@ void FixWetBridge::post_force(int) {
   double *const x0 = x[0], *const v0 = v[0], *const f0 = f[0], *const o0 = out[0];
   Hot *const H = hot;
   // step-start state of the owned atoms (hot): kept by the previous step's updates; written
-  // afresh after a neighbour build (atoms moved between processes and were sorted), new atoms
-  // (set_arrays) or a write access to the liquid (liquid_for_write)
+  // afresh after a neighbour build at which atoms moved in memory (exchange, sort: moved), new
+  // atoms (set_arrays) or a write access to the liquid (liquid_for_write)
   const bool rebuild = pairs_ncalls != neighbor->ncalls;
-  if (scan_all || rebuild) refresh_hot_owned();
+  if (scan_all || (rebuild && moved)) refresh_hot_owned();
   scan_all = false;
+  if (rebuild) moved = false;
   comm->forward_comm_fix(this);  // liquid, bridge count, share at step start, for ghosts
   if (rebuild) build_pairs();     // the entries and their bridges from the records
   stale = true;
@@ -511,26 +517,32 @@ void FixWetBridge::post_force(int) {
   // ghosts or found by tag (one side), and owned partners of larger index (both sides); an atom
   // is finished after its own entries, and the pairs it shares with atoms of smaller index were
   // done in their (earlier) iterations
-  const int *ps = pstart.data(), *pj = pnbr.data(), *ac = act.data();
-  const int nact = (int)act.size();
+  const int *pj = pnbr.data(), *ac = act.data();
+  const double *et = etouch.data();
+  const int nact = (int)act.size() / 3;
   const int PQ = 8;                     // prefetch distance (entries) for the partners' data
   const int nent = (int)pnbr.size();
   changed.clear();
   for (int a = 0; a < nact; ++a) {
-    const int i = ac[a];
+    const int i = ac[3 * a], q1 = ac[3 * a + 2];
     const double xi = x0[3 * i], yi = x0[3 * i + 1], zi = x0[3 * i + 2];
-    for (int q = ps[i]; q < ps[i + 1]; ++q) {
-      if (q + PQ < nent) {              // the partner's data for an entry PQ ahead (any atom's)
-        const int e = pj[q + PQ], jf = e < 0 ? -e - 1 : e;
-        __builtin_prefetch(H + jf, 1, 3);
+    for (int q = ac[3 * a + 1]; q < q1; ++q) {
+      if (q + PQ < nent) {              // the partner's data for an entry PQ ahead (any atom's): its
+        const int e = pj[q + PQ], jf = e < 0 ? -e - 1 : e;   // position; with a bridge also the rest
         __builtin_prefetch(x0 + 3 * jf, 0, 3);
-        if (viscous) __builtin_prefetch(v0 + 3 * jf, 0, 3);
-        if (e < 0 && forces) __builtin_prefetch(f0 + 3 * jf, 1, 3);
+        if (es[(size_t)(q + PQ) * ES + R_TAG] != 0.0) {
+          __builtin_prefetch(H + jf, 1, 3);
+          if (viscous) __builtin_prefetch(v0 + 3 * jf, 0, 3);
+          if (e < 0 && forces) __builtin_prefetch(f0 + 3 * jf, 1, 3);
+        }
       }
       const bool two = pj[q] < 0;
       const int j = two ? -pj[q] - 1 : pj[q];
+      double *s = es + (size_t)q * ES;
+      const double dx = xi - x0[3 * j], dy = yi - x0[3 * j + 1], dz = zi - x0[3 * j + 2];
+      const double rsq = dx * dx + dy * dy + dz * dz;
+      if (s[R_TAG] == 0.0 && rsq >= et[q]) continue;   // no bridge, not touching: pair's first test
       if (!H[j].in) {                   // partner left the group (between runs): its bridge is lost
-        double *s = es + (size_t)q * ES;
         if (s[R_TAG] != 0.0) {
           H[i].dl += 0.5 * s[R_V]; --nbridge[i]; ++nlost;
           if (two) {                    // j is not visited (not in act): its change at step end
@@ -542,14 +554,14 @@ void FixWetBridge::post_force(int) {
         }
         continue;
       }
-      const double dx = xi - x0[3 * j], dy = yi - x0[3 * j + 1], dz = zi - x0[3 * j + 2];
-      pair(i, j, two, es + (size_t)q * ES, dx, dy, dz, dx * dx + dy * dy + dz * dz);
+      pair(i, j, two, s, dx, dy, dz, rsq);
     }
-    // all pairs of i are done: outputs; atoms whose liquid or bridge count changed
+    // all pairs of i are done: its bridge liquid (written only when it changed); atoms whose
+    // liquid or bridge count changed
     Hot &hi = H[i];
-    o0[3 * i + 1] = 0.5 * hi.bl;
+    const double ob = 0.5 * hi.bl;
     hi.bl = 0.0;
-    o0[3 * i + 2] = nbridge[i];
+    if (!(ob == hi.ob)) { o0[3 * i + 1] = ob; hi.ob = ob; }
     if (hi.dl != 0.0 || nbridge[i] != hi.n0) changed.push_back(i);
   }
   flush_forces(f0);
@@ -559,6 +571,7 @@ void FixWetBridge::post_force(int) {
     liquid[i] += h.dl;
     h.dl = 0.0;
     o0[3 * i] = liquid[i] > 0.0 ? liquid[i] : 0.0;
+    o0[3 * i + 2] = nbridge[i];
     h.L0 = liquid[i];
     h.n0 = nbridge[i];
     h.share = nbridge[i] > 0 ? liquid[i] / h.n0 : 0.0;
@@ -642,9 +655,13 @@ void FixWetBridge::build_pairs() {
   // records found are marked in touched (zero for every record outside build_pairs)
   const int cap = maxb + 2;
   std::vector<int> &ls = w_ls, &ln = w_ln, &lki = w_lki, &fl = w_fl, &extra = w_extra, &eki = w_eki;
-  std::vector<char> &seen = w_seen, &lost = w_lost;   // work arrays (members: no allocation per build)
+  std::vector<int> &withb = w_withb;
+  std::vector<char> &seen = w_seen;   // work arrays (members: no allocation per build)
   ls.assign(nlocal + 1, 0); ln.resize(np); lki.assign(np, -1);
   seen.assign(nlocal, 0);
+  withb.clear();               // the atoms with bridges (the passes over records visit only these)
+  for (int i = 0; i < nlocal; ++i)
+    if (nbridge[i] > 0) { withb.push_back(i); seen[i] = 1; }
   for (int p = 0; p < np; ++p) {
     ++ls[pairs[2 * p] + 1];
     seen[pairs[2 * p]] = 1;
@@ -669,8 +686,7 @@ void FixWetBridge::build_pairs() {
   // one entry for both sides (-j-1, as a list pair of two owned atoms); otherwise one side each
   // (each atom finds its own). Other unmatched records: lost (partner not on this process)
   extra.clear();               // (i, encoded j, slot)
-  lost.assign(nlocal, 0);
-  for (int i = 0; i < nlocal; ++i) {
+  for (const int i : withb) {
     char *t = touched + (size_t)i * cap;
     for (int k = 0; k < nbridge[i]; ++k) {
       if (t[k]) continue;
@@ -715,24 +731,35 @@ void FixWetBridge::build_pairs() {
     es = (double *)p;
   }
   memset(es, 0, n * ES * sizeof(double));
-  for (int i = 0; i < nlocal; ++i)
+  for (const int i : withb)
     for (int q = pstart[i]; q < pstart[i + 1]; ++q)
       if (eki[q] >= 0) memcpy(es + (size_t)q * ES, rec[i] + eki[q] * nb, nb * sizeof(double));
   // records without an entry: lost, their half back to the atom with this step's changes
-  for (int i = 0; i < nlocal; ++i) {
-    if (nbridge[i] == 0) continue;       // touched is zero beyond an atom's bridges
+  for (const int i : withb) {   // touched is zero beyond an atom's bridges
     char *t = touched + (size_t)i * cap;
     for (int k = nbridge[i] - 1; k >= 0; --k) {
       if (t[k]) { t[k] = 0; continue; }
       hot[i].dl += 0.5 * rec[i][k * nb + R_V];
       remove_bridge(i, k);     // moves the last record (already reset) into k
       nlost += 1;
-      lost[i] = 1;
     }
   }
+  // act: seen marks every atom with list entries (either side) or bridges (extras, lost ones);
+  // with each of its entries' touching distance squared, as pair computes it (R_i + R_j + form_gap)^2
   act.clear();
+  w_seenl.clear();
+  etouch.resize(n);
   for (int i = 0; i < nlocal; ++i)
-    if ((mask[i] & groupbit) && (seen[i] || lost[i] || pstart[i + 1] > pstart[i] || nbridge[i] > 0)) act.push_back(i);
+    if (seen[i]) w_seenl.push_back(i);
+  for (const int i : w_seenl)
+    if (mask[i] & groupbit) {
+      act.push_back(i); act.push_back(pstart[i]); act.push_back(pstart[i + 1]);
+      for (int q = pstart[i]; q < pstart[i + 1]; ++q) {
+        const int e = pnbr[q], j = e < 0 ? -e - 1 : e;
+        const double t = hot[i].R + hot[j].R + form_gap;
+        etouch[q] = t * t;
+      }
+    }
   stale = false;               // records and entries agree
 }
 
@@ -740,12 +767,15 @@ void FixWetBridge::build_pairs() {
    before anything reads the records: exchange and sort of atoms, restart files, totals */
 void FixWetBridge::sync_records() {
   if (!stale) return;
-  const int n = (int)pstart.size() - 1;   // owned atoms at the last build
+  // only the atoms seen at the last build (memory order) can have entries or bridges: the others
+  // had none then, and a bridge forms only on an entry
+  const std::vector<int> &sl = w_seenl;
+  const int n = (int)sl.size();
   std::vector<int> &count = w_count;
-  count.assign(nbridge, nbridge + n);
-  for (int i = 0; i < n; ++i) nbridge[i] = 0;
+  count.resize(n);
+  for (int k = 0; k < n; ++k) { count[k] = nbridge[sl[k]]; nbridge[sl[k]] = 0; }
   int *tag = atom->tag;
-  for (int i = 0; i < n; ++i)
+  for (const int i : sl)
     for (int q = pstart[i]; q < pstart[i + 1]; ++q) {
       const double *s = es + (size_t)q * ES;
       if (s[R_TAG] == 0.0) continue;
@@ -753,8 +783,8 @@ void FixWetBridge::sync_records() {
       append_record(i, s, (int)s[R_TAG], false);
       if (two) append_record(-pnbr[q] - 1, s, tag[i], true);
     }
-  for (int i = 0; i < n; ++i)
-    if (nbridge[i] != count[i]) error->one(FLERR, "fix wet/bridge: bridge count and entries disagree (internal error)");
+  for (int k = 0; k < n; ++k)
+    if (nbridge[sl[k]] != count[k]) error->one(FLERR, "fix wet/bridge: bridge count and entries disagree (internal error)");
   stale = false;
 }
 void FixWetBridge::update_output() {
@@ -847,6 +877,7 @@ void FixWetBridge::copy_arrays(int i, int j, int) {
   memcpy(btag[j], btag[i], sizeof(int) * nbridge[i]);
   out[j][0] = out[i][0]; out[j][1] = out[i][1]; out[j][2] = out[i][2];
   reset_step_state(j);
+  moved = true;
 }
 
 /* an atom whose arrays were just written: no record marked (its step-start state in hot is
@@ -879,6 +910,7 @@ int FixWetBridge::unpack_exchange(int nlocal, double *buf) {
   for (int q = 0; q < nb * nbridge[nlocal]; ++q) rec[nlocal][q] = buf[m++];
   for (int k = 0; k < nbridge[nlocal]; ++k) btag[nlocal][k] = (int)rec[nlocal][k * nb + R_TAG];
   reset_step_state(nlocal);
+  moved = true;
   return m;
 }
 
