@@ -288,6 +288,23 @@ def test_each_verdict_reachable_and_undecided_under_large_uncertainty(tmp_path):
     assert fig.stat().st_size > 5000
 
 
+def test_a_run_without_a_usable_interval_leaves_its_cell_undecided():
+    """C differs from A by 25% with narrow intervals (C differs), but C's batches are shorter than
+    its stop rule asks: collect marks its half-width infinite and the cell is undecided, saying why."""
+    from wetbridge.regime.collect import _map_input
+
+    runs = pd.DataFrame([
+        {"run": "a", "model": "A", "Bo": 20.0, "BoCa": 1.0, "h0": 0.036, "liquid": "uniform", "slip": 0.60,
+         "slip_hw": 0.01, "batch_over_tau": 12.0, "min_batch_tau": 10.0},
+        {"run": "c", "model": "C", "Bo": 20.0, "BoCa": 1.0, "h0": 0.036, "liquid": "uniform", "slip": 0.75,
+         "slip_hw": 0.01, "batch_over_tau": 1.5, "min_batch_tau": 10.0}])
+    assert verdict.map_cells(runs).verdict.iloc[0] == "C differs"
+    cell = verdict.map_cells(_map_input(runs)).iloc[0]
+    assert cell.verdict == "undecided" and "no usable interval" in cell.reason and "+25.0%" in cell.reason
+    runs.loc[1, "batch_over_tau"] = 10.0   # long enough: the verdict stands
+    assert verdict.map_cells(_map_input(runs)).verdict.iloc[0] == "C differs"
+
+
 def test_retention_verdict():
     ret = pd.DataFrame([
         dict(Bo=20.0, BoCa=1.0, model="A", statistic="liquid_spread", value=0.30, value_hw=0.01),

@@ -38,6 +38,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
+from ..cfddem.scene import STEADY_DEFAULTS
 from ..io import write_csv, write_json
 
 RETENTION_STATISTICS = {"liquid_spread": "liquid_spread", "agglomerate_size": "mean_size_weighted"}
@@ -68,6 +69,7 @@ def run_row(run_dir) -> dict:
            "slip": st["mean"] * r["v_t"], "slip_hw": st["halfwidth"] * r["v_t"],
            "steady": st["steady"], "t_transient": st["t_transient"], "tau_samples": st["tau"],
            "batch_over_tau": st["n_used"] / st["batches"] / st["tau"] if st["tau"] and st["tau"] > 0 else math.nan,
+           "min_batch_tau": float((r.get("steady") or {}).get("min_batch_tau", STEADY_DEFAULTS["min_batch_tau"])),
            "stop_reason": stop.get("reason"), "t_stop": t_stop, "t_end": t_end,
            "saved_fraction": (t_end - t_stop) / t_end if t_end > 0 else 0.0,
            "cpu_s": s["timing"].get("cpu_s"), "spanning": s["spanning_fraction"],
@@ -93,6 +95,12 @@ def _map_input(runs: pd.DataFrame) -> pd.DataFrame:
     """Uniform-liquid runs of models A, B, C; several runs of one (Bo, BoCa, h0, model) are an
     error naming them."""
     m = runs[(runs.liquid == "uniform") & runs.model.isin(["A", "B", "C"])].copy()
+    # a run whose batches are shorter than its stop rule asks (batch_over_tau < min_batch_tau) has
+    # an interval that covers the mean less often than stated: no usable interval, so no verdict
+    # rests on it (compare() gives 'unresolved' for an infinite half-width)
+    if "batch_over_tau" in m:
+        short = ~(m.batch_over_tau >= m.min_batch_tau)
+        m.loc[short, "slip_hw"] = math.inf
     dup = m[m.duplicated(["Bo", "BoCa", "h0", "model"], keep=False)]
     if len(dup):
         raise ValueError(f"regime: several uniform runs for one cell and model: {sorted(dup.run)}; "

@@ -49,8 +49,11 @@ def compare(v_c, h_c, v_x, h_x, threshold: float = THRESHOLD) -> tuple[str, floa
     """(outcome, r, h_r) of model C against model X; outcome 'differs' | 'similar' | 'unresolved'."""
     vals = [float(v) if v is not None else math.nan for v in (v_c, h_c, v_x, h_x)]
     v_c, h_c, v_x, h_x = vals
-    if not all(math.isfinite(v) for v in vals) or v_x == 0.0 or h_c < 0 or h_x < 0:
+    if not (math.isfinite(v_c) and math.isfinite(v_x)) or any(math.isnan(h) for h in (h_c, h_x)) \
+            or v_x == 0.0 or h_c < 0 or h_x < 0:
         return "unresolved", math.nan, math.nan
+    if math.isinf(h_c) or math.isinf(h_x):  # a run without a usable interval (too short): no verdict
+        return "unresolved", (v_c - v_x) / v_x, math.inf
     r = (v_c - v_x) / v_x
     h_r = math.sqrt(h_c**2 + (v_c / v_x) ** 2 * h_x**2) / abs(v_x)
     if abs(r) - h_r > threshold:
@@ -63,6 +66,8 @@ def compare(v_c, h_c, v_x, h_x, threshold: float = THRESHOLD) -> tuple[str, floa
 def _fmt(model, out, r, h_r):
     if not math.isfinite(r):
         return f"C vs {model}: missing"
+    if math.isinf(h_r):
+        return f"C vs {model}: {100 * r:+.1f}%, no usable interval (batches shorter than the stop rule asks)"
     return f"C vs {model}: {100 * r:+.1f}% +- {100 * h_r:.1f}% ({out})"
 
 
