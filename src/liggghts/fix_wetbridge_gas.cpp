@@ -58,6 +58,12 @@ using namespace LAMMPS_NS;
 using namespace FixConst;
 
 namespace {
+/* two doubles in one SSE2 register (baseline x86-64; GCC/Clang vector extension, also portable
+   to other targets): the particle passes gather and deposit two grid values per operation with
+   the same per-lane arithmetic as the scalar code (bitwise the same results; no FMA contraction
+   without -mfma). v2du: the same at 8-byte alignment (the deposit's 5 doubles per cell). */
+typedef double v2d __attribute__((vector_size(16)));
+typedef double v2du __attribute__((vector_size(16), aligned(8)));
 double cpu_now() {
   timespec t;
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
@@ -330,26 +336,27 @@ void FixWetbridgeGas::couple() {
     int *cell = &wcell[8 * (size_t)i];      // weights kept for the force pass (same positions)
     double *w = &wwt[8 * (size_t)i];
     weights(x[i], cell, w);
-    double e = 0.0, ug[3] = {0.0, 0.0, 0.0};
+    const double *vi = v[i];
+    v2d eu = {0.0, 0.0}, uyz = {0.0, 0.0};           // (eps, ux), (uy, uz) at the particle
     for (int q = 0; q < 8; ++q) {
-      const double *g = gc4 + 4 * cell[q];
-      e += w[q] * g[0];
-      ug[0] += w[q] * g[1]; ug[1] += w[q] * g[2]; ug[2] += w[q] * g[3];
+      const v2d *g = (const v2d *)(gc4 + 4 * cell[q]);
+      const v2d wq = {w[q], w[q]};
+      eu += wq * g[0];
+      uyz += wq * g[1];
     }
-    const double sx = ug[0] - v[i][0], sy = ug[1] - v[i][1], sz = ug[2] - v[i][2];
+    const double sx = eu[1] - vi[0], sy = uyz[0] - vi[1], sz = uyz[1] - vi[2];
     const double slip = std::sqrt(sx * sx + sy * sy + sz * sz);
-    const double phi = std::min(std::max(1.0 - e, 0.0), 0.95);
+    const double phi = std::min(std::max(1.0 - eu[0], 0.0), 0.95);
     const double K = wetbridge::beetstra_K(phi, slip, d, rho_g, mu_g);
     Kp[i] = K;
+    const v2d VK = {Vp, K}, vxy = {vi[0], vi[1]};
     for (int q = 0; q < 8; ++q) {
-      const int c = cell[q];
-      const double wK = w[q] * K;
-      double *o = dc + 5 * c;
-      o[0] += w[q] * Vp;
-      o[1] += wK;
-      o[2] += wK * v[i][0];
-      o[3] += wK * v[i][1];
-      o[4] += wK * v[i][2];
+      double *o = dc + 5 * cell[q];
+      const v2d wq = {w[q], w[q]};
+      const v2d wVK = wq * VK;                        // (w Vp, w K)
+      *(v2du *)o += wVK;
+      *(v2du *)(o + 2) += wVK[1] * vxy;
+      o[4] += wVK[1] * vi[2];
     }
     const double m = rmass[i];
     tail[0] += m; tail[1] += Vp;
@@ -386,11 +393,13 @@ void FixWetbridgeGas::couple() {
     const double d = 2.0 * radius[i], Vp = M_PI / 6.0 * d * d * d;
     const int *cell = &wcell[8 * (size_t)i];
     const double *w = &wwt[8 * (size_t)i];
-    double ug[3] = {0.0, 0.0, 0.0}, gp[3] = {0.0, 0.0, 0.0};
+    v2d a = {0.0, 0.0}, b = {0.0, 0.0}, c2 = {0.0, 0.0};   // (ux, uy), (uz, gpx), (gpy, gpz)
     for (int q = 0; q < 8; ++q) {
-      const double *g = gc8 + 8 * cell[q];
-      for (int k = 0; k < 3; ++k) { ug[k] += w[q] * g[k]; gp[k] += w[q] * g[3 + k]; }
+      const v2d *g = (const v2d *)(gc8 + 8 * cell[q]);
+      const v2d wq = {w[q], w[q]};
+      a += wq * g[0]; b += wq * g[1]; c2 += wq * g[2];
     }
+    const double ug[3] = {a[0], a[1], b[0]}, gp[3] = {b[1], c2[0], c2[1]};
     for (int k = 0; k < 3; ++k) fheld[i][k] = Kp[i] * (ug[k] - v[i][k]) - Vp * (G[k] + gp[k]);
   }
   const double t3 = cpu_now();
