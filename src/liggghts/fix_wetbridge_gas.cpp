@@ -151,7 +151,7 @@ FixWetbridgeGas::FixWetbridgeGas(LAMMPS *lmp, int narg, char **arg)
   for (int d = 0; d < 3; ++d) lo[d] = domain->boxlo[d];
   h[0] = domain->prd[0] / nx; h[1] = domain->prd[1] / ny; h[2] = domain->prd[2] / nz;
   eps.assign(nc, 1.0); p.assign(nc, 0.0); epsn.assign(nc, 1.0); acoef.assign(nc, 0.0);
-  bvec.assign(nc, 0.0); dinv.assign(nc, 0.0); dp.assign(nc, 0.0); r.assign(nc, 0.0); pv.assign(nc, 0.0); qv.assign(nc, 0.0);
+  bvec.assign(nc, 0.0); dinv.assign(nc, 0.0); dp.assign(nc, 0.0); pv.assign(nc, 0.0); qv.assign(nc, 0.0);
   for (int d = 0; d < 3; ++d) {
     u[d].assign(nc, 0.0); flux[d].assign(nc, 0.0); ustar[d].assign(nc, 0.0); cf[d].assign(nc, 0.0); gpd[d].assign(nc, 0.0);
   }
@@ -532,14 +532,31 @@ double FixWetbridgeGas::apply_A(const std::vector<double> &xv, std::vector<doubl
       const double *cx = &cf[0][row], *cy = &cf[1][row], *cym = &cf[1][nx * jm + nxy * k];
       const double *cz = &cf[2][row], *czm = &cf[2][nx * j + nxy * km];
       double *y = &yv[row];
-      for (int i = 0; i < nx; ++i) {
-        const int ip = i + 1 == nx ? 0 : i + 1, im = i == 0 ? nx - 1 : i - 1;
+      // the row's interior (i - 1, i + 1 inside it) two cells per SSE2 operation, the same
+      // arithmetic per lane; the wrapping end cells and an odd remainder one by one; the dot
+      // product after it in cell order (a vectorised reduction would sum in another order)
+      auto cell = [=](int i, int ip, int im) {
         const double xc = x0[i];
-        const double yc = cx[i] * (xc - x0[ip]) + cx[im] * (xc - x0[im]) + cy[i] * (xc - xjp[i]) +
-                          cym[i] * (xc - xjm[i]) + cz[i] * (xc - xkp[i]) + czm[i] * (xc - xkm[i]);
-        y[i] = yc;
-        dot += xc * yc;
+        y[i] = cx[i] * (xc - x0[ip]) + cx[im] * (xc - x0[im]) + cy[i] * (xc - xjp[i]) +
+               cym[i] * (xc - xjm[i]) + cz[i] * (xc - xkp[i]) + czm[i] * (xc - xkm[i]);
+      };
+      if (nx == 1) cell(0, 0, 0);
+      else {
+        cell(0, 1, nx - 1);
+        int i = 1;
+        for (; i + 1 < nx - 1; i += 2) {
+          const v2d xc = *(const v2du *)(x0 + i);
+          *(v2du *)(y + i) = *(const v2du *)(cx + i) * (xc - *(const v2du *)(x0 + i + 1)) +
+                             *(const v2du *)(cx + i - 1) * (xc - *(const v2du *)(x0 + i - 1)) +
+                             *(const v2du *)(cy + i) * (xc - *(const v2du *)(xjp + i)) +
+                             *(const v2du *)(cym + i) * (xc - *(const v2du *)(xjm + i)) +
+                             *(const v2du *)(cz + i) * (xc - *(const v2du *)(xkp + i)) +
+                             *(const v2du *)(czm + i) * (xc - *(const v2du *)(xkm + i));
+        }
+        for (; i < nx - 1; ++i) cell(i, i + 1, i - 1);
+        cell(nx - 1, 0, nx - 2);
       }
+      for (int i = 0; i < nx; ++i) dot += x0[i] * y[i];
     }
   }
   return dot;
@@ -627,19 +644,25 @@ void FixWetbridgeGas::mg_setup() {
 void FixWetbridgeGas::mg_apply(const MGLevel &l, const std::vector<double> &xv, std::vector<double> &yv) const {
   if (&l == &mg[0]) { apply_A(xv, yv); return; }
   const int n0 = l.n[0], n1 = l.n[1], n2 = l.n[2];
+  const bool bx = n0 > 1, by = n1 > 1, bz = n2 > 1;
   for (int k = 0; k < n2; ++k) {
     const int kp = k + 1 == n2 ? 0 : k + 1, km = k == 0 ? n2 - 1 : k - 1;
     for (int j = 0; j < n1; ++j) {
       const int jp = j + 1 == n1 ? 0 : j + 1, jm = j == 0 ? n1 - 1 : j - 1;
+      const int row = n0 * (j + n1 * k), rjp = n0 * (jp + n1 * k), rjm = n0 * (jm + n1 * k);
+      const int rkp = n0 * (j + n1 * kp), rkm = n0 * (j + n1 * km);
+      const double *x0 = &xv[row], *xjp = &xv[rjp], *xjm = &xv[rjm], *xkp = &xv[rkp], *xkm = &xv[rkm];
+      const double *c0 = &l.cf[0][row], *c1 = &l.cf[1][row], *c1m = &l.cf[1][rjm];
+      const double *c2 = &l.cf[2][row], *c2m = &l.cf[2][rkm];
+      double *y = &yv[row];
       for (int i = 0; i < n0; ++i) {
         const int ip = i + 1 == n0 ? 0 : i + 1, im = i == 0 ? n0 - 1 : i - 1;
-        const int c = i + n0 * (j + n1 * k);
-        const double xc = xv[c];
+        const double xc = x0[i];
         double s = 0.0;
-        if (n0 > 1) { const int a = ip + n0 * (j + n1 * k), b = im + n0 * (j + n1 * k); s += l.cf[0][c] * (xc - xv[a]) + l.cf[0][b] * (xc - xv[b]); }
-        if (n1 > 1) { const int a = i + n0 * (jp + n1 * k), b = i + n0 * (jm + n1 * k); s += l.cf[1][c] * (xc - xv[a]) + l.cf[1][b] * (xc - xv[b]); }
-        if (n2 > 1) { const int a = i + n0 * (j + n1 * kp), b = i + n0 * (j + n1 * km); s += l.cf[2][c] * (xc - xv[a]) + l.cf[2][b] * (xc - xv[b]); }
-        yv[c] = s;
+        if (bx) s += c0[i] * (xc - x0[ip]) + c0[im] * (xc - x0[im]);
+        if (by) s += c1[i] * (xc - xjp[i]) + c1m[i] * (xc - xjm[i]);
+        if (bz) s += c2[i] * (xc - xkp[i]) + c2m[i] * (xc - xkm[i]);
+        y[i] = s;
       }
     }
   }
@@ -675,12 +698,12 @@ void FixWetbridgeGas::mg_vcycle(size_t lev) {
    81 iterations (tol 1e-10) at 1.5x the cost each. */
 int FixWetbridgeGas::cg_solve(double dt) {
   mg_setup();
+  MGLevel &L0 = mg[0];
+  std::vector<double> &r = L0.b;   // the residual is the fine level's V-cycle input (no copy)
   apply_A(dp, qv);
   double rmax = 0.0;
   for (int c = 0; c < nc; ++c) { r[c] = bvec[c] - qv[c]; rmax = std::max(rmax, std::fabs(r[c])); }
   if (rmax * dt <= tol) return 0;
-  MGLevel &L0 = mg[0];
-  L0.b = r;
   mg_vcycle(0);
   double rz = 0.0;
   for (int c = 0; c < nc; ++c) { pv[c] = L0.x[c]; rz += r[c] * L0.x[c]; }
@@ -697,7 +720,6 @@ int FixWetbridgeGas::cg_solve(double dt) {
       rmax = std::max(rmax, std::fabs(rc));
     }
     if (rmax * dt <= tol) break;
-    L0.b = r;
     mg_vcycle(0);
     double rz1 = 0.0;
     for (int c = 0; c < nc; ++c) rz1 += r[c] * L0.x[c];
