@@ -197,21 +197,21 @@ void FixWetbridgeGas::init() {
 
 /* ---------------- grid helpers ---------------- */
 
-void FixWetbridgeGas::weights(const double *x, int *cell, double *w) const {
+inline void FixWetbridgeGas::weights(const double *x, int *cell, double *w) const {
   int i0, i1, j0, j1, k0, k1;
   double wx, wy, wz;
   wetbridge::cic_1d((x[0] - lo[0]) / h[0], nx, i0, i1, wx);
   wetbridge::cic_1d((x[1] - lo[1]) / h[1], ny, j0, j1, wy);
   wetbridge::cic_1d((x[2] - lo[2]) / h[2], nz, k0, k1, wz);
-  const int I[2] = {i0, i1}, J[2] = {j0, j1}, K[2] = {k0, k1};
-  const double WX[2] = {1.0 - wx, wx}, WY[2] = {1.0 - wy, wy}, WZ[2] = {1.0 - wz, wz};
-  int q = 0;
-  for (int c = 0; c < 2; ++c)
-    for (int b = 0; b < 2; ++b)
-      for (int a = 0; a < 2; ++a, ++q) {
-        cell[q] = I[a] + nx * (J[b] + ny * K[c]);
-        w[q] = WX[a] * WY[b] * WZ[c];
-      }
+  // corner q = a + 2 b + 4 c: cell (i_a, j_b, k_c), weight (WX[a] WY[b]) WZ[c]; the x pair of
+  // weights in one SSE2 product (same operations and order per lane)
+  const int r[4] = {nx * (j0 + ny * k0), nx * (j1 + ny * k0), nx * (j0 + ny * k1), nx * (j1 + ny * k1)};
+  const v2d WX = {1.0 - wx, wx};
+  const v2d xy0 = WX * (1.0 - wy), xy1 = WX * wy;
+  const double wz0 = 1.0 - wz;
+  for (int q = 0; q < 4; ++q) { cell[2 * q] = i0 + r[q]; cell[2 * q + 1] = i1 + r[q]; }
+  *(v2du *)(w + 0) = xy0 * wz0; *(v2du *)(w + 2) = xy1 * wz0;
+  *(v2du *)(w + 4) = xy0 * wz; *(v2du *)(w + 6) = xy1 * wz;
 }
 
 /* cell-centred gradient (central differences; sums to zero over the periodic grid) */
