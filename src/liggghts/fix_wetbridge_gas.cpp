@@ -668,8 +668,8 @@ void FixWetbridgeGas::mg_apply(const MGLevel &l, const std::vector<double> &xv, 
   }
 }
 
-/* x_l = V-cycle(b_l) (x_l starts from zero) */
-void FixWetbridgeGas::mg_vcycle(size_t lev) {
+/* x_l = V-cycle(b_l) (x_l starts from zero); returns b_l . x_l in cell order (the CG's r . z) */
+double FixWetbridgeGas::mg_vcycle(size_t lev) {
   MGLevel &l = mg[lev];
   const double om = 0.8;
   if (lev + 1 == mg.size()) {
@@ -678,18 +678,24 @@ void FixWetbridgeGas::mg_vcycle(size_t lev) {
       mg_apply(l, l.x, l.r);
       for (int c = 0; c < l.nc; ++c) l.x[c] += om * l.dinv[c] * (l.b[c] - l.r[c]);
     }
-    return;
+    double bx = 0.0;   // used when the fine level is the only one
+    for (int c = 0; c < l.nc; ++c) bx += l.b[c] * l.x[c];
+    return bx;
   }
   for (int c = 0; c < l.nc; ++c) l.x[c] = om * l.dinv[c] * l.b[c];
   mg_apply(l, l.x, l.r);
-  for (int c = 0; c < l.nc; ++c) l.r[c] = l.b[c] - l.r[c];
   MGLevel &cl = mg[lev + 1];
   std::fill(cl.b.begin(), cl.b.end(), 0.0);
-  for (int c = 0; c < l.nc; ++c) cl.b[l.agg[c]] += l.r[c];
+  for (int c = 0; c < l.nc; ++c) cl.b[l.agg[c]] += l.b[c] - l.r[c];   // residual, restricted
   mg_vcycle(lev + 1);
   for (int c = 0; c < l.nc; ++c) l.x[c] += cl.x[l.agg[c]];
   mg_apply(l, l.x, l.r);
-  for (int c = 0; c < l.nc; ++c) l.x[c] += om * l.dinv[c] * (l.b[c] - l.r[c]);
+  double bx = 0.0;
+  for (int c = 0; c < l.nc; ++c) {
+    l.x[c] += om * l.dinv[c] * (l.b[c] - l.r[c]);
+    bx += l.b[c] * l.x[c];
+  }
+  return bx;
 }
 
 /* multigrid-preconditioned CG for A dp = b, started from the previous step's dp; returns
@@ -704,9 +710,8 @@ int FixWetbridgeGas::cg_solve(double dt) {
   double rmax = 0.0;
   for (int c = 0; c < nc; ++c) { r[c] = bvec[c] - qv[c]; rmax = std::max(rmax, std::fabs(r[c])); }
   if (rmax * dt <= tol) return 0;
-  mg_vcycle(0);
-  double rz = 0.0;
-  for (int c = 0; c < nc; ++c) { pv[c] = L0.x[c]; rz += r[c] * L0.x[c]; }
+  double rz = mg_vcycle(0);
+  pv = L0.x;
   int it = 0;
   for (it = 1; it <= maxiter; ++it) {
     const double pq = apply_A(pv, qv);
@@ -720,9 +725,7 @@ int FixWetbridgeGas::cg_solve(double dt) {
       rmax = std::max(rmax, std::fabs(rc));
     }
     if (rmax * dt <= tol) break;
-    mg_vcycle(0);
-    double rz1 = 0.0;
-    for (int c = 0; c < nc; ++c) rz1 += r[c] * L0.x[c];
+    const double rz1 = mg_vcycle(0);
     const double beta = rz1 / rz;
     rz = rz1;
     for (int c = 0; c < nc; ++c) pv[c] = L0.x[c] + beta * pv[c];

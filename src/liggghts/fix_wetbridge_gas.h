@@ -92,7 +92,7 @@ class FixWetbridgeGas : public Fix {
   void mg_build();
   void mg_setup();
   void mg_apply(const MGLevel &l, const std::vector<double> &x, std::vector<double> &y) const;
-  void mg_vcycle(size_t lev);
+  double mg_vcycle(size_t lev);
   double apply_A(const std::vector<double> &x, std::vector<double> &y) const;
   void grad_c(const std::vector<double> &q, int c, double *g) const;
   void weights(const double *x, int *cell, double *w) const;
