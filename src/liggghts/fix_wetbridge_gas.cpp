@@ -58,6 +58,12 @@ using namespace LAMMPS_NS;
 using namespace FixConst;
 
 namespace {
+/* two doubles in one SSE2 register (baseline x86-64; GCC/Clang vector extension, also portable
+   to other targets): the particle passes gather and deposit two grid values per operation with
+   the same per-lane arithmetic as the scalar code (bitwise the same results; no FMA contraction
+   without -mfma). v2du: the same at 8-byte alignment (the deposit's 5 doubles per cell). */
+typedef double v2d __attribute__((vector_size(16)));
+typedef double v2du __attribute__((vector_size(16), aligned(8)));
 double cpu_now() {
   timespec t;
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
@@ -145,7 +151,7 @@ FixWetbridgeGas::FixWetbridgeGas(LAMMPS *lmp, int narg, char **arg)
   for (int d = 0; d < 3; ++d) lo[d] = domain->boxlo[d];
   h[0] = domain->prd[0] / nx; h[1] = domain->prd[1] / ny; h[2] = domain->prd[2] / nz;
   eps.assign(nc, 1.0); p.assign(nc, 0.0); epsn.assign(nc, 1.0); acoef.assign(nc, 0.0);
-  bvec.assign(nc, 0.0); dinv.assign(nc, 0.0); dp.assign(nc, 0.0); r.assign(nc, 0.0); pv.assign(nc, 0.0); qv.assign(nc, 0.0);
+  bvec.assign(nc, 0.0); dinv.assign(nc, 0.0); dp.assign(nc, 0.0); pv.assign(nc, 0.0); qv.assign(nc, 0.0);
   for (int d = 0; d < 3; ++d) {
     u[d].assign(nc, 0.0); flux[d].assign(nc, 0.0); ustar[d].assign(nc, 0.0); cf[d].assign(nc, 0.0); gpd[d].assign(nc, 0.0);
   }
@@ -191,21 +197,21 @@ void FixWetbridgeGas::init() {
 
 /* ---------------- grid helpers ---------------- */
 
-void FixWetbridgeGas::weights(const double *x, int *cell, double *w) const {
+inline void FixWetbridgeGas::weights(const double *x, int *cell, double *w) const {
   int i0, i1, j0, j1, k0, k1;
   double wx, wy, wz;
   wetbridge::cic_1d((x[0] - lo[0]) / h[0], nx, i0, i1, wx);
   wetbridge::cic_1d((x[1] - lo[1]) / h[1], ny, j0, j1, wy);
   wetbridge::cic_1d((x[2] - lo[2]) / h[2], nz, k0, k1, wz);
-  const int I[2] = {i0, i1}, J[2] = {j0, j1}, K[2] = {k0, k1};
-  const double WX[2] = {1.0 - wx, wx}, WY[2] = {1.0 - wy, wy}, WZ[2] = {1.0 - wz, wz};
-  int q = 0;
-  for (int c = 0; c < 2; ++c)
-    for (int b = 0; b < 2; ++b)
-      for (int a = 0; a < 2; ++a, ++q) {
-        cell[q] = I[a] + nx * (J[b] + ny * K[c]);
-        w[q] = WX[a] * WY[b] * WZ[c];
-      }
+  // corner q = a + 2 b + 4 c: cell (i_a, j_b, k_c), weight (WX[a] WY[b]) WZ[c]; the x pair of
+  // weights in one SSE2 product (same operations and order per lane)
+  const int r[4] = {nx * (j0 + ny * k0), nx * (j1 + ny * k0), nx * (j0 + ny * k1), nx * (j1 + ny * k1)};
+  const v2d WX = {1.0 - wx, wx};
+  const v2d xy0 = WX * (1.0 - wy), xy1 = WX * wy;
+  const double wz0 = 1.0 - wz;
+  for (int q = 0; q < 4; ++q) { cell[2 * q] = i0 + r[q]; cell[2 * q + 1] = i1 + r[q]; }
+  *(v2du *)(w + 0) = xy0 * wz0; *(v2du *)(w + 2) = xy1 * wz0;
+  *(v2du *)(w + 4) = xy0 * wz; *(v2du *)(w + 6) = xy1 * wz;
 }
 
 /* cell-centred gradient (central differences; sums to zero over the periodic grid) */
@@ -330,26 +336,27 @@ void FixWetbridgeGas::couple() {
     int *cell = &wcell[8 * (size_t)i];      // weights kept for the force pass (same positions)
     double *w = &wwt[8 * (size_t)i];
     weights(x[i], cell, w);
-    double e = 0.0, ug[3] = {0.0, 0.0, 0.0};
+    const double *vi = v[i];
+    v2d eu = {0.0, 0.0}, uyz = {0.0, 0.0};           // (eps, ux), (uy, uz) at the particle
     for (int q = 0; q < 8; ++q) {
-      const double *g = gc4 + 4 * cell[q];
-      e += w[q] * g[0];
-      ug[0] += w[q] * g[1]; ug[1] += w[q] * g[2]; ug[2] += w[q] * g[3];
+      const v2d *g = (const v2d *)(gc4 + 4 * cell[q]);
+      const v2d wq = {w[q], w[q]};
+      eu += wq * g[0];
+      uyz += wq * g[1];
     }
-    const double sx = ug[0] - v[i][0], sy = ug[1] - v[i][1], sz = ug[2] - v[i][2];
+    const double sx = eu[1] - vi[0], sy = uyz[0] - vi[1], sz = uyz[1] - vi[2];
     const double slip = std::sqrt(sx * sx + sy * sy + sz * sz);
-    const double phi = std::min(std::max(1.0 - e, 0.0), 0.95);
+    const double phi = std::min(std::max(1.0 - eu[0], 0.0), 0.95);
     const double K = wetbridge::beetstra_K(phi, slip, d, rho_g, mu_g);
     Kp[i] = K;
+    const v2d VK = {Vp, K}, vxy = {vi[0], vi[1]};
     for (int q = 0; q < 8; ++q) {
-      const int c = cell[q];
-      const double wK = w[q] * K;
-      double *o = dc + 5 * c;
-      o[0] += w[q] * Vp;
-      o[1] += wK;
-      o[2] += wK * v[i][0];
-      o[3] += wK * v[i][1];
-      o[4] += wK * v[i][2];
+      double *o = dc + 5 * cell[q];
+      const v2d wq = {w[q], w[q]};
+      const v2d wVK = wq * VK;                        // (w Vp, w K)
+      *(v2du *)o += wVK;
+      *(v2du *)(o + 2) += wVK[1] * vxy;
+      o[4] += wVK[1] * vi[2];
     }
     const double m = rmass[i];
     tail[0] += m; tail[1] += Vp;
@@ -386,11 +393,13 @@ void FixWetbridgeGas::couple() {
     const double d = 2.0 * radius[i], Vp = M_PI / 6.0 * d * d * d;
     const int *cell = &wcell[8 * (size_t)i];
     const double *w = &wwt[8 * (size_t)i];
-    double ug[3] = {0.0, 0.0, 0.0}, gp[3] = {0.0, 0.0, 0.0};
+    v2d a = {0.0, 0.0}, b = {0.0, 0.0}, c2 = {0.0, 0.0};   // (ux, uy), (uz, gpx), (gpy, gpz)
     for (int q = 0; q < 8; ++q) {
-      const double *g = gc8 + 8 * cell[q];
-      for (int k = 0; k < 3; ++k) { ug[k] += w[q] * g[k]; gp[k] += w[q] * g[3 + k]; }
+      const v2d *g = (const v2d *)(gc8 + 8 * cell[q]);
+      const v2d wq = {w[q], w[q]};
+      a += wq * g[0]; b += wq * g[1]; c2 += wq * g[2];
     }
+    const double ug[3] = {a[0], a[1], b[0]}, gp[3] = {b[1], c2[0], c2[1]};
     for (int k = 0; k < 3; ++k) fheld[i][k] = Kp[i] * (ug[k] - v[i][k]) - Vp * (G[k] + gp[k]);
   }
   const double t3 = cpu_now();
@@ -523,14 +532,31 @@ double FixWetbridgeGas::apply_A(const std::vector<double> &xv, std::vector<doubl
       const double *cx = &cf[0][row], *cy = &cf[1][row], *cym = &cf[1][nx * jm + nxy * k];
       const double *cz = &cf[2][row], *czm = &cf[2][nx * j + nxy * km];
       double *y = &yv[row];
-      for (int i = 0; i < nx; ++i) {
-        const int ip = i + 1 == nx ? 0 : i + 1, im = i == 0 ? nx - 1 : i - 1;
+      // the row's interior (i - 1, i + 1 inside it) two cells per SSE2 operation, the same
+      // arithmetic per lane; the wrapping end cells and an odd remainder one by one; the dot
+      // product after it in cell order (a vectorised reduction would sum in another order)
+      auto cell = [=](int i, int ip, int im) {
         const double xc = x0[i];
-        const double yc = cx[i] * (xc - x0[ip]) + cx[im] * (xc - x0[im]) + cy[i] * (xc - xjp[i]) +
-                          cym[i] * (xc - xjm[i]) + cz[i] * (xc - xkp[i]) + czm[i] * (xc - xkm[i]);
-        y[i] = yc;
-        dot += xc * yc;
+        y[i] = cx[i] * (xc - x0[ip]) + cx[im] * (xc - x0[im]) + cy[i] * (xc - xjp[i]) +
+               cym[i] * (xc - xjm[i]) + cz[i] * (xc - xkp[i]) + czm[i] * (xc - xkm[i]);
+      };
+      if (nx == 1) cell(0, 0, 0);
+      else {
+        cell(0, 1, nx - 1);
+        int i = 1;
+        for (; i + 1 < nx - 1; i += 2) {
+          const v2d xc = *(const v2du *)(x0 + i);
+          *(v2du *)(y + i) = *(const v2du *)(cx + i) * (xc - *(const v2du *)(x0 + i + 1)) +
+                             *(const v2du *)(cx + i - 1) * (xc - *(const v2du *)(x0 + i - 1)) +
+                             *(const v2du *)(cy + i) * (xc - *(const v2du *)(xjp + i)) +
+                             *(const v2du *)(cym + i) * (xc - *(const v2du *)(xjm + i)) +
+                             *(const v2du *)(cz + i) * (xc - *(const v2du *)(xkp + i)) +
+                             *(const v2du *)(czm + i) * (xc - *(const v2du *)(xkm + i));
+        }
+        for (; i < nx - 1; ++i) cell(i, i + 1, i - 1);
+        cell(nx - 1, 0, nx - 2);
       }
+      for (int i = 0; i < nx; ++i) dot += x0[i] * y[i];
     }
   }
   return dot;
@@ -618,26 +644,32 @@ void FixWetbridgeGas::mg_setup() {
 void FixWetbridgeGas::mg_apply(const MGLevel &l, const std::vector<double> &xv, std::vector<double> &yv) const {
   if (&l == &mg[0]) { apply_A(xv, yv); return; }
   const int n0 = l.n[0], n1 = l.n[1], n2 = l.n[2];
+  const bool bx = n0 > 1, by = n1 > 1, bz = n2 > 1;
   for (int k = 0; k < n2; ++k) {
     const int kp = k + 1 == n2 ? 0 : k + 1, km = k == 0 ? n2 - 1 : k - 1;
     for (int j = 0; j < n1; ++j) {
       const int jp = j + 1 == n1 ? 0 : j + 1, jm = j == 0 ? n1 - 1 : j - 1;
+      const int row = n0 * (j + n1 * k), rjp = n0 * (jp + n1 * k), rjm = n0 * (jm + n1 * k);
+      const int rkp = n0 * (j + n1 * kp), rkm = n0 * (j + n1 * km);
+      const double *x0 = &xv[row], *xjp = &xv[rjp], *xjm = &xv[rjm], *xkp = &xv[rkp], *xkm = &xv[rkm];
+      const double *c0 = &l.cf[0][row], *c1 = &l.cf[1][row], *c1m = &l.cf[1][rjm];
+      const double *c2 = &l.cf[2][row], *c2m = &l.cf[2][rkm];
+      double *y = &yv[row];
       for (int i = 0; i < n0; ++i) {
         const int ip = i + 1 == n0 ? 0 : i + 1, im = i == 0 ? n0 - 1 : i - 1;
-        const int c = i + n0 * (j + n1 * k);
-        const double xc = xv[c];
+        const double xc = x0[i];
         double s = 0.0;
-        if (n0 > 1) { const int a = ip + n0 * (j + n1 * k), b = im + n0 * (j + n1 * k); s += l.cf[0][c] * (xc - xv[a]) + l.cf[0][b] * (xc - xv[b]); }
-        if (n1 > 1) { const int a = i + n0 * (jp + n1 * k), b = i + n0 * (jm + n1 * k); s += l.cf[1][c] * (xc - xv[a]) + l.cf[1][b] * (xc - xv[b]); }
-        if (n2 > 1) { const int a = i + n0 * (j + n1 * kp), b = i + n0 * (j + n1 * km); s += l.cf[2][c] * (xc - xv[a]) + l.cf[2][b] * (xc - xv[b]); }
-        yv[c] = s;
+        if (bx) s += c0[i] * (xc - x0[ip]) + c0[im] * (xc - x0[im]);
+        if (by) s += c1[i] * (xc - xjp[i]) + c1m[i] * (xc - xjm[i]);
+        if (bz) s += c2[i] * (xc - xkp[i]) + c2m[i] * (xc - xkm[i]);
+        y[i] = s;
       }
     }
   }
 }
 
-/* x_l = V-cycle(b_l) (x_l starts from zero) */
-void FixWetbridgeGas::mg_vcycle(size_t lev) {
+/* x_l = V-cycle(b_l) (x_l starts from zero); returns b_l . x_l in cell order (the CG's r . z) */
+double FixWetbridgeGas::mg_vcycle(size_t lev) {
   MGLevel &l = mg[lev];
   const double om = 0.8;
   if (lev + 1 == mg.size()) {
@@ -646,18 +678,24 @@ void FixWetbridgeGas::mg_vcycle(size_t lev) {
       mg_apply(l, l.x, l.r);
       for (int c = 0; c < l.nc; ++c) l.x[c] += om * l.dinv[c] * (l.b[c] - l.r[c]);
     }
-    return;
+    double bx = 0.0;   // used when the fine level is the only one
+    for (int c = 0; c < l.nc; ++c) bx += l.b[c] * l.x[c];
+    return bx;
   }
   for (int c = 0; c < l.nc; ++c) l.x[c] = om * l.dinv[c] * l.b[c];
   mg_apply(l, l.x, l.r);
-  for (int c = 0; c < l.nc; ++c) l.r[c] = l.b[c] - l.r[c];
   MGLevel &cl = mg[lev + 1];
   std::fill(cl.b.begin(), cl.b.end(), 0.0);
-  for (int c = 0; c < l.nc; ++c) cl.b[l.agg[c]] += l.r[c];
+  for (int c = 0; c < l.nc; ++c) cl.b[l.agg[c]] += l.b[c] - l.r[c];   // residual, restricted
   mg_vcycle(lev + 1);
   for (int c = 0; c < l.nc; ++c) l.x[c] += cl.x[l.agg[c]];
   mg_apply(l, l.x, l.r);
-  for (int c = 0; c < l.nc; ++c) l.x[c] += om * l.dinv[c] * (l.b[c] - l.r[c]);
+  double bx = 0.0;
+  for (int c = 0; c < l.nc; ++c) {
+    l.x[c] += om * l.dinv[c] * (l.b[c] - l.r[c]);
+    bx += l.b[c] * l.x[c];
+  }
+  return bx;
 }
 
 /* multigrid-preconditioned CG for A dp = b, started from the previous step's dp; returns
@@ -666,15 +704,14 @@ void FixWetbridgeGas::mg_vcycle(size_t lev) {
    81 iterations (tol 1e-10) at 1.5x the cost each. */
 int FixWetbridgeGas::cg_solve(double dt) {
   mg_setup();
+  MGLevel &L0 = mg[0];
+  std::vector<double> &r = L0.b;   // the residual is the fine level's V-cycle input (no copy)
   apply_A(dp, qv);
   double rmax = 0.0;
   for (int c = 0; c < nc; ++c) { r[c] = bvec[c] - qv[c]; rmax = std::max(rmax, std::fabs(r[c])); }
   if (rmax * dt <= tol) return 0;
-  MGLevel &L0 = mg[0];
-  L0.b = r;
-  mg_vcycle(0);
-  double rz = 0.0;
-  for (int c = 0; c < nc; ++c) { pv[c] = L0.x[c]; rz += r[c] * L0.x[c]; }
+  double rz = mg_vcycle(0);
+  pv = L0.x;
   int it = 0;
   for (it = 1; it <= maxiter; ++it) {
     const double pq = apply_A(pv, qv);
@@ -688,10 +725,7 @@ int FixWetbridgeGas::cg_solve(double dt) {
       rmax = std::max(rmax, std::fabs(rc));
     }
     if (rmax * dt <= tol) break;
-    L0.b = r;
-    mg_vcycle(0);
-    double rz1 = 0.0;
-    for (int c = 0; c < nc; ++c) rz1 += r[c] * L0.x[c];
+    const double rz1 = mg_vcycle(0);
     const double beta = rz1 / rz;
     rz = rz1;
     for (int c = 0; c < nc; ++c) pv[c] = L0.x[c] + beta * pv[c];

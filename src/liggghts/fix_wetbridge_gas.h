@@ -60,7 +60,7 @@ class FixWetbridgeGas : public Fix {
   // work
   std::vector<double> dep;                    // deposit buffer (allreduced), 5 per cell + totals
   std::vector<double> gath;                   // gas values per cell, interleaved for the particle passes
-  std::vector<double> epsn, acoef, dinv, ustar[3], cf[3], bvec, dp, r, pv, qv, gpd[3];
+  std::vector<double> epsn, acoef, dinv, ustar[3], cf[3], bvec, dp, pv, qv, gpd[3];
   std::vector<double> Kp;                     // drag coefficient per owned atom (one coupling)
   std::vector<int> wcell;                     // its 8 cells and trilinear weights (one coupling)
   std::vector<double> wwt;
@@ -92,7 +92,7 @@ class FixWetbridgeGas : public Fix {
   void mg_build();
   void mg_setup();
   void mg_apply(const MGLevel &l, const std::vector<double> &x, std::vector<double> &y) const;
-  void mg_vcycle(size_t lev);
+  double mg_vcycle(size_t lev);
   double apply_A(const std::vector<double> &x, std::vector<double> &y) const;
   void grad_c(const std::vector<double> &q, int c, double *g) const;
   void weights(const double *x, int *cell, double *w) const;
