@@ -130,6 +130,36 @@ def test_every_physical_key_of_a_case_is_required(default):
     assert "cases[1]" not in msg
 
 
+# in-schema values whose mesh cannot be built: films far thinner than the cells allow, spheres
+# far larger than the unit of length (the grading search once overflowed for them)
+HUGE_MESHES = [({"h1": 1e-9, "h2": 1e-9, "S": 0.0}, ["h1", "dx_over_h"]),
+               ({"R1": 1e9, "R2": 1e9}, ["R1 = 1e+09", "R2 = 1e+09"])]
+
+
+@pytest.mark.parametrize("over,keys", HUGE_MESHES, ids=["h1=1e-9", "R=1e9"])
+def test_a_mesh_too_large_to_build_is_a_config_problem_naming_the_keys(default, over, keys):
+    cfg = copy.deepcopy(default)
+    cfg["dns"].pop("sweeps", None)
+    cfg["dns"]["cases"] = [{"name": "big", "h1": 0.1, "h2": 0.1, "S": 0.01, **over}]
+    with pytest.raises(ConfigError) as info:
+        validate(cfg)
+    msg = str(info.value)
+    assert "dns: case 'big': the mesh would have" in msg and "more than 2,000,000" in msg, msg
+    for text in keys:
+        assert text in msg, f"{text!r} not in {msg!r}"
+
+
+def test_first_cell_grading_of_many_cells_sums_to_the_length():
+    """2000 cells (2**2000 overflows a float): the geometric series of the returned ratio spans
+    the edge; 1e-9 relative: the bisection ends at double round-off of the ratio, amplified
+    by n in q**n."""
+    from wetbridge.dns.mesh import first_cell_grading
+
+    n, d1, length = 2000, 1e-4, 3.0
+    q = first_cell_grading(length, n, d1) ** (1.0 / (n - 1))
+    assert d1 * (q**n - 1) / (q - 1) == pytest.approx(length, rel=1e-9)
+
+
 # bad studies given to snakemake: each stops before any job with a message naming the key
 SNAKEMAKE_BAD = [
     ("dns:\n  enabled: true\n  run: {wall_limit: .nan}\n", "dns.run.wall_limit: nan is not a finite number"),

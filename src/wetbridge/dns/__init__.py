@@ -46,7 +46,7 @@ def check_config(section: dict) -> list[str]:
     problems = [m for m in (name_problem(f"dns: case name", s.name) for s in scenes) if m]
     if section.get("enabled", False) and not scenes:
         problems.append("dns: enabled but no cases: give dns.cases (a table) or dns.sweeps (grids)")
-    from .mesh import MeshError, layout
+    from .mesh import MAX_CELLS, MeshError, cell_count, layout
 
     from .run import SolverUnavailable, interfoam_binary
 
@@ -57,7 +57,14 @@ def check_config(section: dict) -> list[str]:
             except SolverUnavailable as exc:
                 problems.append(f"dns: case {s.name!r}: {exc}")
         try:
-            layout(s)
-        except (MeshError, ValueError) as exc:
+            n = cell_count(layout(s))
+        except (MeshError, ValueError, ArithmeticError) as exc:
             problems.append(f"dns: case {s.name!r}: {exc}")
+            continue
+        if n > MAX_CELLS:
+            problems.append(
+                f"dns: case {s.name!r}: the mesh would have {n:.3g} cells, more than {MAX_CELLS:,} "
+                f"(wetbridge.dns.mesh.MAX_CELLS): cells of dx = dx_over_h * min(h1, h2) = {s.dx_over_h:g} * "
+                f"{s.h:g} over spheres R1 = {s.R1:g}, R2 = {s.R2:g} and domain = {s.domain:g}; raise dx_over_h "
+                f"(at most 0.5) or the films h1, h2, or lower R1, R2 (lengths are over R2)")
     return problems

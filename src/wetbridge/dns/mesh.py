@@ -86,6 +86,9 @@ def first_cell_grading(length: float, n: int, d1: float) -> float:
     if n <= 1 or n * d1 >= length:
         return 1.0
     lo, hi = 1.0 + 1e-12, 2.0
+    if (n - 1) * math.log(hi) > 700.0:  # 2**n would overflow (n > ~1000 cells): start from a
+        # ratio whose last cell alone spans ``length`` (n*d1 < length, so it lies above 1)
+        hi = (length / d1) ** (1.0 / (n - 1))
     while d1 * (hi**n - 1) / (hi - 1) < length:
         hi *= 2.0
     for _ in range(100):
@@ -113,6 +116,11 @@ GRADE_TOP_EDGE = True
 # far above the 1e-12 by which sphereToCell's centroids (vertices written with 12 digits, %.12g)
 # differ from those computed here, far below the cell size (cartesian_layout.cut_radius)
 CUT_CLEARANCE = 1e-9
+
+
+#: the most cells a DNS case may have (checked with the config, before any job): an interFoam
+#: wedge of 2e6 cells runs for weeks on a workstation core; the thesis-scale cases have ~1e5
+MAX_CELLS = 2_000_000
 
 
 def uniform(length: float, d: float) -> tuple[int, float]:
