@@ -186,7 +186,7 @@ def main():
                             else:
                                 os.environ[k] = v
                     wall = time.perf_counter() - t0
-                    log = (inp.parent / "log.liggghts").read_text()
+                    log = (inp.parent / "log.liggghts").read_text(errors="replace")
                     t, p, s_, n = loop_time(log)
                     cpu, cpu_sum, _ = timed_cpu(out)
                     loads.append(load)

@@ -491,3 +491,24 @@ def test_dem_config_schema_and_checks():
         config.validate({"dem": {"enabled": True, "bed": {"n_side": 1}}})
     with pytest.raises(config.ConfigError, match="dem.binary.closure: 'nowhere.yaml' is neither"):
         config.validate({"dem": {"enabled": True, "binary": {"closure": "nowhere.yaml"}}})
+
+
+def test_solver_output_that_is_not_utf8_is_read_with_replacement(tmp_path):
+    """LIGGGHTS echoes its input and names the failing command in its error; bytes there that are
+    not UTF-8 reach the runner's stdout reader and the log: read with U+FFFD in their place, the
+    error is reported (DemError with the message), not a UnicodeDecodeError."""
+    case = tmp_path / "c"
+    case.mkdir()
+    (case / "in.print").write_bytes(b'units si\nprint "caf\xe9 \xff done"\n')  # Latin-1, then a stray byte
+    out = runner.run_driver("in.print", cwd=case)
+    assert "caf\ufffd \ufffd done" in out, out[-500:]
+    (case / "in.bad").write_bytes(b"units si\nbad_\xff\xfe_command 1\n")
+    with pytest.raises(runner.DemError) as info:
+        runner.run_driver("in.bad", cwd=case)
+    msg = str(info.value)
+    assert "Unknown command" in msg and "bad_\ufffd\ufffd_command" in msg, msg
+    log = case / "log.liggghts"
+    assert b"bad_\xff\xfe_command" in log.read_bytes()
+    with pytest.raises(runner.DemError) as info:   # no stdout (a killed run's is lost): the log's tail
+        runner._check(["wetbridge-liggghts"], 1, "", log)
+    assert "bad_\ufffd\ufffd_command" in str(info.value)

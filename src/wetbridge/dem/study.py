@@ -183,7 +183,7 @@ def bed(settings: dict, outdir) -> dict:
                       nprocs=int(s["nprocs"]), label=f"dem bed ({n}^3 particles, model {s['model']})")
     wall = res["wall_s"]
     bed_vtu(case, outdir, s["dt"])
-    df = _thermo((case / "log.liggghts").read_text())
+    df = _thermo((case / "log.liggghts").read_text(errors="replace"))  # LIGGGHTS may print non-UTF-8 bytes
     total = df.surface_liquid + df.bridge_liquid
     drift = float(np.max(np.abs(total - total.iloc[0])) / total.iloc[0])
     natoms = n**3
