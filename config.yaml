@@ -111,6 +111,7 @@ dem:
     h0_plus: 0.1              # thick film of Fig. 6.1a
     Bo: 200.0
     BoCa: 90.0
+    contact_angle_deg: 0.0    # [deg], 0 <= value < 90: rupture distance (6.13) and capillary force (6.14)
     steps_per_crossing: 3000  # time step = D_rup/(u_t * this)
     closure: published        # or fitted (results/closures/closures.yaml), poly, a path
   bed:
@@ -120,6 +121,7 @@ dem:
     h0_plus: 0.05
     Bo: 1.0
     BoCa: 1.0
+    contact_angle_deg: 0.0    # [deg], 0 <= value < 90 (as in binary)
     v_rms: 0.5                # m/s, initial random velocities
     steps: 5000               # dt = 1e-6 s (Table 6.2)
     vtk_every: 1000           # results/dem/bed/case/post/bed_*.vtk

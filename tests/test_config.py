@@ -52,6 +52,8 @@ MALFORMED = [
     ("analysis.rupture_work.h0_plus_min", 0.1, ["analysis.rupture_work.h0_plus_min", "below h0_plus_max"]),
     ("analysis.capillary_check.contact_angle_deg", 90, ["contact_angle_deg", "0 <= value <= 60"]),
     ("analysis.enabled", "yes", ["analysis.enabled", "boolean"]),
+    ("dem.binary.contact_angle_deg", 90, ["dem.binary.contact_angle_deg", "0 <= value < 90"]),
+    ("dem.bed.contact_angle_deg", -5, ["dem.bed.contact_angle_deg", "0 <= value < 90"]),
     ("analysis.geometry.n_pionts", 10, ["analysis.geometry", "unknown key(s) ['n_pionts']", "allowed keys"]),
     ("studdy", {"name": "x"}, ["<top level>", "unknown key(s) ['studdy']"]),
     ("study.name", "my study!", ["study.name", "pattern"]),

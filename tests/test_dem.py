@@ -512,3 +512,35 @@ def test_solver_output_that_is_not_utf8_is_read_with_replacement(tmp_path):
     with pytest.raises(runner.DemError) as info:   # no stdout (a killed run's is lost): the log's tail
         runner._check(["wetbridge-liggghts"], 1, "", log)
     assert "bad_\ufffd\ufffd_command" in str(info.value)
+
+
+def test_stage_contact_angle_reaches_the_fix(tmp_path):
+    """dem.binary.contact_angle_deg = 20 (study.binary_collisions, model A, h0+ 0.01: ruptures
+    after the rebound): the approach follows the Python solution at 20 deg (its forces, 6.14)
+    within 1e-3 of the scales (measured 1.3e-5), and the bridge breaks where
+    forces.rupture_distance(V_b, 20 deg) lies, 1.17 times its 0 deg value: between the last
+    sample with the bridge and the first without (5 steps apart). dem.bed.contact_angle_deg
+    reaches the bed's fix line (study.bed)."""
+    import pandas as pd
+
+    from wetbridge.dem import study
+
+    theta = math.radians(20.0)
+    s = study.binary_collisions({"models": ["A"], "h0_plus": 0.01, "contact_angle_deg": 20.0,
+                                 "steps_per_crossing": 1000}, tmp_path / "binary")
+    m = s["models"]["A"]
+    assert m["outcome_dem"] == m["outcome_python"] == "rupture"
+    assert m["approach_max_dev_D_over_Drup"] < 1e-3 and m["approach_max_dev_u_over_ut"] < 1e-3
+    df = pd.read_csv(tmp_path / "binary/binary_A.csv")
+    touched = int(np.flatnonzero(df.D.values < 0)[0])
+    gone = touched + int(np.argmax(df.bridges.values[touched:] == 0))
+    assert df.bridges.values[gone] == 0 and df.bridges.values[gone - 1] == 1
+    V = df.V_b.values[gone - 1]
+    d20, d0 = float(forces.rupture_distance(V, theta)), float(forces.rupture_distance(V, 0.0))
+    assert d20 > 1.15 * d0
+    # 1e-9 relative: the gap here and in the fix differ by round-off only
+    assert df.D.values[gone - 1] <= d20 * (1 + 1e-9) < df.D.values[gone] * (1 + 2e-9)
+    study.bed({"n_side": 3, "steps": 20, "vtk_every": 0, "contact_angle_deg": 20.0}, tmp_path / "bed")
+    fix = [ln for ln in (tmp_path / "bed/case/in.liggghts").read_text().splitlines() if "wet/bridge" in ln]
+    got = re.search(r"contact_angle (\S+)", fix[0])
+    assert got and float(got.group(1)) == pytest.approx(theta, rel=1e-12), fix

@@ -20,6 +20,7 @@ properties:
       h0_plus: {type: number, exclusiveMinimum: 0.0, maximum: 0.2, default: 0.1}
       Bo: {type: number, exclusiveMinimum: 0.0, maximum: 10000.0, default: 200.0}
       BoCa: {type: number, exclusiveMinimum: 0.0, maximum: 100000.0, default: 90.0}
+      contact_angle_deg: {type: number, minimum: 0.0, exclusiveMaximum: 90.0, default: 0.0, description: "contact angle of the liquid on the particles [deg]: the rupture distance (6.13) and the capillary force (6.14), in fix wet/bridge and the Python reference"}
       steps_per_crossing: {type: integer, minimum: 100, maximum: 1000000, default: 3000}
       max_crossings: {type: number, minimum: 1.0, maximum: 1000.0, default: 12.0}
       vtk_every: {type: integer, minimum: 0, maximum: 100000000, default: 0}
@@ -39,6 +40,7 @@ properties:
       h0_plus: {type: number, exclusiveMinimum: 0.0, maximum: 0.2, default: 0.05}
       Bo: {type: number, exclusiveMinimum: 0.0, maximum: 10000.0, default: 1.0}
       BoCa: {type: number, exclusiveMinimum: 0.0, maximum: 100000.0, default: 1.0}
+      contact_angle_deg: {type: number, minimum: 0.0, exclusiveMaximum: 90.0, default: 0.0, description: "contact angle of the liquid on the particles [deg]: the rupture distance (6.13) and the capillary force (6.14) in fix wet/bridge"}
       v_rms: {type: number, minimum: 0.0, maximum: 10.0, default: 0.5}
       dt: {type: number, exclusiveMinimum: 0.0, maximum: 1.0e-4, default: 1.0e-6}
       steps: {type: integer, minimum: 1, maximum: 100000000, default: 5000}

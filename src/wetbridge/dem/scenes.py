@@ -90,9 +90,10 @@ def run_binary(input_file, nsteps: int, sample_every: int = 1, log=None) -> pd.D
 def bed_case(case, model="C", n_side=(10, 10, 10), d_p=1.45e-4, spacing_over_d=1.05, h0=0.05,
              sigma=0.0727, mu=1.0e-3, closure=None, v_rms=0.2, dt=1.0e-7, periodic=True,
              vtk_every=0, thermo_every=1000, capillary=True, viscous=True, max_bridges=8, contact=None,
-             cutoff_factor=None, rho_p=1600.0) -> Path:
+             cutoff_factor=None, rho_p=1600.0, contact_angle=0.0) -> Path:
     """N = nx ny nz particles of diameter d_p on a cubic lattice (spacing_over_d * d_p),
-    random velocities with rms speed v_rms; periodic box or fixed box with walls."""
+    random velocities with rms speed v_rms; periodic box or fixed box with walls.
+    ``contact_angle`` [rad] as in :func:`binary_case`."""
     case = Path(case)
     nx, ny, nz = (int(n) for n in n_side)
     if min(nx, ny, nz) < 1:
@@ -115,7 +116,8 @@ def bed_case(case, model="C", n_side=(10, 10, 10), d_p=1.45e-4, spacing_over_d=1
         boundary=boundary, spacing=L, nx=nx, ny=ny, nz=nz, skin=0.1 * d_p, d_p=d_p, rho_p=rho_p,
         v_amp=v_rms, wall_fixes=walls, dt=dt, thermo_every=thermo_every,
         wetbridge_fix=inputs.fix_line(model, sigma, mu, film=h0, closure=closure, capillary=capillary,
-                                      viscous=viscous, max_bridges=max_bridges, cutoff_factor=cutoff_factor)
+                                      viscous=viscous, max_bridges=max_bridges, cutoff_factor=cutoff_factor,
+                                      contact_angle=contact_angle)
         if model in ("A", "B", "C") else "# dry",
         thermo_fix="f_wb[1] f_wb[2] f_wb[3] f_wb[4] f_wb[5] f_wb[6]" if model in ("A", "B", "C") else "",
         vtk_dump=(f"dump vtk all custom/vtk {int(vtk_every)} post/bed_*.vtk id type x y z vx vy vz radius "

@@ -10,6 +10,7 @@ the approach phase is compared number by number.
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +20,7 @@ from ..io import save_figure, write_csv, write_json, write_text
 from . import inputs, scenes
 from .runner import DemError, run_chunked, thermo_series
 
-BINARY_DEFAULTS = {"models": ["A", "B", "C"], "h0_plus": 0.1, "Bo": 200.0, "BoCa": 90.0,
+BINARY_DEFAULTS = {"models": ["A", "B", "C"], "h0_plus": 0.1, "Bo": 200.0, "BoCa": 90.0, "contact_angle_deg": 0.0,
                    "steps_per_crossing": 3000, "max_crossings": 12.0, "vtk_every": 0, "closure": "published"}
 
 
@@ -54,18 +55,19 @@ def binary_collisions(settings: dict, outdir) -> dict:
     s = {**BINARY_DEFAULTS, **(settings or {})}
     outdir = Path(outdir)
     clo = load_closure(s["closure"])
+    theta = math.radians(s["contact_angle_deg"])
     summary = {"settings": s, "models": {}}
     frames = {}
     for model in s["models"]:
         if model not in ("A", "B", "C"):
             raise DemError(f"dem.binary.models: {model!r} is not allowed; allowed: A, B, C")
-        traj, p, vb, d_rup = collision.binary_collision(model, s["h0_plus"], Bo=s["Bo"], BoCa=s["BoCa"])
+        traj, p, vb, d_rup = collision.binary_collision(model, s["h0_plus"], Bo=s["Bo"], BoCa=s["BoCa"], theta=theta)
         D0 = d_rup(0.0)
         dt = D0 / p.v_t / s["steps_per_crossing"]
         case = outdir / f"case_{model}"
         inp = scenes.binary_case(case, model=model, h1=s["h0_plus"], h2=s["h0_plus"], R1=p.R, R2=p.R,
                                  D0=D0 * (1 - 1e-9), u_rel=p.v_t, sigma=p.sigma, mu=p.mu_l, dt=dt, form_gap=D0,
-                                 rho_p=p.rho_p, closure=clo, vtk_every=s["vtk_every"])
+                                 rho_p=p.rho_p, closure=clo, vtk_every=s["vtk_every"], contact_angle=theta)
         n_max = int(s["max_crossings"] * s["steps_per_crossing"])
         df = _run_until_rupture(inp, n_max, max(1, s["steps_per_crossing"] // 200))
         df["V_b_plus"] = df.V_b / p.R**3
@@ -90,7 +92,7 @@ def binary_collisions(settings: dict, outdir) -> dict:
         write_csv(outdir / f"binary_{model}.csv", df)
         # the Python reference over the whole DEM run (bounces after a capture included)
         ref = collision.binary_collision(model, s["h0_plus"], Bo=s["Bo"], BoCa=s["BoCa"], t_end=float(df.t.iloc[-1]),
-                                         max_rebounds=1000)[0]
+                                         max_rebounds=1000, theta=theta)[0]
         frames[model] = (df, ref, p, vb)
     _figure(frames, outdir / "binary_collision.png")
     write_json(outdir / "binary_summary.json", summary)
@@ -134,7 +136,7 @@ def _figure(frames, path):
 
 
 # ---------------------------------------------------------------- small wet bed
-BED_DEFAULTS = {"enabled": False, "model": "C", "n_side": 10, "h0_plus": 0.05, "Bo": 1.0, "BoCa": 1.0,
+BED_DEFAULTS = {"enabled": False, "model": "C", "n_side": 10, "h0_plus": 0.05, "Bo": 1.0, "BoCa": 1.0, "contact_angle_deg": 0.0,
                 "v_rms": 0.5, "dt": 1.0e-6, "steps": 5000, "nprocs": 1, "vtk_every": 1000, "periodic": True,
                 "closure": "published", "restart_every": 0}
 BED_OUTPUTS = ["bed_totals.csv", "bed_summary.json"]
@@ -177,7 +179,8 @@ def bed(settings: dict, outdir) -> dict:
     case = outdir / "case"
     inp = scenes.bed_case(case, model=s["model"], n_side=(n, n, n), h0=s["h0_plus"], sigma=sig, mu=mu,
                           closure=load_closure(s["closure"]), v_rms=s["v_rms"], dt=s["dt"], periodic=s["periodic"],
-                          vtk_every=s["vtk_every"], thermo_every=every)
+                          vtk_every=s["vtk_every"], thermo_every=every,
+                          contact_angle=math.radians(s["contact_angle_deg"]))
     write_text(inp, inp.read_text() + "thermo_modify format float %.17g\n")
     res = run_chunked(inp.name, int(s["steps"]), cwd=case, restart_every=int(s["restart_every"]) or None,
                       nprocs=int(s["nprocs"]), label=f"dem bed ({n}^3 particles, model {s['model']})")
