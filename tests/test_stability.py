@@ -133,7 +133,14 @@ def test_failed_runs_are_failed_or_diverged_by_reason(stable_run):
     assert r["status"] == "diverged" and r["blowup_t_plus"] == pytest.approx(0.15)
     assert math.isnan(r["umax_max"]) and math.isnan(r["V_b_end_plus"])
     (c / "run_status.json").unlink()
-    assert case_record(c)["status"] == "failed"
+    r = case_record(c)
+    assert r["status"] == "failed" and "did not start" in r["reason"]
+    # an interrupted run (wetbridge.dns.run: run_interrupted.json, no run_status.json) has no result yet
+    (c / "run_interrupted.json").write_text(json.dumps({"status": "interrupted", "t_reached_plus": 0.3, "reason":
+                                                        "wall time limit 900 s exceeded (at t+ = 0.3); run again to resume"}))
+    r = case_record(c)
+    assert r["status"] == "failed" and r["reason"].startswith("interrupted, no result yet: wall time limit 900 s")
+    assert r["t_reached_plus"] == pytest.approx(0.3) and math.isnan(r["umax_max"])
 
 
 @pytest.mark.openfoam

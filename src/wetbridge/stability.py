@@ -13,7 +13,10 @@ output postProcessing/wbLiquid, wbUmax) is classified as
 ``diverged``  the run was stopped by the monitor of wetbridge.dns.run (max|U| > u_blowup, wall
               alpha or alpha out of bounds) or the solver died (floating point exception, NaN,
               non-zero exit);
-``failed``    anything else (mesh or initialisation error, wall-time limit, missing solver).
+``failed``    anything else: a mesh or initialisation error, a missing solver, the CPU budget
+              exceeded (``dns.run.cpu_budget``: a result of the case); also a run that has no
+              result yet: interrupted (a signal, a killed driver, ``dns.run.wall_limit``: the
+              same command resumes it, wetbridge.dns.run) or never started, the reason says which.
 
 For each case: the scene parameters, the status and reason, the time of blow-up (the first t+
 with max|U| > u_stable_max, else the last time step the solver reached), the liquid drift,
@@ -40,7 +43,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .dns.run import alpha_extremes, cpu_seconds, parse_log, read_dat
+from .dns.run import INTERRUPTED_RECORD, alpha_extremes, cpu_seconds, parse_log, read_dat
 
 STATUSES = ("stable", "unstable", "diverged", "failed")
 DEFAULTS = {"u_stable_max": 1.0, "liquid_drift_max": 1.0e-3, "alpha_tol": 1.0e-3, "reference_dt": 0.005}
@@ -126,7 +129,12 @@ def case_record(case_dir: str | Path, thr: dict | None = None, results_dir: str 
     rec["cells"] = init.get("cells", np.nan)
     st = _read_json(case_dir / "run_status.json")
     if st is None:
-        rec.update(status="failed", reason="no run_status.json (the run did not start)")
+        intr = _read_json(case_dir / INTERRUPTED_RECORD)
+        if intr is not None:   # no result yet: resumed by the same command
+            rec.update(status="failed", t_reached_plus=intr.get("t_reached_plus", np.nan),
+                       reason=f"interrupted, no result yet: {intr.get('reason', '')}")
+        else:
+            rec.update(status="failed", reason="no run_status.json (the run did not start)")
         return rec
     reason = str(st.get("reason", ""))
     rec["stop"] = st.get("stop") or ""
