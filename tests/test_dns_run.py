@@ -6,10 +6,14 @@ symmetric half mesh reproducing the full mesh, a diverging case recorded as fail
 into "failed" outputs and failures.csv), a run killed half-way resuming from its last written
 time, and film rupture stopping a case built to rupture.
 """
+import contextlib
 import json
+import os
 import shutil
+import signal
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 import pandas as pd
@@ -35,6 +39,40 @@ def prepare(root, name, **kw):
     render_case(s, case)
     initialise_case(s, case, mesh)
     return s, case
+
+
+def log_time(case: Path) -> float:
+    """Last ``Time =`` of the case's interFoam log (0 if none yet)."""
+    try:
+        lines = [ln for ln in (case / "log.interFoam").read_text(errors="replace").splitlines() if ln.startswith("Time = ")]
+    except FileNotFoundError:
+        return 0.0
+    return float(lines[-1].split()[-1]) if lines else 0.0
+
+
+@contextlib.contextmanager
+def sigterm_when(cond, every=0.1):
+    """SIGTERM to this process (the run's driver, as a batch system or a user sends it) once
+    ``cond()`` holds: an interruption triggered by what the solver has written, not by the clock,
+    so the run is interrupted at the same point whatever the machine's load. Outside
+    :func:`wetbridge.procs.interruptible` (a signal after the run ended) SIGTERM is ignored."""
+    done = threading.Event()
+    old = signal.signal(signal.SIGTERM, lambda *_: None)
+
+    def watch():
+        while not done.wait(every):
+            if cond():
+                os.kill(os.getpid(), signal.SIGTERM)
+                return
+
+    th = threading.Thread(target=watch, daemon=True)
+    th.start()
+    try:
+        yield
+    finally:
+        done.set()
+        th.join()
+        signal.signal(signal.SIGTERM, old)
 
 
 def extract(case):
@@ -119,12 +157,15 @@ def test_divergence_is_recorded_and_turned_into_failed_outputs(tmp_path):
 
 
 def test_killed_run_resumes_from_last_written_time(tmp_path):
+    """SIGTERM to the driver once interFoam is past t+ 0.3 of 2 (the fields of 0.1-0.3 written):
+    interrupted with its fields written at the stop, then resumed from there to the end."""
     s, case = prepare(tmp_path, "resume", **{**TINY, "t_end": 2.0, "write_interval": 0.1})
-    st = run_case(case, wall_limit=2.5, poll=0.2)
-    assert st["status"] == "interrupted" and "wall time" in st["reason"]     # not a result: resumable
+    with sigterm_when(lambda: log_time(case) >= 0.3):
+        st = run_case(case, poll=0.2)
+    assert st["status"] == "interrupted" and "got SIGTERM" in st["reason"], st    # not a result: resumable
     assert not (case / "run_status.json").exists() and (case / "run_interrupted.json").exists()
     t_kill = st["t_last_written_plus"]
-    assert 0 < t_kill < 2.0
+    assert 0.3 <= t_kill < 2.0
     assert t_kill == pytest.approx(st["t_reached_plus"], abs=0.011)   # stopAt writeNow: fields at the stop
     st2 = run_case(case, poll=0.5)
     assert st2["status"] == "ok"
@@ -134,6 +175,17 @@ def test_killed_run_resumes_from_last_written_time(tmp_path):
     assert log.count("Starting time loop") == 2
     st3 = run_case(case, poll=0.2)  # a finished case run again (e.g. rerun by Snakemake) stays "ok"
     assert st3["status"] == "ok" and st3["resumed_from_t_plus"] == pytest.approx(2.0)
+
+
+def test_wall_limit_interrupts_the_run(tmp_path):
+    """The wall limit is an interruption, not a result. A limit of 0.5 s against a run of t+ 50
+    (minutes of CPU on any machine): interrupted whatever the load, wherever the solver was."""
+    s, case = prepare(tmp_path, "wall", **{**TINY, "t_end": 50.0})
+    st = run_case(case, wall_limit=0.5, poll=0.2, stop_grace=10.0)
+    assert st["status"] == "interrupted" and "wall time limit" in st["reason"], st
+    assert not (case / "run_status.json").exists()
+    assert json.loads((case / "run_interrupted.json").read_text())["status"] == "interrupted"
+    assert st["t_reached_plus"] < 50.0
 
 
 def test_rerendered_case_starts_afresh_and_a_foreign_field_is_an_error_not_a_divergence(tmp_path):

@@ -1,6 +1,7 @@
 """Interrupted runs are not results and resume; one solver per folder; the solver dies with its
 driver. Real interFoam and LIGGGHTS on tiny cases (wetbridge.procs, wetbridge.dns.run,
 wetbridge.dem.runner.run_chunked)."""
+import contextlib
 import json
 import os
 import signal
@@ -17,7 +18,7 @@ import yaml
 
 from conftest import REPO
 from test_dem import _dump
-from test_dns_run import TINY, prepare
+from test_dns_run import TINY, log_time, prepare, sigterm_when
 
 from wetbridge import procs
 from wetbridge.dem import inputs, runner, scenes
@@ -57,17 +58,11 @@ def _wait_for(cond, timeout=60.0, every=0.2):
     return None
 
 
-def _log_time(case: Path) -> float:
-    """Last ``Time =`` of the case's interFoam log (0 if none yet)."""
-    try:
-        lines = [ln for ln in (case / "log.interFoam").read_text(errors="replace").splitlines() if ln.startswith("Time = ")]
-    except FileNotFoundError:
-        return 0.0
-    return float(lines[-1].split()[-1]) if lines else 0.0
-
-
 # ------------------------------------------------------------------ DNS through Snakemake
-DNS_DEFAULTS = {**TINY, "t_end": 1.0, "sample_interval": 0.05}
+# a study states every physical key of a case (wetbridge.dns.REQUIRED_KEYS): the Scene defaults
+# that prepare() gets implicitly, written out, so that both runs have the same scene
+DNS_DEFAULTS = {"R1": 1.0, "R2": 1.0, "Re": 1.0, "rho_ratio": 100.0, "mu_ratio": 50.0, "dt": 5.0e-3,
+                **TINY, "t_end": 0.5, "sample_interval": 0.05}
 
 
 def _study(tmp_path, run=None):
@@ -75,28 +70,40 @@ def _study(tmp_path, run=None):
              "closures": {"enabled": False}, "dem": {"enabled": False},
              "dns": {"enabled": True, "cases": [{"name": "c"}], "verification": {"dx_over_h": []},
                      "defaults": DNS_DEFAULTS,
-                     "run": {"poll": 0.2, "restart_every": 1.0, "progress_every": 1.0, **(run or {})}}}
+                     "run": {"poll": 0.2, "restart_every": 0.3, "progress_every": 1.0, **(run or {})}}}
     cfg = tmp_path / "study.yaml"
     cfg.write_text(yaml.safe_dump(study))
     return ["-m", "snakemake", "-s", str(REPO / "Snakefile"), "--cores", "1", "-d", str(tmp_path),
             "--configfile", str(cfg), "--rerun-incomplete"]
 
 
+def _restarts(case: Path) -> list[str]:
+    """Time directories after 0 whose fields are complete (the last file written: U, closed)."""
+    out = []
+    for p in case.iterdir():
+        if p.name[0].isdigit() and p.name != "0" and p.is_dir():
+            with contextlib.suppress(OSError):
+                if (p / "U").read_text(errors="replace").rstrip().endswith("// ************************************************************************* //"):
+                    out.append(p.name)
+    return out
+
+
 @needs_foam
 def test_killed_interfoam_resumes_with_the_same_snakemake_command(tmp_path):
-    """SIGKILL to interFoam at t+ >= 0.5 of 1: the job fails (no run_status.json, the reason in
-    run_interrupted.json), the same snakemake command resumes from the last restart fields
-    (written every restart_every = 1 CPU s) and the extracted series is continuous and equal to an
-    uninterrupted run of the same scene, V_b and the film liquids within RESTART_REL."""
+    """SIGKILL to interFoam once it has written a restart point (every restart_every = 0.3 CPU s,
+    t+ ~0.05 here; a trigger on the solver's output, not on the clock), before t+ 0.4 of 0.5:
+    the job fails (no run_status.json, the reason in run_interrupted.json), the same
+    snakemake command resumes from the last restart fields and the extracted series is continuous
+    and equal to an uninterrupted run of the same scene, V_b and the film liquids within RESTART_REL."""
     cmd = [sys.executable] + _study(tmp_path)
     case = tmp_path / "res/dns/work/c"
+    runlog_path = tmp_path / "res/logs/dns/c.run.log"
     proc = subprocess.Popen(cmd, cwd=tmp_path, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
-        assert _wait_for(lambda: _log_time(case) >= 0.5, timeout=90), "interFoam did not reach t+ 0.5"
+        assert _wait_for(lambda: case.is_dir() and _restarts(case), timeout=300, every=0.05), "no restart point"
+        assert log_time(case) < 0.4, "the trigger came too late to leave a resumed part"
         pids = _pids_in(case, "interFoam")
         assert len(pids) == 1
-        restarts = [p.name for p in case.iterdir() if p.name[0].isdigit() and p.name != "0"]
-        assert restarts, "no restart fields written before the kill"
         os.kill(pids[0], signal.SIGKILL)
         out = proc.communicate(timeout=60)[0]
     finally:
@@ -106,9 +113,10 @@ def test_killed_interfoam_resumes_with_the_same_snakemake_command(tmp_path):
     assert not (case / "run_status.json").exists()
     intr = json.loads((case / "run_interrupted.json").read_text())
     assert intr["status"] == "interrupted" and "SIGKILL" in intr["reason"], intr
-    assert 0 < intr["t_last_written_plus"] < 1.0
-    runlog = (tmp_path / "res/logs/dns/c.run.log").read_text()
-    assert "progress c: t+ " in runlog and " of 1 (" in runlog      # the rule's log shows progress
+    assert 0 < intr["t_last_written_plus"] < 0.4
+    # the run's lines reach the rule's log (the progress lines themselves, at least one per
+    # progress_every wall s, are checked in test_cpu_budget_is_a_result_and_progress_lines_are_written)
+    assert "c: interrupted: interFoam stopped by SIGKILL" in runlog_path.read_text()
     again = subprocess.run(cmd, cwd=tmp_path, env=ENV, capture_output=True, text=True, timeout=120)
     assert again.returncode == 0, again.stderr[-3000:]
     assert "Nothing to be done" not in again.stdout + again.stderr
@@ -117,7 +125,7 @@ def test_killed_interfoam_resumes_with_the_same_snakemake_command(tmp_path):
     assert not (case / "run_interrupted.json").exists()
     frame = pd.read_csv(tmp_path / "res/dns/c/bridge.csv")
     t = frame["t_plus"].to_numpy()
-    assert t[-1] == pytest.approx(1.0) and (np.diff(t) > 0).all()
+    assert t[-1] == pytest.approx(0.5) and (np.diff(t) > 0).all()
     assert np.diff(t) == pytest.approx(0.05, abs=1e-6)       # continuous: every sample once
     # the same scene run without interruption (on the same mesh)
     import shutil
@@ -163,19 +171,20 @@ def test_second_run_in_a_folder_is_refused_and_the_solver_dies_with_its_driver(t
 def test_cpu_budget_is_a_result_and_progress_lines_are_written(tmp_path, capsys):
     """cpu_budget counts the solver's CPU seconds over all runs of a case (the log's ExecutionTime
     of the earlier segments plus this run): exceeded, the case is recorded as failed (a result,
-    unlike the wall limit), with its fields written. Meanwhile progress lines name the case, t+
+    unlike an interruption: a signal or the wall limit), with its fields written. Meanwhile progress lines name the case, t+
     of t_end, the CPU seconds and the time left."""
     from wetbridge.dns.run import cpu_seconds
 
     s, case = prepare(tmp_path, "c", **{**TINY, "t_end": 50.0})
-    st = run_case(case, poll=0.2, wall_limit=4)
-    assert st["status"] == "interrupted" and "wall time limit 4 s" in st["reason"]
+    with sigterm_when(lambda: log_time(case) >= 0.3):            # interrupted: its fields written
+        st = run_case(case, poll=0.2)
+    assert st["status"] == "interrupted" and "got SIGTERM" in st["reason"], st
     before = cpu_seconds((case / "log.interFoam").read_text())
     assert before > 0
     capsys.readouterr()
     st = run_case(case, poll=0.2, cpu_budget=before + 3.0, progress_every=0.5)
     assert st["status"] == "failed" and "CPU budget" in st["reason"], st
-    assert st["resumed_from_t_plus"] > 0                         # from the fields the wall-limit stop wrote
+    assert st["resumed_from_t_plus"] >= 0.3                      # from the fields the interrupted run wrote
     assert json.loads((case / "run_status.json").read_text())["status"] == "failed"
     assert not (case / "run_interrupted.json").exists()
     total = cpu_seconds((case / "log.interFoam").read_text())
@@ -195,7 +204,7 @@ def test_killed_snakemake_takes_the_solver_with_it(tmp_path):
     case = tmp_path / "res/dns/work/c"
     proc = subprocess.Popen(cmd, cwd=tmp_path, env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
-        assert _wait_for(lambda: _log_time(case) >= 0.3, timeout=90)
+        assert _wait_for(lambda: log_time(case) >= 0.3, timeout=90)
         assert len(_pids_in(case, "interFoam")) == 1
         proc.send_signal(signal.SIGKILL)
         proc.wait(10)

@@ -275,7 +275,7 @@ class Guard:
         if gone:
             raise Interrupted(gone)
         if self.wall_limit and time.time() - self.t0 > self.wall_limit:
-            raise Interrupted(f"wall time limit {self.wall_limit:.0f} s exceeded")
+            raise Interrupted(f"wall time limit {self.wall_limit:g} s exceeded")
 
 
 def fmt_seconds(s: float) -> str:
