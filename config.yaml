@@ -49,7 +49,8 @@ analysis:
     contact_angle_deg: 0.0
 
 # DNS (docs/physics.md §2-§3): interFoam bridge filling between two coated spheres, one chain of jobs per
-# case (render -> mesh -> initialise -> run -> extract); failed cases go to results/dns/failures.csv.
+# case (render -> mesh -> initialise -> run -> extract); failed cases go to results/dns/failures.csv
+# (written once every case has a result: an interrupted one is resumed by the same command first).
 # Lengths over R2 (S is HALF the gap), times in t+. Demo: three coarse body-fitted cases (dx/h = 0.33), 1 min 45 s on 2 cores.
 dns:
   enabled: true

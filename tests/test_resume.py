@@ -117,12 +117,15 @@ def test_killed_interfoam_resumes_with_the_same_snakemake_command(tmp_path):
     # the run's lines reach the rule's log (the progress lines themselves, at least one per
     # progress_every wall s, are checked in test_cpu_budget_is_a_result_and_progress_lines_are_written)
     assert "c: interrupted: interFoam stopped by SIGKILL" in runlog_path.read_text()
+    failures = tmp_path / "res/dns/failures.csv"
+    assert not failures.exists()          # an interrupted case is no result: no summary without it
     again = subprocess.run(cmd, cwd=tmp_path, env=ENV, capture_output=True, text=True, timeout=120)
     assert again.returncode == 0, again.stderr[-3000:]
     assert "Nothing to be done" not in again.stdout + again.stderr
     st = json.loads((tmp_path / "res/dns/c/status.json").read_text())
     assert st["status"] == "ok" and st["resumed_from_t_plus"] == pytest.approx(intr["t_last_written_plus"]), st
     assert not (case / "run_interrupted.json").exists()
+    assert pd.read_csv(failures).empty    # written once the resumed case has its result (ok)
     frame = pd.read_csv(tmp_path / "res/dns/c/bridge.csv")
     t = frame["t_plus"].to_numpy()
     assert t[-1] == pytest.approx(0.5) and (np.diff(t) > 0).all()

@@ -6,7 +6,9 @@
 # A stage that fails (render, mesh, initialise, run, extract) still writes its outputs in a failed
 # form ("failed" + reason; scripts/dns_prepare.py, dns_run.py, dns_finish.py) and exits 0: the next
 # stage passes the reason on, the DAG goes on without checkpoints, and failures.csv lists every
-# failed case with its stage and reason. Each job also depends on its code (common.smk: code()).
+# failed case with its stage and reason. An interrupted run is no result: dns_run exits 3 without
+# outputs (run_interrupted.json in the case folder), so failures.csv waits until the same command
+# has resumed and finished it. Each job also depends on its code (common.smk: code()).
 from wetbridge.dns.run import SolverUnavailable, interfoam_binary
 from wetbridge.dns.scene import expand_cases
 
