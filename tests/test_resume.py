@@ -65,11 +65,11 @@ DNS_DEFAULTS = {"R1": 1.0, "R2": 1.0, "Re": 1.0, "rho_ratio": 100.0, "mu_ratio":
                 **TINY, "t_end": 0.5, "sample_interval": 0.05}
 
 
-def _study(tmp_path, run=None):
+def _study(tmp_path, run=None, t_end=DNS_DEFAULTS["t_end"]):
     study = {"study": {"name": "resume", "results": "res"}, "analysis": {"enabled": False},
              "closures": {"enabled": False}, "dem": {"enabled": False},
              "dns": {"enabled": True, "cases": [{"name": "c"}], "verification": {"dx_over_h": []},
-                     "defaults": DNS_DEFAULTS,
+                     "defaults": {**DNS_DEFAULTS, "t_end": t_end},
                      "run": {"poll": 0.2, "restart_every": 0.3, "progress_every": 1.0, **(run or {})}}}
     cfg = tmp_path / "study.yaml"
     cfg.write_text(yaml.safe_dump(study))
@@ -203,11 +203,11 @@ def test_cpu_budget_is_a_result_and_progress_lines_are_written(tmp_path, capsys)
 def test_killed_snakemake_takes_the_solver_with_it(tmp_path):
     """snakemake killed with SIGKILL (its jobs are not told): the driver sees its snakemake die,
     stops interFoam with its fields written, records the interruption and leaves no result."""
-    cmd = [sys.executable] + _study(tmp_path, run={"restart_every": 0})
+    cmd = [sys.executable] + _study(tmp_path, run={"restart_every": 0}, t_end=5.0)   # killed long before its end
     case = tmp_path / "res/dns/work/c"
     proc = subprocess.Popen(cmd, cwd=tmp_path, env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
-        assert _wait_for(lambda: log_time(case) >= 0.3, timeout=90)
+        assert _wait_for(lambda: log_time(case) >= 0.3, timeout=300)   # a wait, not a race: the run lasts to t+ 5
         assert len(_pids_in(case, "interFoam")) == 1
         proc.send_signal(signal.SIGKILL)
         proc.wait(10)
