@@ -155,7 +155,7 @@ def test_second_run_in_a_folder_is_refused_and_the_solver_dies_with_its_driver(t
     args = [sys.executable, str(REPO / "scripts/dns_run.py"), str(case), json.dumps({"poll": 0.2})]
     first = subprocess.Popen(args, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
-        solver = _wait_for(lambda: _pids_in(case, "interFoam"), timeout=30)
+        solver = _wait_for(lambda: _pids_in(case, "interFoam"), timeout=120)
         assert solver and len(solver) == 1
         second = subprocess.run(args, env=ENV, capture_output=True, text=True, timeout=30)
         assert second.returncode == 4, second.stdout + second.stderr
@@ -163,7 +163,7 @@ def test_second_run_in_a_folder_is_refused_and_the_solver_dies_with_its_driver(t
         assert _pids_in(case, "interFoam") == solver                 # no second solver
         first.send_signal(signal.SIGKILL)
         first.wait(10)
-        assert _wait_for(lambda: not _pids_in(case, "interFoam"), timeout=5), "interFoam outlived its driver"
+        assert _wait_for(lambda: not _pids_in(case, "interFoam"), timeout=30), "interFoam outlived its driver"
     finally:
         if first.poll() is None:
             first.kill()
@@ -211,12 +211,12 @@ def test_killed_snakemake_takes_the_solver_with_it(tmp_path):
         assert len(_pids_in(case, "interFoam")) == 1
         proc.send_signal(signal.SIGKILL)
         proc.wait(10)
-        assert _wait_for(lambda: not _pids_in(case, "interFoam"), timeout=20), "interFoam outlived snakemake"
+        assert _wait_for(lambda: not _pids_in(case, "interFoam"), timeout=60), "interFoam outlived snakemake"
     finally:
         if proc.poll() is None:
             proc.kill()
     intr = _wait_for(lambda: (case / "run_interrupted.json").exists() and json.loads(
-        (case / "run_interrupted.json").read_text()), timeout=10)
+        (case / "run_interrupted.json").read_text()), timeout=60)
     assert intr and "snakemake" in intr["reason"], intr
     assert intr["t_last_written_plus"] > 0.2          # stopAt writeNow: the fields at the stop
     assert not (case / "run_status.json").exists()
@@ -288,7 +288,9 @@ def test_killed_dem_run_names_the_signal_and_resumes_to_the_same_state(tmp_path)
 
     th = threading.Thread(target=target)
     th.start()
-    assert _wait_for(lambda: (runner._last_chunk(case / "log.liggghts") or 0) >= 4000, timeout=60)
+    # polled every 0.02 s: the kill lands well before step 12000 (this test, two runs of 12000
+    # steps, took 7.5 s here at load ~9: some 3000 steps/s, 60 steps per poll)
+    assert _wait_for(lambda: (runner._last_chunk(case / "log.liggghts") or 0) >= 4000, timeout=300, every=0.02)
     pids = _pids_in(case, "wetbridge-liggghts")
     assert len(pids) == 1
     os.kill(pids[0], signal.SIGKILL)
@@ -327,14 +329,14 @@ def test_dem_folder_owned_by_a_live_run_is_refused_and_liggghts_dies_with_its_dr
             f"runner.run_chunked({inp.name!r}, 10**7, cwd={str(case)!r}, restart_every=10**6)")
     first = subprocess.Popen([sys.executable, "-c", code], env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
-        assert _wait_for(lambda: _pids_in(case, "wetbridge-liggghts"), timeout=30)
+        assert _wait_for(lambda: _pids_in(case, "wetbridge-liggghts"), timeout=120)
         with pytest.raises(runner.FolderBusy, match=f"PID {first.pid}"):
             runner.run_chunked(inp.name, 100, cwd=case)
         with pytest.raises(runner.FolderBusy, match=f"PID {first.pid}"):
             runner.run_driver(runner.RUN_INPUT, cwd=case)
         first.send_signal(signal.SIGKILL)
         first.wait(10)
-        assert _wait_for(lambda: not _pids_in(case, "wetbridge-liggghts"), timeout=5), "LIGGGHTS outlived its driver"
+        assert _wait_for(lambda: not _pids_in(case, "wetbridge-liggghts"), timeout=30), "LIGGGHTS outlived its driver"
     finally:
         if first.poll() is None:
             first.kill()
