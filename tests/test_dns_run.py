@@ -27,6 +27,8 @@ pytestmark = [pytest.mark.openfoam,
               pytest.mark.skipif(shutil.which("interFoam") is None, reason="OpenFOAM not installed")]
 
 TINY = dict(mesh_type="cartesian", h1=0.1, h2=0.1, S=0.01, dx_over_h=0.5, domain=2.0, t_end=1.0, sample_interval=0.05)
+# TINY with the Scene defaults a config must state (wetbridge.dns.REQUIRED_KEYS), as a case row
+TINY_STATED = {"R1": 1.0, "R2": 1.0, "Re": 1.0, "rho_ratio": 100.0, "mu_ratio": 50.0, "dt": 5.0e-3, **TINY}
 
 
 def prepare(root, name, **kw):
@@ -425,9 +427,9 @@ def test_bodyfitted_refused_without_the_patched_solver(tmp_path, monkeypatch):
     from wetbridge.dns import check_config
 
     monkeypatch.setenv("WETBRIDGE_PATCHED_INTERFOAM", str(STOCK_INTERFOAM))  # not patched
-    probs = check_config({"enabled": True, "cases": [{"name": "bf", "mesh_type": "bodyfitted"}]})
-    assert len(probs) == 1 and "mesh_type bodyfitted needs the patched interFoam" in probs[0]
-    assert check_config({"enabled": True, "cases": [{"name": "c", "mesh_type": "cartesian"}]}) == []
+    probs = check_config({"enabled": True, "cases": [{**TINY_STATED, "name": "bf", "mesh_type": "bodyfitted"}]})
+    assert len(probs) == 1 and "mesh_type bodyfitted needs the patched interFoam" in probs[0], probs
+    assert check_config({"enabled": True, "cases": [{**TINY_STATED, "name": "c", "mesh_type": "cartesian"}]}) == []
     s, case = prepare(tmp_path, "bf", **BODYFIT, t_end=0.05)
     st = run_case(case)
     assert st["status"] == "failed" and "needs the patched interFoam" in st["reason"]
@@ -494,7 +496,7 @@ def test_run_killed_from_outside_is_not_a_divergence(tmp_path):
     th = threading.Thread(target=lambda: out.update(st=run_case(case, poll=0.2)))
     th.start()
     pid, t0 = None, time.time()
-    while pid is None and time.time() - t0 < 60:
+    while pid is None and time.time() - t0 < 300:   # a wait (the run lasts to t+ 50), not a race
         time.sleep(0.5)
         log = case / "log.interFoam"
         if not (log.exists() and log.read_text(errors="replace").count("\nTime = ") > 3):

@@ -18,7 +18,7 @@ import yaml
 
 from conftest import REPO
 from test_dem import _dump
-from test_dns_run import TINY, log_time, prepare, sigterm_when
+from test_dns_run import TINY, TINY_STATED, log_time, prepare, sigterm_when
 
 from wetbridge import procs
 from wetbridge.dem import inputs, runner, scenes
@@ -59,10 +59,9 @@ def _wait_for(cond, timeout=60.0, every=0.2):
 
 
 # ------------------------------------------------------------------ DNS through Snakemake
-# a study states every physical key of a case (wetbridge.dns.REQUIRED_KEYS): the Scene defaults
-# that prepare() gets implicitly, written out, so that both runs have the same scene
-DNS_DEFAULTS = {"R1": 1.0, "R2": 1.0, "Re": 1.0, "rho_ratio": 100.0, "mu_ratio": 50.0, "dt": 5.0e-3,
-                **TINY, "t_end": 0.5, "sample_interval": 0.05}
+# a study states every physical key of a case (wetbridge.dns.REQUIRED_KEYS): TINY_STATED, the
+# Scene defaults that prepare() gets implicitly written out, so that both runs have the same scene
+DNS_DEFAULTS = {**TINY_STATED, "t_end": 0.5, "sample_interval": 0.05}
 
 
 def _study(tmp_path, run=None, t_end=DNS_DEFAULTS["t_end"]):
