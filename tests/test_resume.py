@@ -223,7 +223,8 @@ def test_killed_snakemake_takes_the_solver_with_it(tmp_path):
 
 @needs_foam
 def test_a_time_killed_while_written_or_before_its_sample_is_no_restart_point(tmp_path):
-    """A kill while interFoam writes a time (a field without its closing line) or after it wrote
+    """A kill while interFoam writes a time (a field without its closing line, also one 0/ does
+    not have, such as alphaPhi0.water) or after it wrote
     the fields of a sampled time but before it sampled it (interFoam samples at the start of the
     next step, never at the time it starts from) must not be resumed from: the run goes back to
     the time before, and the series stays complete."""
@@ -248,6 +249,10 @@ def test_a_time_killed_while_written_or_before_its_sample_is_no_restart_point(tm
     f.write_bytes(f.read_bytes()[: f.stat().st_size // 3])          # 0.3 written, its sample cut short
     assert _restart_point(case, scene) == pytest.approx(0.2)
     assert not (case / "0.3").exists() and (case / "0.2").is_dir()
+    # a field that 0/ does not have (the flux a restart reads; written after U): killed there
+    flux = case / "0.2/alphaPhi0.water"
+    flux.write_bytes(flux.read_bytes()[: flux.stat().st_size // 2])
+    assert _restart_point(case, scene) is None and not (case / "0.2").exists()
 
 
 # ------------------------------------------------------------------ DEM

@@ -363,7 +363,11 @@ def _restart_problem(case_dir: Path, name: str, t: float, sample_every: float) -
     samples at the start of the next step, and never at the time it starts from) leaves a hole in
     the series: that time is no restart point either (the run goes back to the one before)."""
     d = case_dir / name
-    for f in ["uniform/time"] + [p.name for p in (case_dir / "0").iterdir() if p.is_file()]:
+    # the fields of 0/ and uniform/time must be there; every file written there must be complete,
+    # the old-time and flux fields a restart reads as well (U_0, phi_0, alphaPhi0.water, ...)
+    need = ["uniform/time"] + [p.name for p in (case_dir / "0").iterdir() if p.is_file()]
+    written = [str(p.relative_to(d)) for sub in (d, d / "uniform") if sub.is_dir() for p in sub.iterdir() if p.is_file()]
+    for f in need + sorted(set(written) - set(need)):
         try:
             with open(d / f, "rb") as fh:
                 fh.seek(max(0, fh.seek(0, os.SEEK_END) - 200))
