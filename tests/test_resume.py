@@ -77,12 +77,20 @@ def _study(tmp_path, run=None, t_end=DNS_DEFAULTS["t_end"]):
 
 
 def _restarts(case: Path) -> list[str]:
-    """Time directories after 0 whose fields are complete (the last file written: U, closed)."""
+    """Time directories after 0 written completely: uniform/time and the fields of 0/ there, and
+    every file of the directory and of its uniform/ closed by OpenFOAM's footer line."""
+    from wetbridge.dns.run import FOAM_FOOTER
+
+    if not (case / "0").is_dir():
+        return []
+    fields = [f.name for f in (case / "0").iterdir() if f.is_file()]
     out = []
     for p in case.iterdir():
         if p.name[0].isdigit() and p.name != "0" and p.is_dir():
+            files = [f for sub in (p, p / "uniform") if sub.is_dir() for f in sub.iterdir() if f.is_file()]
             with contextlib.suppress(OSError):
-                if (p / "U").read_text(errors="replace").rstrip().endswith("// ************************************************************************* //"):
+                if (p / "uniform/time").is_file() and all((p / f).is_file() for f in fields) and all(
+                        f.read_bytes().rstrip().endswith(FOAM_FOOTER) for f in files):
                     out.append(p.name)
     return out
 
@@ -113,6 +121,9 @@ def test_killed_interfoam_resumes_with_the_same_snakemake_command(tmp_path):
     intr = json.loads((case / "run_interrupted.json").read_text())
     assert intr["status"] == "interrupted" and "SIGKILL" in intr["reason"], intr
     assert 0 < intr["t_last_written_plus"] < 0.4
+    # the resume point: the last time written completely (a later one the kill cut short is dropped)
+    t_restart = max(float(n) for n in _restarts(case))     # t_ref = 1 here
+    assert t_restart <= intr["t_last_written_plus"]
     # the run's lines reach the rule's log (the progress lines themselves, at least one per
     # progress_every wall s, are checked in test_cpu_budget_is_a_result_and_progress_lines_are_written)
     assert "c: interrupted: interFoam stopped by SIGKILL" in runlog_path.read_text()
@@ -122,7 +133,7 @@ def test_killed_interfoam_resumes_with_the_same_snakemake_command(tmp_path):
     assert again.returncode == 0, again.stderr[-3000:]
     assert "Nothing to be done" not in again.stdout + again.stderr
     st = json.loads((tmp_path / "res/dns/c/status.json").read_text())
-    assert st["status"] == "ok" and st["resumed_from_t_plus"] == pytest.approx(intr["t_last_written_plus"]), st
+    assert st["status"] == "ok" and st["resumed_from_t_plus"] == pytest.approx(t_restart), st
     assert not (case / "run_interrupted.json").exists()
     assert pd.read_csv(failures).empty    # written once the resumed case has its result (ok)
     frame = pd.read_csv(tmp_path / "res/dns/c/bridge.csv")
