@@ -491,3 +491,56 @@ def test_dem_config_schema_and_checks():
         config.validate({"dem": {"enabled": True, "bed": {"n_side": 1}}})
     with pytest.raises(config.ConfigError, match="dem.binary.closure: 'nowhere.yaml' is neither"):
         config.validate({"dem": {"enabled": True, "binary": {"closure": "nowhere.yaml"}}})
+
+
+def test_solver_output_that_is_not_utf8_is_read_with_replacement(tmp_path):
+    """LIGGGHTS echoes its input and names the failing command in its error; bytes there that are
+    not UTF-8 reach the runner's stdout reader and the log: read with U+FFFD in their place, the
+    error is reported (DemError with the message), not a UnicodeDecodeError."""
+    case = tmp_path / "c"
+    case.mkdir()
+    (case / "in.print").write_bytes(b'units si\nprint "caf\xe9 \xff done"\n')  # Latin-1, then a stray byte
+    out = runner.run_driver("in.print", cwd=case)
+    assert "caf\ufffd \ufffd done" in out, out[-500:]
+    (case / "in.bad").write_bytes(b"units si\nbad_\xff\xfe_command 1\n")
+    with pytest.raises(runner.DemError) as info:
+        runner.run_driver("in.bad", cwd=case)
+    msg = str(info.value)
+    assert "Unknown command" in msg and "bad_\ufffd\ufffd_command" in msg, msg
+    log = case / "log.liggghts"
+    assert b"bad_\xff\xfe_command" in log.read_bytes()
+    with pytest.raises(runner.DemError) as info:   # no stdout (a killed run's is lost): the log's tail
+        runner._check(["wetbridge-liggghts"], 1, "", log)
+    assert "bad_\ufffd\ufffd_command" in str(info.value)
+
+
+def test_stage_contact_angle_reaches_the_fix(tmp_path):
+    """dem.binary.contact_angle_deg = 20 (study.binary_collisions, model A, h0+ 0.01: ruptures
+    after the rebound): the approach follows the Python solution at 20 deg (its forces, 6.14)
+    within 1e-3 of the scales (measured 1.3e-5), and the bridge breaks where
+    forces.rupture_distance(V_b, 20 deg) lies, 1.17 times its 0 deg value: between the last
+    sample with the bridge and the first without (5 steps apart). dem.bed.contact_angle_deg
+    reaches the bed's fix line (study.bed)."""
+    import pandas as pd
+
+    from wetbridge.dem import study
+
+    theta = math.radians(20.0)
+    s = study.binary_collisions({"models": ["A"], "h0_plus": 0.01, "contact_angle_deg": 20.0,
+                                 "steps_per_crossing": 1000}, tmp_path / "binary")
+    m = s["models"]["A"]
+    assert m["outcome_dem"] == m["outcome_python"] == "rupture"
+    assert m["approach_max_dev_D_over_Drup"] < 1e-3 and m["approach_max_dev_u_over_ut"] < 1e-3
+    df = pd.read_csv(tmp_path / "binary/binary_A.csv")
+    touched = int(np.flatnonzero(df.D.values < 0)[0])
+    gone = touched + int(np.argmax(df.bridges.values[touched:] == 0))
+    assert df.bridges.values[gone] == 0 and df.bridges.values[gone - 1] == 1
+    V = df.V_b.values[gone - 1]
+    d20, d0 = float(forces.rupture_distance(V, theta)), float(forces.rupture_distance(V, 0.0))
+    assert d20 > 1.15 * d0
+    # 1e-9 relative: the gap here and in the fix differ by round-off only
+    assert df.D.values[gone - 1] <= d20 * (1 + 1e-9) < df.D.values[gone] * (1 + 2e-9)
+    study.bed({"n_side": 3, "steps": 20, "vtk_every": 0, "contact_angle_deg": 20.0}, tmp_path / "bed")
+    fix = [ln for ln in (tmp_path / "bed/case/in.liggghts").read_text().splitlines() if "wet/bridge" in ln]
+    got = re.search(r"contact_angle (\S+)", fix[0])
+    assert got and float(got.group(1)) == pytest.approx(theta, rel=1e-12), fix

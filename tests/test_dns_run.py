@@ -6,15 +6,18 @@ symmetric half mesh reproducing the full mesh, a diverging case recorded as fail
 into "failed" outputs and failures.csv), a run killed half-way resuming from its last written
 time, and film rupture stopping a case built to rupture.
 """
+import contextlib
 import json
+import os
 import shutil
+import signal
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 import pandas as pd
 import pytest
-from test_dns_case import STATED
 
 from wetbridge.dns.case import initialise_case, render_case, render_mesh_case
 from wetbridge.dns.run import make_mesh, read_dat, run_case
@@ -24,6 +27,8 @@ pytestmark = [pytest.mark.openfoam,
               pytest.mark.skipif(shutil.which("interFoam") is None, reason="OpenFOAM not installed")]
 
 TINY = dict(mesh_type="cartesian", h1=0.1, h2=0.1, S=0.01, dx_over_h=0.5, domain=2.0, t_end=1.0, sample_interval=0.05)
+# TINY with the Scene defaults a config must state (wetbridge.dns.REQUIRED_KEYS), as a case row
+TINY_STATED = {"R1": 1.0, "R2": 1.0, "Re": 1.0, "rho_ratio": 100.0, "mu_ratio": 50.0, "dt": 5.0e-3, **TINY}
 
 
 def prepare(root, name, **kw):
@@ -36,6 +41,40 @@ def prepare(root, name, **kw):
     render_case(s, case)
     initialise_case(s, case, mesh)
     return s, case
+
+
+def log_time(case: Path) -> float:
+    """Last ``Time =`` of the case's interFoam log (0 if none yet)."""
+    try:
+        lines = [ln for ln in (case / "log.interFoam").read_text(errors="replace").splitlines() if ln.startswith("Time = ")]
+    except FileNotFoundError:
+        return 0.0
+    return float(lines[-1].split()[-1]) if lines else 0.0
+
+
+@contextlib.contextmanager
+def sigterm_when(cond, every=0.1):
+    """SIGTERM to this process (the run's driver, as a batch system or a user sends it) once
+    ``cond()`` holds: an interruption triggered by what the solver has written, not by the clock,
+    so the run is interrupted at the same point whatever the machine's load. Outside
+    :func:`wetbridge.procs.interruptible` (a signal after the run ended) SIGTERM is ignored."""
+    done = threading.Event()
+    old = signal.signal(signal.SIGTERM, lambda *_: None)
+
+    def watch():
+        while not done.wait(every):
+            if cond():
+                os.kill(os.getpid(), signal.SIGTERM)
+                return
+
+    th = threading.Thread(target=watch, daemon=True)
+    th.start()
+    try:
+        yield
+    finally:
+        done.set()
+        th.join()
+        signal.signal(signal.SIGTERM, old)
 
 
 def extract(case):
@@ -120,12 +159,15 @@ def test_divergence_is_recorded_and_turned_into_failed_outputs(tmp_path):
 
 
 def test_killed_run_resumes_from_last_written_time(tmp_path):
+    """SIGTERM to the driver once interFoam is past t+ 0.3 of 2 (the fields of 0.1-0.3 written):
+    interrupted with its fields written at the stop, then resumed from there to the end."""
     s, case = prepare(tmp_path, "resume", **{**TINY, "t_end": 2.0, "write_interval": 0.1})
-    st = run_case(case, wall_limit=2.5, poll=0.2)
-    assert st["status"] == "interrupted" and "wall time" in st["reason"]     # not a result: resumable
+    with sigterm_when(lambda: log_time(case) >= 0.3):
+        st = run_case(case, poll=0.2)
+    assert st["status"] == "interrupted" and "got SIGTERM" in st["reason"], st    # not a result: resumable
     assert not (case / "run_status.json").exists() and (case / "run_interrupted.json").exists()
     t_kill = st["t_last_written_plus"]
-    assert 0 < t_kill < 2.0
+    assert 0.3 <= t_kill < 2.0
     assert t_kill == pytest.approx(st["t_reached_plus"], abs=0.011)   # stopAt writeNow: fields at the stop
     st2 = run_case(case, poll=0.5)
     assert st2["status"] == "ok"
@@ -135,6 +177,17 @@ def test_killed_run_resumes_from_last_written_time(tmp_path):
     assert log.count("Starting time loop") == 2
     st3 = run_case(case, poll=0.2)  # a finished case run again (e.g. rerun by Snakemake) stays "ok"
     assert st3["status"] == "ok" and st3["resumed_from_t_plus"] == pytest.approx(2.0)
+
+
+def test_wall_limit_interrupts_the_run(tmp_path):
+    """The wall limit is an interruption, not a result. A limit of 0.5 s against a run of t+ 50
+    (minutes of CPU on any machine): interrupted whatever the load, wherever the solver was."""
+    s, case = prepare(tmp_path, "wall", **{**TINY, "t_end": 50.0})
+    st = run_case(case, wall_limit=0.5, poll=0.2, stop_grace=10.0)
+    assert st["status"] == "interrupted" and "wall time limit" in st["reason"], st
+    assert not (case / "run_status.json").exists()
+    assert json.loads((case / "run_interrupted.json").read_text())["status"] == "interrupted"
+    assert st["t_reached_plus"] < 50.0
 
 
 def test_rerendered_case_starts_afresh_and_a_foreign_field_is_an_error_not_a_divergence(tmp_path):
@@ -374,9 +427,9 @@ def test_bodyfitted_refused_without_the_patched_solver(tmp_path, monkeypatch):
     from wetbridge.dns import check_config
 
     monkeypatch.setenv("WETBRIDGE_PATCHED_INTERFOAM", str(STOCK_INTERFOAM))  # not patched
-    probs = check_config({"enabled": True, "defaults": STATED, "cases": [{"name": "bf", "mesh_type": "bodyfitted"}]})
-    assert len(probs) == 1 and "mesh_type bodyfitted needs the patched interFoam" in probs[0]
-    assert check_config({"enabled": True, "defaults": STATED, "cases": [{"name": "c", "mesh_type": "cartesian"}]}) == []
+    probs = check_config({"enabled": True, "cases": [{**TINY_STATED, "name": "bf", "mesh_type": "bodyfitted"}]})
+    assert len(probs) == 1 and "mesh_type bodyfitted needs the patched interFoam" in probs[0], probs
+    assert check_config({"enabled": True, "cases": [{**TINY_STATED, "name": "c", "mesh_type": "cartesian"}]}) == []
     s, case = prepare(tmp_path, "bf", **BODYFIT, t_end=0.05)
     st = run_case(case)
     assert st["status"] == "failed" and "needs the patched interFoam" in st["reason"]
@@ -443,7 +496,7 @@ def test_run_killed_from_outside_is_not_a_divergence(tmp_path):
     th = threading.Thread(target=lambda: out.update(st=run_case(case, poll=0.2)))
     th.start()
     pid, t0 = None, time.time()
-    while pid is None and time.time() - t0 < 60:
+    while pid is None and time.time() - t0 < 300:   # a wait (the run lasts to t+ 50), not a race
         time.sleep(0.5)
         log = case / "log.interFoam"
         if not (log.exists() and log.read_text(errors="replace").count("\nTime = ") > 3):

@@ -1,6 +1,7 @@
 """Interrupted runs are not results and resume; one solver per folder; the solver dies with its
 driver. Real interFoam and LIGGGHTS on tiny cases (wetbridge.procs, wetbridge.dns.run,
 wetbridge.dem.runner.run_chunked)."""
+import contextlib
 import json
 import os
 import signal
@@ -17,8 +18,7 @@ import yaml
 
 from conftest import REPO
 from test_dem import _dump
-from test_dns_case import STATED
-from test_dns_run import TINY, prepare
+from test_dns_run import TINY, TINY_STATED, log_time, prepare, sigterm_when
 
 from wetbridge import procs
 from wetbridge.dem import inputs, runner, scenes
@@ -58,46 +58,59 @@ def _wait_for(cond, timeout=60.0, every=0.2):
     return None
 
 
-def _log_time(case: Path) -> float:
-    """Last ``Time =`` of the case's interFoam log (0 if none yet)."""
-    try:
-        lines = [ln for ln in (case / "log.interFoam").read_text(errors="replace").splitlines() if ln.startswith("Time = ")]
-    except FileNotFoundError:
-        return 0.0
-    return float(lines[-1].split()[-1]) if lines else 0.0
-
-
 # ------------------------------------------------------------------ DNS through Snakemake
-DNS_DEFAULTS = {**STATED, **TINY, "dt": 5.0e-3, "t_end": 1.0, "sample_interval": 0.05}
+# a study states every physical key of a case (wetbridge.dns.REQUIRED_KEYS): TINY_STATED, the
+# Scene defaults that prepare() gets implicitly written out, so that both runs have the same scene
+DNS_DEFAULTS = {**TINY_STATED, "t_end": 0.5, "sample_interval": 0.05}
 
 
-def _study(tmp_path, run=None):
+def _study(tmp_path, run=None, t_end=DNS_DEFAULTS["t_end"]):
     study = {"study": {"name": "resume", "results": "res"}, "analysis": {"enabled": False},
              "closures": {"enabled": False}, "dem": {"enabled": False},
              "dns": {"enabled": True, "cases": [{"name": "c"}], "verification": {"dx_over_h": []},
-                     "defaults": DNS_DEFAULTS,
-                     "run": {"poll": 0.2, "restart_every": 1.0, "progress_every": 1.0, **(run or {})}}}
+                     "defaults": {**DNS_DEFAULTS, "t_end": t_end},
+                     "run": {"poll": 0.2, "restart_every": 0.3, "progress_every": 1.0, **(run or {})}}}
     cfg = tmp_path / "study.yaml"
     cfg.write_text(yaml.safe_dump(study))
     return ["-m", "snakemake", "-s", str(REPO / "Snakefile"), "--cores", "1", "-d", str(tmp_path),
             "--configfile", str(cfg), "--rerun-incomplete"]
 
 
+def _restarts(case: Path) -> list[str]:
+    """Time directories after 0 written completely: uniform/time and the fields of 0/ there, and
+    every file of the directory and of its uniform/ closed by OpenFOAM's footer line."""
+    from wetbridge.dns.run import FOAM_FOOTER
+
+    if not (case / "0").is_dir():
+        return []
+    fields = [f.name for f in (case / "0").iterdir() if f.is_file()]
+    out = []
+    for p in case.iterdir():
+        if p.name[0].isdigit() and p.name != "0" and p.is_dir():
+            files = [f for sub in (p, p / "uniform") if sub.is_dir() for f in sub.iterdir() if f.is_file()]
+            with contextlib.suppress(OSError):
+                if (p / "uniform/time").is_file() and all((p / f).is_file() for f in fields) and all(
+                        f.read_bytes().rstrip().endswith(FOAM_FOOTER) for f in files):
+                    out.append(p.name)
+    return out
+
+
 @needs_foam
 def test_killed_interfoam_resumes_with_the_same_snakemake_command(tmp_path):
-    """SIGKILL to interFoam at t+ >= 0.5 of 1: the job fails (no run_status.json, the reason in
-    run_interrupted.json), the same snakemake command resumes from the last restart fields
-    (written every restart_every = 1 CPU s) and the extracted series is continuous and equal to an
-    uninterrupted run of the same scene, V_b and the film liquids within RESTART_REL."""
+    """SIGKILL to interFoam once it has written a restart point (every restart_every = 0.3 CPU s,
+    t+ ~0.05 here; a trigger on the solver's output, not on the clock), before t+ 0.4 of 0.5:
+    the job fails (no run_status.json, the reason in run_interrupted.json), the same
+    snakemake command resumes from the last restart fields and the extracted series is continuous
+    and equal to an uninterrupted run of the same scene, V_b and the film liquids within RESTART_REL."""
     cmd = [sys.executable] + _study(tmp_path)
     case = tmp_path / "res/dns/work/c"
+    runlog_path = tmp_path / "res/logs/dns/c.run.log"
     proc = subprocess.Popen(cmd, cwd=tmp_path, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
-        assert _wait_for(lambda: _log_time(case) >= 0.5, timeout=90), "interFoam did not reach t+ 0.5"
+        assert _wait_for(lambda: case.is_dir() and _restarts(case), timeout=300, every=0.05), "no restart point"
+        assert log_time(case) < 0.4, "the trigger came too late to leave a resumed part"
         pids = _pids_in(case, "interFoam")
         assert len(pids) == 1
-        restarts = [p.name for p in case.iterdir() if p.name[0].isdigit() and p.name != "0"]
-        assert restarts, "no restart fields written before the kill"
         os.kill(pids[0], signal.SIGKILL)
         out = proc.communicate(timeout=60)[0]
     finally:
@@ -107,18 +120,25 @@ def test_killed_interfoam_resumes_with_the_same_snakemake_command(tmp_path):
     assert not (case / "run_status.json").exists()
     intr = json.loads((case / "run_interrupted.json").read_text())
     assert intr["status"] == "interrupted" and "SIGKILL" in intr["reason"], intr
-    assert 0 < intr["t_last_written_plus"] < 1.0
-    runlog = (tmp_path / "res/logs/dns/c.run.log").read_text()
-    assert "progress c: t+ " in runlog and " of 1 (" in runlog      # the rule's log shows progress
+    assert 0 < intr["t_last_written_plus"] < 0.4
+    # the resume point: the last time written completely (a later one the kill cut short is dropped)
+    t_restart = max(float(n) for n in _restarts(case))     # t_ref = 1 here
+    assert t_restart <= intr["t_last_written_plus"]
+    # the run's lines reach the rule's log (the progress lines themselves, at least one per
+    # progress_every wall s, are checked in test_cpu_budget_is_a_result_and_progress_lines_are_written)
+    assert "c: interrupted: interFoam stopped by SIGKILL" in runlog_path.read_text()
+    failures = tmp_path / "res/dns/failures.csv"
+    assert not failures.exists()          # an interrupted case is no result: no summary without it
     again = subprocess.run(cmd, cwd=tmp_path, env=ENV, capture_output=True, text=True, timeout=120)
     assert again.returncode == 0, again.stderr[-3000:]
     assert "Nothing to be done" not in again.stdout + again.stderr
     st = json.loads((tmp_path / "res/dns/c/status.json").read_text())
-    assert st["status"] == "ok" and st["resumed_from_t_plus"] == pytest.approx(intr["t_last_written_plus"]), st
+    assert st["status"] == "ok" and st["resumed_from_t_plus"] == pytest.approx(t_restart), st
     assert not (case / "run_interrupted.json").exists()
+    assert pd.read_csv(failures).empty    # written once the resumed case has its result (ok)
     frame = pd.read_csv(tmp_path / "res/dns/c/bridge.csv")
     t = frame["t_plus"].to_numpy()
-    assert t[-1] == pytest.approx(1.0) and (np.diff(t) > 0).all()
+    assert t[-1] == pytest.approx(0.5) and (np.diff(t) > 0).all()
     assert np.diff(t) == pytest.approx(0.05, abs=1e-6)       # continuous: every sample once
     # the same scene run without interruption (on the same mesh)
     import shutil
@@ -145,7 +165,7 @@ def test_second_run_in_a_folder_is_refused_and_the_solver_dies_with_its_driver(t
     args = [sys.executable, str(REPO / "scripts/dns_run.py"), str(case), json.dumps({"poll": 0.2})]
     first = subprocess.Popen(args, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
-        solver = _wait_for(lambda: _pids_in(case, "interFoam"), timeout=30)
+        solver = _wait_for(lambda: _pids_in(case, "interFoam"), timeout=120)
         assert solver and len(solver) == 1
         second = subprocess.run(args, env=ENV, capture_output=True, text=True, timeout=30)
         assert second.returncode == 4, second.stdout + second.stderr
@@ -153,7 +173,7 @@ def test_second_run_in_a_folder_is_refused_and_the_solver_dies_with_its_driver(t
         assert _pids_in(case, "interFoam") == solver                 # no second solver
         first.send_signal(signal.SIGKILL)
         first.wait(10)
-        assert _wait_for(lambda: not _pids_in(case, "interFoam"), timeout=5), "interFoam outlived its driver"
+        assert _wait_for(lambda: not _pids_in(case, "interFoam"), timeout=30), "interFoam outlived its driver"
     finally:
         if first.poll() is None:
             first.kill()
@@ -164,19 +184,20 @@ def test_second_run_in_a_folder_is_refused_and_the_solver_dies_with_its_driver(t
 def test_cpu_budget_is_a_result_and_progress_lines_are_written(tmp_path, capsys):
     """cpu_budget counts the solver's CPU seconds over all runs of a case (the log's ExecutionTime
     of the earlier segments plus this run): exceeded, the case is recorded as failed (a result,
-    unlike the wall limit), with its fields written. Meanwhile progress lines name the case, t+
+    unlike an interruption: a signal or the wall limit), with its fields written. Meanwhile progress lines name the case, t+
     of t_end, the CPU seconds and the time left."""
     from wetbridge.dns.run import cpu_seconds
 
     s, case = prepare(tmp_path, "c", **{**TINY, "t_end": 50.0})
-    st = run_case(case, poll=0.2, wall_limit=4)
-    assert st["status"] == "interrupted" and "wall time limit 4 s" in st["reason"]
+    with sigterm_when(lambda: log_time(case) >= 0.3):            # interrupted: its fields written
+        st = run_case(case, poll=0.2)
+    assert st["status"] == "interrupted" and "got SIGTERM" in st["reason"], st
     before = cpu_seconds((case / "log.interFoam").read_text())
     assert before > 0
     capsys.readouterr()
     st = run_case(case, poll=0.2, cpu_budget=before + 3.0, progress_every=0.5)
     assert st["status"] == "failed" and "CPU budget" in st["reason"], st
-    assert st["resumed_from_t_plus"] > 0                         # from the fields the wall-limit stop wrote
+    assert st["resumed_from_t_plus"] >= 0.3                      # from the fields the interrupted run wrote
     assert json.loads((case / "run_status.json").read_text())["status"] == "failed"
     assert not (case / "run_interrupted.json").exists()
     total = cpu_seconds((case / "log.interFoam").read_text())
@@ -192,20 +213,20 @@ def test_cpu_budget_is_a_result_and_progress_lines_are_written(tmp_path, capsys)
 def test_killed_snakemake_takes_the_solver_with_it(tmp_path):
     """snakemake killed with SIGKILL (its jobs are not told): the driver sees its snakemake die,
     stops interFoam with its fields written, records the interruption and leaves no result."""
-    cmd = [sys.executable] + _study(tmp_path, run={"restart_every": 0})
+    cmd = [sys.executable] + _study(tmp_path, run={"restart_every": 0}, t_end=5.0)   # killed long before its end
     case = tmp_path / "res/dns/work/c"
     proc = subprocess.Popen(cmd, cwd=tmp_path, env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
-        assert _wait_for(lambda: _log_time(case) >= 0.3, timeout=90)
+        assert _wait_for(lambda: log_time(case) >= 0.3, timeout=300)   # a wait, not a race: the run lasts to t+ 5
         assert len(_pids_in(case, "interFoam")) == 1
         proc.send_signal(signal.SIGKILL)
         proc.wait(10)
-        assert _wait_for(lambda: not _pids_in(case, "interFoam"), timeout=20), "interFoam outlived snakemake"
+        assert _wait_for(lambda: not _pids_in(case, "interFoam"), timeout=60), "interFoam outlived snakemake"
     finally:
         if proc.poll() is None:
             proc.kill()
     intr = _wait_for(lambda: (case / "run_interrupted.json").exists() and json.loads(
-        (case / "run_interrupted.json").read_text()), timeout=10)
+        (case / "run_interrupted.json").read_text()), timeout=60)
     assert intr and "snakemake" in intr["reason"], intr
     assert intr["t_last_written_plus"] > 0.2          # stopAt writeNow: the fields at the stop
     assert not (case / "run_status.json").exists()
@@ -213,7 +234,8 @@ def test_killed_snakemake_takes_the_solver_with_it(tmp_path):
 
 @needs_foam
 def test_a_time_killed_while_written_or_before_its_sample_is_no_restart_point(tmp_path):
-    """A kill while interFoam writes a time (a field without its closing line) or after it wrote
+    """A kill while interFoam writes a time (a field without its closing line, also one 0/ does
+    not have, such as alphaPhi0.water) or after it wrote
     the fields of a sampled time but before it sampled it (interFoam samples at the start of the
     next step, never at the time it starts from) must not be resumed from: the run goes back to
     the time before, and the series stays complete."""
@@ -238,6 +260,10 @@ def test_a_time_killed_while_written_or_before_its_sample_is_no_restart_point(tm
     f.write_bytes(f.read_bytes()[: f.stat().st_size // 3])          # 0.3 written, its sample cut short
     assert _restart_point(case, scene) == pytest.approx(0.2)
     assert not (case / "0.3").exists() and (case / "0.2").is_dir()
+    # a field that 0/ does not have (the flux a restart reads; written after U): killed there
+    flux = case / "0.2/alphaPhi0.water"
+    flux.write_bytes(flux.read_bytes()[: flux.stat().st_size // 2])
+    assert _restart_point(case, scene) is None and not (case / "0.2").exists()
 
 
 # ------------------------------------------------------------------ DEM
@@ -277,7 +303,9 @@ def test_killed_dem_run_names_the_signal_and_resumes_to_the_same_state(tmp_path)
 
     th = threading.Thread(target=target)
     th.start()
-    assert _wait_for(lambda: (runner._last_chunk(case / "log.liggghts") or 0) >= 4000, timeout=60)
+    # polled every 0.02 s: the kill lands well before step 12000 (this test, two runs of 12000
+    # steps, took 7.5 s here at load ~9: some 3000 steps/s, 60 steps per poll)
+    assert _wait_for(lambda: (runner._last_chunk(case / "log.liggghts") or 0) >= 4000, timeout=300, every=0.02)
     pids = _pids_in(case, "wetbridge-liggghts")
     assert len(pids) == 1
     os.kill(pids[0], signal.SIGKILL)
@@ -316,14 +344,14 @@ def test_dem_folder_owned_by_a_live_run_is_refused_and_liggghts_dies_with_its_dr
             f"runner.run_chunked({inp.name!r}, 10**7, cwd={str(case)!r}, restart_every=10**6)")
     first = subprocess.Popen([sys.executable, "-c", code], env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
-        assert _wait_for(lambda: _pids_in(case, "wetbridge-liggghts"), timeout=30)
+        assert _wait_for(lambda: _pids_in(case, "wetbridge-liggghts"), timeout=120)
         with pytest.raises(runner.FolderBusy, match=f"PID {first.pid}"):
             runner.run_chunked(inp.name, 100, cwd=case)
         with pytest.raises(runner.FolderBusy, match=f"PID {first.pid}"):
             runner.run_driver(runner.RUN_INPUT, cwd=case)
         first.send_signal(signal.SIGKILL)
         first.wait(10)
-        assert _wait_for(lambda: not _pids_in(case, "wetbridge-liggghts"), timeout=5), "LIGGGHTS outlived its driver"
+        assert _wait_for(lambda: not _pids_in(case, "wetbridge-liggghts"), timeout=30), "LIGGGHTS outlived its driver"
     finally:
         if first.poll() is None:
             first.kill()
