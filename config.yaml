@@ -1,5 +1,5 @@
-# wetbridge default study: a small demo of every stage (measured: 1 min 58 s for `make demo` on an idle 2-core machine
-# before the cfddem map was added; the map's 11 runs: 631 s CPU, ~5.5 min on 2 idle cores, see the cfddem section).
+# wetbridge default study: a small demo of every stage (measured: 9 min 21 s for `make demo` in a fresh clone on an
+# idle 2-core machine, packages installed; most of it the regime demo's 11 CFD-DEM runs, see the cfddem section).
 # Used only when no study file is given. A study file (`--config study=FILE` or `--configfile FILE`,
 # e.g. a copy of this file or of workflow/studies/*.yaml) is the whole study with the schema
 # defaults: nothing of this file is merged into it. `.venv/bin/snakemake -n` shows what would run.
@@ -138,9 +138,8 @@ dem:
 # results/regime/ (regime_map.csv/png, slip_vs_Bo/BoCa.png, liquid_partition.png, impacts.csv).
 # Demo: a coarse map, Bo {10, 100} x BoCa {1, 100} x models {A, C} in a small box (10 x 40 x 10 d_p,
 # 382 particles, dt_p 5e-6 s), a wet-spot pair (retention) and a dry sedimenting suspension with its
-# impact log (App. C). Measured 2026-12-17 (snakemake --cores 2 on the cfddem + regime targets, a 2-core
-# machine loaded by other work, load 7-10): 600 s user + 31 s system CPU for the 11 runs and the map,
-# 22 min 41 s wall there (CPU-bound: ~5.5 min on 2 idle cores). In this 10 d_p wide box every wet
+# impact log (App. C). Measured 2026-12-17 in `make demo` on an idle 2-core machine: 12-64 s CPU per
+# run. In this 10 d_p wide box every wet
 # run's largest agglomerate spans the periodic box (every cell: false fluidization), and no run is
 # stopped by tolerance (slip correlation time 0.7-1.1 t_ref: the 20 batches stay shorter than 2 tau).
 cfddem:
