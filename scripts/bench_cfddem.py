@@ -26,6 +26,7 @@ from pathlib import Path
 import pandas as pd
 
 from wetbridge.dem import run_driver
+from wetbridge.dem.runner import thermo_rows
 from wetbridge.io import write_csv, write_text
 
 D_P, RHO_P = 1.45e-4, 1600.0
@@ -75,26 +76,6 @@ run 0
 """
 
 
-def parse_rows(stdout):
-    rows, on = [], False
-    for line in stdout.splitlines():
-        s = line.split()
-        if s and s[0] == "Step":
-            on = True
-            continue
-        if on:
-            try:
-                vals = [float(x) for x in s]
-            except ValueError:
-                on = False
-                continue
-            if len(vals) == NVEC + 2:
-                rows.append(vals)
-            else:
-                on = False
-    return rows
-
-
 def run_one(case, cells, steps, nprocs=1):
     case.mkdir(parents=True, exist_ok=True)
     write_text(case / "in.case", scene_input(cells))
@@ -109,7 +90,7 @@ def run_one(case, cells, steps, nprocs=1):
         else:
             os.environ["WETBRIDGE_TIMED_INPUT"] = env_old
     m = re.search(r"wetbridge timed input: cpu_max (\S+) cpu_sum (\S+) wall (\S+)", out)
-    rows = parse_rows(out)
+    rows = thermo_rows(out, NVEC + 2)   # step, atoms, the fix vector
     first, last = rows[-2], rows[-1]          # the timed run's setup row and its last row
     total = float(m.group(1))
     gas = last[1 + 15] - first[1 + 15]

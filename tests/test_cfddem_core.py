@@ -54,23 +54,7 @@ def _script(box, atoms, gas, steps, dt, skin, thermo=100, integrate=True, gravit
 
 def _thermo(stdout):
     """all thermo rows (step + the 21 entries of the fix vector) of every run in the log"""
-    rows, on = [], False
-    for line in stdout.splitlines():
-        s = line.split()
-        if s and s[0] == "Step":
-            on = True
-            continue
-        if on:
-            try:
-                vals = [float(x) for x in s]
-            except ValueError:
-                on = False
-                continue
-            if len(vals) == NVEC + 1:
-                rows.append(vals)
-            else:
-                on = False
-    return np.array(rows)
+    return np.array(runner.thermo_rows(stdout, NVEC + 1))
 
 
 def _run(tmp_path, name, text, nprocs=1):

@@ -523,6 +523,28 @@ def run_chunked(input_file, steps: int, cwd=None, restart_every: int | None = No
             "restart": str(folder / RESTART), "log": str(log_path), "cpu_s": cpu, "wall_s": wall, "stdout": stdout}
 
 
+def thermo_rows(text: str, ncols: int) -> list[list[float]]:
+    """Every thermo row of ``ncols`` numbers printed after a ``Step ...`` header in a LIGGGHTS log
+    or screen output, in print order (each run's first step included, unlike :func:`thermo_series`)."""
+    rows, on = [], False
+    for line in text.splitlines():
+        s = line.split()
+        if s and s[0] == "Step":
+            on = True
+            continue
+        if on:
+            try:
+                vals = [float(x) for x in s]
+            except ValueError:
+                on = False
+                continue
+            if len(vals) == ncols:
+                rows.append(vals)
+            else:
+                on = False
+    return rows
+
+
 def thermo_series(log_text: str, cumulative=()) -> "pd.DataFrame":
     """The thermo rows of a LIGGGHTS log as one series over all its runs and resumed segments:
     columns from the ``Step ...`` header (the last header's names), for each step the row printed
