@@ -220,7 +220,7 @@ def _copy_repo(dst):
 
 def test_code_and_data_edits_rerun_exactly_their_dependents(tmp_path):
     """In a copy of the checkout with every output in place (newer than the code): nothing to do; an
-    edit of src/wetbridge/fitting.py reruns the two closures jobs; an edit of
+    edit of src/wetbridge/fitting/collapse.py reruns the two closures jobs; an edit of
     src/wetbridge/data/timescale_tables.csv (read by wetbridge.timescales) reruns
     analysis_timescales only; an edit of the published closures reruns the closures jobs."""
     repo = _copy_repo(tmp_path / "repo")
@@ -254,7 +254,7 @@ def test_code_and_data_edits_rerun_exactly_their_dependents(tmp_path):
             os.utime(path, (now - 1000, now - 1000))
 
     assert plan_after() == {}
-    assert plan_after("src/wetbridge/fitting.py") == {"closures_fit_cases": 1, "closures_fit_sweep": 1, "all": 1}
+    assert plan_after("src/wetbridge/fitting/collapse.py") == {"closures_fit_cases": 1, "closures_fit_sweep": 1, "all": 1}
     assert plan_after("src/wetbridge/data/timescale_tables.csv") == {"analysis_timescales": 1, "all": 1}
     # the published closures: the fits, and bridge.png of each case (it draws their prediction,
     # wetbridge.dns.outputs), not the meshes or the runs
