@@ -15,10 +15,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from wetbridge.contracts import BRIDGE_COLUMNS, RUN_FAILED, RUN_OK  # noqa: E402
 from wetbridge.io import save_figure, write_csv, write_json  # noqa: E402
-
-COLUMNS = ["t_plus", "V_b_plus", "L_p1_plus", "L_p2_plus", "liquid_total_plus", "neck1_angle_deg",
-           "neck2_angle_deg", "h_neck1_plus", "h_neck2_plus"]
 
 
 def _case_record(case_dir: Path, status: dict) -> dict:
@@ -33,7 +31,7 @@ def _case_record(case_dir: Path, status: dict) -> dict:
 
 
 def failed(case_dir: Path, outdir: Path, status: dict) -> None:
-    write_csv(outdir / "bridge.csv", pd.DataFrame(columns=COLUMNS))
+    write_csv(outdir / "bridge.csv", pd.DataFrame(columns=BRIDGE_COLUMNS))
     write_json(outdir / "case.json", _case_record(case_dir, status))
     fig, ax = plt.subplots(figsize=(5, 2))
     ax.axis("off")
@@ -50,13 +48,13 @@ def run_status(case_dir: Path) -> dict:
             return st
         raise ValueError("not a JSON object")
     except (OSError, ValueError) as exc:
-        return {"case": case_dir.name, "status": "failed",
+        return {"case": case_dir.name, "status": RUN_FAILED,
                 "reason": f"run error: run_status.json unreadable: {type(exc).__name__}: {exc}"[:500]}
 
 
 def finish(case_dir: Path, outdir: Path) -> None:
     status = run_status(case_dir)
-    if status.get("status") == "ok":
+    if status.get("status") == RUN_OK:
         # next to this script, not relative to the working directory (snakemake -d <dir> runs elsewhere)
         extract = Path(__file__).resolve().parent / "dns_extract.py"
         r = subprocess.run([sys.executable, str(extract), str(case_dir), str(outdir), "--copy-case-json",
@@ -66,7 +64,7 @@ def finish(case_dir: Path, outdir: Path) -> None:
         if r.returncode == 0:
             write_json(outdir / "status.json", status)
             return
-        status = {**status, "status": "failed", "reason": "extraction failed: " + (r.stderr.strip().splitlines() or ["?"])[-1]}
+        status = {**status, "status": RUN_FAILED, "reason": "extraction failed: " + (r.stderr.strip().splitlines() or ["?"])[-1]}
     failed(case_dir, outdir, status)
 
 

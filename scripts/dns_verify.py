@@ -37,12 +37,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from wetbridge.contracts import FILM_PROBE_ANGLES_DEG as ANGLES  # the probes of wetbridge.dns.case
 from wetbridge.dns.run import read_dat, read_probes, run_scene
 from wetbridge.dns.scene import Scene
 from wetbridge.io import write_csv, write_json
 
 R, H = 1.0, 0.1
-ANGLES = (15, 40, 65, 90, 115, 140, 165)  # the probes of wetbridge.dns.case.monitor_function_objects
 
 
 def measure(case: Path, init: dict, st: dict, mesh_type: str, dxh: float, t_end: float) -> dict:

@@ -26,6 +26,7 @@ import numpy as np
 from scipy import integrate, optimize
 
 from .. import geometry
+from ..contracts import FILM_PROBE_ANGLES_DEG
 from ..io import atomic_path, copy_tree, write_json, write_text
 from ..templating import TEMPLATES, render_tree
 from .scene import Scene
@@ -447,7 +448,7 @@ def monitor_function_objects(scene: Scene) -> str:
     if scene.single:  # verification: film pressure at mid-film at 7 angles, gas pressure far away
         R, h = scene.R2, scene.h2
         pts = [(-(R + 0.5 * h) * math.cos(a), (R + 0.5 * h) * math.sin(a), 0.0)
-               for a in np.radians([15, 40, 65, 90, 115, 140, 165])]
+               for a in np.radians(FILM_PROBE_ANGLES_DEG)]
         pts.append((0.0, 0.9 * scene.domain * R, 0.0))
         body = "\n".join(f"            ({x!r} {y!r} {z!r})" for x, y, z in pts)
         blocks.append(f"""    wbFilmPressure

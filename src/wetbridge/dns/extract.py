@@ -79,13 +79,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..contracts import BRIDGE_COLUMNS as COLUMNS  # the bridge.csv contract
 from ..scaling import Scales
 from . import sampling
-
-COLUMNS = [
-    "t_plus", "V_b_plus", "L_p1_plus", "L_p2_plus", "liquid_total_plus",
-    "neck1_angle_deg", "neck2_angle_deg", "h_neck1_plus", "h_neck2_plus",
-]
 
 
 class ExtractError(ValueError):
