@@ -61,6 +61,7 @@ import pandas as pd
 from scipy.integrate import solve_ivp
 
 from .io import save_figure, write_csv
+from .schema_defaults import stage_defaults
 
 MODELS = ("A", "B", "C", "C_inf")
 
@@ -73,19 +74,7 @@ MODEL_STYLE = {"A": ("tab:blue", "o", 3.0), "B": ("tab:orange", "s", 2.2), "C": 
 TABLE_6_2 = {"d_p": 1.45e-4, "rho_p": 1600.0, "g": 9.81, "v_t": 0.5, "restitution": 0.9, "h_eps_over_dp": 0.05}
 
 #: defaults of the analysis.collisions settings (workflow/schemas/analysis.schema.yaml)
-COLLISION_DEFAULTS = {
-    "h0_plus": [0.01, 0.1],
-    "Bo": 200.0,
-    "BoCa": 90.0,
-    "models": list(MODELS),
-    "restitution": 0.9,
-    "inertia": "reduced",
-    "approach_liquids": ["water", "glycerine"],
-    "approach_d_p_m": 1.0e-5,
-    "approach_rho_p": 2000.0,
-    "approach_Vb_plus": 0.1,
-    "approach_S_contact_plus": 1.0e-3,
-}
+COLLISION_DEFAULTS = stage_defaults("analysis", "collisions")
 
 
 class CollisionError(ValueError):

@@ -43,25 +43,14 @@ import numpy as np
 import pandas as pd
 
 from .dns.run import solver_steps
+from .schema_defaults import stage_defaults
 
 #: quantities this stage knows; V_b is evaluated at each of ``times``
 QUANTITIES = ("V_b", "phi_m1", "phi_m2", "V_b0")
 #: the case_fits.csv column of each fitted quantity (wetbridge.fitting.case_row)
 FIT_COLUMNS = {"phi_m1": "phi_m1", "phi_m2": "phi_m2", "V_b0": "V_b0_plus"}
 
-DEFAULTS = {
-    "enabled": False,
-    "tolerance": 0.02,
-    "times": [1.0, 10.0, 20.0],
-    "quantities": list(QUANTITIES),
-    "levels": [],
-    "dt_variants": [],
-    "order_range": [0.5, 4.0],
-    "cost_t_end": None,
-    "fallback_order": 1.0,
-    "thesis": {"case": None, "t_end": 100.0, "skip_steps": 5, "graded_case": None},
-    "grading_check": {"graded": None, "uniform": None},
-}
+DEFAULTS = stage_defaults("convergence")
 
 
 class ConvergenceError(ValueError):

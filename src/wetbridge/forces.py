@@ -45,6 +45,8 @@ import math
 
 import numpy as np
 
+from .schema_defaults import stage_defaults
+
 H_EPS_OVER_DP = 0.05  #: relative roughness h_eps/d_p of Table 6.2
 
 
@@ -267,19 +269,7 @@ def bridge_volume_model(model, h0_plus, closure=None):
     raise ForceError(f"bridge model must be 'A', 'B' or 'C', got {model!r}")
 
 
-RUPTURE_WORK_DEFAULTS = {
-    "h0_plus_min": 0.002,
-    "h0_plus_max": 0.1,
-    "n_points": 25,
-    "Bo": 200.0,
-    "BoCa": 90.0,
-    "d_p": 1.45e-4,
-    "rho_p": 1600.0,
-    "v_t": 0.5,
-    "g": 9.81,
-    "h_eps_over_dp": H_EPS_OVER_DP,
-    "contact_angle_deg": 0.0,
-}
+RUPTURE_WORK_DEFAULTS = stage_defaults("analysis", "rupture_work")
 
 
 def rupture_work_table(settings=None):

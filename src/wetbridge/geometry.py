@@ -58,6 +58,8 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
+from .schema_defaults import stage_defaults
+
 __all__ = [
     "GeometryError",
     "type1_volume",
@@ -376,17 +378,7 @@ def shi_mccarthy_volume(L_i, L_j, R_i, R_j):
 
 # ----------------------------------------------------------------------------- analysis
 #: defaults of the ``analysis.geometry`` settings (workflow/schemas/analysis.schema.yaml)
-GEOMETRY_DEFAULTS = {
-    "h0_plus_max": 0.1,
-    "n_points": 60,
-    "h0_plus_fixed": 0.08,
-    "R_r": [0.5, 0.65, 0.8, 1.0],
-    "S_over_h0": [0.0, 0.25, 0.5, 0.75],
-    "poly_S_over_h0": [0.0, 0.5],
-    "poly_h0_plus": [0.01, 0.02, 0.04],
-    "tiny_S_over_h0": 0.75,
-    "n_map": 30,
-}
+GEOMETRY_DEFAULTS = stage_defaults("analysis", "geometry")
 
 #: columns of geometry.csv (long format, one row per evaluated point)
 GEOMETRY_COLUMNS = [

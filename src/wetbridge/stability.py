@@ -44,9 +44,10 @@ import numpy as np
 import pandas as pd
 
 from .dns.run import INTERRUPTED_RECORD, alpha_extremes, cpu_seconds, parse_log, read_dat
+from .schema_defaults import stage_defaults
 
 STATUSES = ("stable", "unstable", "diverged", "failed")
-DEFAULTS = {"u_stable_max": 1.0, "liquid_drift_max": 1.0e-3, "alpha_tol": 1.0e-3, "reference_dt": 0.005}
+DEFAULTS = stage_defaults("stability", drop=("enabled", "dns_dirs"))
 SCENE_COLUMNS = ["mesh_type", "h1", "h2", "S", "dx_over_h", "Re", "rho_ratio", "mu_ratio", "dt", "max_co", "t_end",
                  "symmetric"]
 COLUMNS = (["case"] + SCENE_COLUMNS + ["cells", "status", "reason", "stop", "t_reached_plus", "blowup_t_plus",

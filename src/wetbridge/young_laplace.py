@@ -50,6 +50,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
+from .schema_defaults import stage_defaults
+
 _U, _W = np.polynomial.legendre.leggauss(128)
 _U = 0.5 * (_U + 1.0)
 _W = 0.5 * _W
@@ -287,7 +289,7 @@ def young_laplace_rupture_distance(volume, radius=1.0, contact_angle=0.0):
     return out.item() if out.ndim == 0 else out
 
 
-CAPILLARY_CHECK_DEFAULTS = {"V_plus_min": 1.0e-4, "V_plus_max": 1.0e-1, "n_V": 7, "n_D": 12, "contact_angle_deg": 0.0}
+CAPILLARY_CHECK_DEFAULTS = stage_defaults("analysis", "capillary_check")
 
 
 def capillary_check_table(settings=None):

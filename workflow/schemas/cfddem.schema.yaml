@@ -59,11 +59,11 @@ $defs:
         additionalProperties: false
         description: "stop rule (wetbridge.regime.steady.StopRule on the slip series, checked after every vtk_every interval): the run ends when the 95% interval of the steady mean is narrow enough, or at t_end; a row's steady keys override the defaults' one by one"
         properties:
-          stop: {type: boolean, description: "false: always run to t_end; true"}
-          tol: {type: number, exclusiveMinimum: 0.0, maximum: 10.0, description: "half-width of the 95% interval: a fraction of |mean| (relative) or in units of v_t; 0.05"}
-          relative: {type: boolean, description: "tol relative to |mean| (true) or absolute in v_t (false); true"}
-          min_time: {type: number, minimum: 0.0, maximum: 100000.0, description: "no stop by tolerance before this t/t_ref; 0"}
-          min_batch_tau: {type: number, minimum: 1.0, maximum: 1000.0, description: "each of the 20 batches at least this many integrated autocorrelation times of the slip series long (below 10 the 95% interval at the stop covers the mean less often: AR(1) tests in wetbridge.regime.steady); 10"}
+          stop: {default: true, type: boolean, description: "false: always run to t_end; true"}
+          tol: {default: 0.05, type: number, exclusiveMinimum: 0.0, maximum: 10.0, description: "half-width of the 95% interval: a fraction of |mean| (relative) or in units of v_t; 0.05"}
+          relative: {default: true, type: boolean, description: "tol relative to |mean| (true) or absolute in v_t (false); true"}
+          min_time: {default: 0.0, type: number, minimum: 0.0, maximum: 100000.0, description: "no stop by tolerance before this t/t_ref; 0"}
+          min_batch_tau: {default: 10.0, type: number, minimum: 1.0, maximum: 1000.0, description: "each of the 20 batches at least this many integrated autocorrelation times of the slip series long (below 10 the 95% interval at the stop covers the mean less often: AR(1) tests in wetbridge.regime.steady); 10"}
 properties:
   enabled: {type: boolean, default: false}
   regime_map: {type: boolean, default: true, description: "the regime rule (workflow/rules/regime.smk) collects the runs into results/<study>/regime/"}

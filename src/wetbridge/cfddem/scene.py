@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..schema_defaults import stage_defaults
 from ..templating import fmt
 
 MODELS = ("A", "B", "C", "dry")
@@ -45,7 +46,7 @@ MIN_CENTRE_DISTANCE = 1.001
 #: |mean| (relative true) or in units of v_t; min_time: no stop by tolerance before this t/t_ref;
 #: min_batch_tau: batches at least this many integrated autocorrelation times long (below 10 the
 #: interval at the stop covers the mean less often than stated: see wetbridge.regime.steady)
-STEADY_DEFAULTS = {"stop": True, "tol": 0.05, "relative": True, "min_time": 0.0, "min_batch_tau": 10.0}
+STEADY_DEFAULTS = stage_defaults("cfddem", "defaults", "steady")
 
 
 class CfdDemError(ValueError):

@@ -18,10 +18,10 @@ import pandas as pd
 
 from ..io import save_figure, write_csv, write_json, write_text
 from . import inputs, scenes
+from ..schema_defaults import stage_defaults
 from .runner import DemError, run_chunked, thermo_series
 
-BINARY_DEFAULTS = {"models": ["A", "B", "C"], "h0_plus": 0.1, "Bo": 200.0, "BoCa": 90.0, "contact_angle_deg": 0.0,
-                   "steps_per_crossing": 3000, "max_crossings": 12.0, "vtk_every": 0, "closure": "published"}
+BINARY_DEFAULTS = stage_defaults("dem", "binary")
 
 
 def binary_outputs(models) -> list[str]:
@@ -136,9 +136,7 @@ def _figure(frames, path):
 
 
 # ---------------------------------------------------------------- small wet bed
-BED_DEFAULTS = {"enabled": False, "model": "C", "n_side": 10, "h0_plus": 0.05, "Bo": 1.0, "BoCa": 1.0, "contact_angle_deg": 0.0,
-                "v_rms": 0.5, "dt": 1.0e-6, "steps": 5000, "nprocs": 1, "vtk_every": 1000, "periodic": True,
-                "closure": "published", "restart_every": 0}
+BED_DEFAULTS = stage_defaults("dem", "bed")
 BED_OUTPUTS = ["bed_totals.csv", "bed_summary.json"]
 
 
