@@ -194,7 +194,9 @@ def plot_phi_h0(f: CollapseFit, path):
         ax.plot(d.loc[at0, "h0"], d.loc[at0, "y"], "o", mfc="none", label="DNS fits, S = 0")
         hh = np.linspace(0, d["h0"].max() * 1.1, 50)
         ax.plot(hh, f.coeffs["c0"] * hh**f.n, "k-", label=f"{f.coeffs['c0']:.3g} (h0+)^{f.n:.3g}")
-        ax.plot(hh, f.published["c0"] * hh ** f.published["n"], ":", color="tab:gray", label="published 5 h0+ (4.19)")
+        c0, n = f.published["c0"], f.published["n"]
+        law = f"{c0:g} h0+" if n == 1 else f"{c0:g} (h0+)^{n:g}"
+        ax.plot(hh, c0 * hh**n, ":", color="tab:gray", label=f"published {law} (4.19)")
     else:
         ax.text(0.5, 0.5, "no case with S = 0 in the sweep", transform=ax.transAxes, ha="center")
     ax.set_xlabel("h0+")

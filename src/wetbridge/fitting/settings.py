@@ -3,8 +3,10 @@ workflow/schemas/closures.schema.yaml), the published filling rate a per kind (f
 data/published_closures.yaml, via :mod:`wetbridge.closures`), the closures fitted per kind with
 their thesis equations, and the cross-key checks the schema cannot express.
 
-To add a closure formula: a row in :data:`CLOSURES` and :data:`EQUATIONS`, its y in
-:func:`wetbridge.fitting.tables.fit_closures`, its published block in the yaml.
+To add a closure formula: its block in the closure-file format (:mod:`wetbridge.closures`) and
+its published constants (data/published_closures.yaml); here a row in :data:`CLOSURES` and
+:data:`EQUATIONS`; its y and block in :func:`wetbridge.fitting.tables.fit_closures`; its figure in
+:data:`wetbridge.fitting.runner.CLOSURE_FIGURES` (drawn by :mod:`wetbridge.fitting.plots`).
 """
 from __future__ import annotations
 
