@@ -7,6 +7,7 @@
 #   cfddem    -> CFD-DEM wet fluidized beds (LIGGGHTS fix wet/bridge + wetbridge/gas), stop rule, agglomerates
 #   regime    -> the regime map (Fig. 6.17), slip against Bo/BoCa, liquid partition, impact statistics
 #   stability -> stress test of the dns runs (Re, density ratio, dt+, thin films) -> summary + map
+#   sandbox   -> the virtual sandbox (ch. 7): scanned surface -> STL -> LIGGGHTS pour, settle, liquid spreading
 #
 # The study: a study file given as `--config study=FILE` (read by wetbridge.config: a YAML syntax
 # error names the file and line) or `--configfile FILE` (read by Snakemake) is the whole study,
@@ -58,6 +59,7 @@ include: "workflow/rules/convergence.smk"
 include: "workflow/rules/stability.smk"
 include: "workflow/rules/cfddem.smk"
 include: "workflow/rules/regime.smk"
+include: "workflow/rules/sandbox.smk"
 
 
 rule all:

@@ -166,3 +166,34 @@ cfddem:
     - {name: demo_spot_C, model: C, Bo: 100.0, BoCa: 1.0, liquid: wet_spot, wet_fraction: 0.25}   # a wet spot
   sweeps:                     # the coarse map: 2 x 2 cells, models A and C (demo_Bo10_BoCa1_modelA, ...)
     - {name: demo, model: [A, C], Bo: [10.0, 100.0], BoCa: [1.0, 100.0]}
+
+# Virtual sandbox (thesis ch. 7, docs/physics.md §12; keys: workflow/schemas/sandbox.schema.yaml): a scanned
+# sand surface -> closed surface results/sandbox/<name>/surface/surface.stl (surface: settings of
+# wetbridge.sandbox.surface.build_surface) -> LIGGGHTS pours glass beads onto it and settles them (KE per
+# particle < ke_threshold x m g d, checked every check_every s) -> a film on the top layers of a wet spot ->
+# spreading through fix wet/bridge (model C) bridges while the surface vibrates (1 mm, 20 Hz: 1.6 g).
+# Outputs: summary.json, bed.json, front.csv, saturation.png, front.png, particles.pvd.
+sandbox:
+  enabled: true
+  name: demo
+  surface: {}                 # the demo scan of build_surface (synthetic landscape)
+  particles:
+    count: 800
+    diameters: [0.0036, 0.0044]   # m, two size classes
+    fractions: [0.5, 0.5]     # mass fractions
+    density: 2500.0
+  contact: {k_n: 200.0, restitution: 0.5, friction: 0.5}   # 20 steps per contact: dt ~ 7e-5 s
+  settle: {ke_threshold: 1.0e-4, check_every: 0.05, t_max: 3.0}
+  liquid:
+    model: C
+    surface_tension: 0.065    # N/m, viscosity 0.1 Pa s (glycerol-water): filling time R mu/sigma ~ 3 ms
+    viscosity: 0.1
+    h0_plus: 0.05
+    region: spot              # or rain (the band x <= x0 + rain_share Lx)
+    centre: [0.5, 0.5]        # fractions of the footprint
+    radius: 0.012             # m
+    depth: 2.0                # the film goes to the particles within 2 mean diameters of the bed top
+  spread:
+    t_end: 0.5
+    output_every: 0.05
+    vibration: {amplitude: 0.001, period: 0.05}

@@ -39,6 +39,7 @@ STAGE_CHECKS = {
     "convergence": "wetbridge.convergence:check_config",
     "stability": "wetbridge.stability:check_config",
     "cfddem": "wetbridge.cfddem:check_config",
+    "sandbox": "wetbridge.sandbox:check_config",
 }
 
 

@@ -19,3 +19,4 @@ properties:
   convergence: {$ref: convergence.schema.yaml}
   stability: {$ref: stability.schema.yaml}
   cfddem: {$ref: cfddem.schema.yaml}
+  sandbox: {$ref: sandbox.schema.yaml}

@@ -50,15 +50,7 @@ def stop_rule(run: Run):
 
 def _resumable_step(case: Path, inp: Path) -> int:
     """The step run_chunked would resume from (0: it would start afresh)."""
-    import json
-
-    try:
-        state = json.loads((case / runner.RUN_STATE).read_text())
-    except (OSError, ValueError):
-        return 0
-    if not (case / runner.RESTART).is_file() or state.get("input_sha256") != runner._sha256(inp.read_text()):
-        return 0
-    return runner._last_chunk(case / "log.liggghts") or 0
+    return runner.resumable_step(case, inp)
 
 
 def probe(case, run: Run) -> dict:

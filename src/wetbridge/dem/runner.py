@@ -431,6 +431,19 @@ def _last_chunk(log_path: Path) -> int | None:
     return int(found[-1]) if found else None
 
 
+def resumable_step(case, input_file) -> int:
+    """The step :func:`run_chunked` would resume ``case`` (input ``input_file``) from; 0: it
+    would start afresh (no restart file, no run state, or another input script)."""
+    case = Path(case)
+    try:
+        state = json.loads((case / RUN_STATE).read_text())
+    except (OSError, ValueError):
+        return 0
+    if not (case / RESTART).is_file() or state.get("input_sha256") != _sha256(Path(input_file).read_text()):
+        return 0
+    return _last_chunk(case / "log.liggghts") or 0
+
+
 def run_chunked(input_file, steps: int, cwd=None, restart_every: int | None = None, nprocs: int = 1,
                 log: str = "log.liggghts", label: str | None = None, progress=None,
                 progress_every: float = 60.0, timeout: float | None = None) -> dict:

@@ -1,0 +1,78 @@
+"""Sandbox stage: the virtual sandbox of thesis chapter 7 (docs/physics.md §12).
+
+A scanned sand surface is reconstructed into a closed surface ``surface.stl``
+(:func:`wetbridge.sandbox.surface.build_surface`); LIGGGHTS pours particles onto it and lets them
+settle (:mod:`.case`, :mod:`.run`); a film is put on the particles of a wet region (a spot or
+"rain" over a part of the surface) and spreads through ``fix wet/bridge`` bridges while the
+surface vibrates; :mod:`.post` writes the outputs under ``results/sandbox/<name>/``:
+:data:`OUTPUTS` plus ``particles.pvd`` (ParaView series of the spreading) and the case folders
+``settle/`` and ``spread/``. :func:`run_stage` does it for one configuration section (resuming
+interrupted runs); :func:`check_config` checks what the schema cannot.
+"""
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+
+#: outputs under results/sandbox/<name>/ (besides the surface/ folder)
+OUTPUTS = ["summary.json", "bed.json", "front.csv", "saturation.png", "front.png"]
+#: outputs of build_surface under results/sandbox/<name>/surface/
+SURFACE_OUTPUTS = ["surface.stl", "surface.vtk", "surface.json", "contours.png"]
+
+__all__ = ["OUTPUTS", "SURFACE_OUTPUTS", "check_config", "run_stage", "settings"]
+
+
+def settings(section: dict) -> dict:
+    """The section with the schema's defaults filled in (validated; raises ConfigError)."""
+    from ..config import validate
+
+    return validate({"sandbox": dict(section, enabled=True)})["sandbox"]
+
+
+def check_config(section: dict) -> list[str]:
+    """Cross-key checks (each message names the key): the name, the size classes, the wet
+    region inside the footprint's unit square, the pour speed against the free fall."""
+    from ..config import NAME_PATTERN
+
+    if not section or not section.get("enabled", False):
+        return []
+    out = []
+    name = section.get("name", "demo")
+    if not re.fullmatch(NAME_PATTERN, str(name)):
+        out.append(f"sandbox.name: {name!r} does not match the name pattern {NAME_PATTERN!r}")
+    p = section.get("particles") or {}
+    d, f = p.get("diameters", [0.004]), p.get("fractions", [1.0])
+    if len(d) != len(f):
+        out.append(f"sandbox.particles.fractions: {len(f)} fractions for {len(d)} diameters; give one per diameter")
+    elif abs(sum(f) - 1.0) > 1e-9:
+        out.append(f"sandbox.particles.fractions: they sum to {sum(f):.12g}; allowed: a sum of 1 (mass fractions)")
+    if d and max(d) > 3.0 * min(d):
+        out.append(f"sandbox.particles.diameters: size ratio {max(d) / min(d):.3g}; allowed: <= 3 (the "
+                   "neighbour skin and the ghost cutoff of fix wet/bridge follow the largest)")
+    q = section.get("liquid") or {}
+    if q.get("region", "spot") == "spot":
+        r = q.get("radius", 0.01)
+        if not math.isfinite(r) or r <= 0:
+            out.append(f"sandbox.liquid.radius: {r!r}; allowed: > 0")
+    return out
+
+
+def run_stage(section: dict, outdir, out=None) -> dict:
+    """Surface -> pour and settle -> liquid -> spreading -> outputs, for one section; the
+    surface is read from ``outdir/surface/surface.stl`` (the sandbox_surface rule)."""
+    from . import post
+    from .run import settle, spread
+
+    s = settings(section)
+    outdir = Path(outdir)
+    stl = outdir / "surface" / "surface.stl"
+    if not stl.is_file():
+        raise FileNotFoundError(f"sandbox {s['name']}: {stl} is missing (the sandbox_surface rule writes it)")
+    st = settle(outdir / "settle", s, stl, out=out)
+    bed = post.bed_report(outdir / "settle", s, stl, st)
+    if st["status"] != "settled":
+        return post.write_failed(outdir, s, st, bed)
+    wet = post.wet_set(outdir / "settle", s, stl, st)
+    sp = spread(outdir / "spread", s, stl, outdir / "settle" / "restart.liggghts", wet, st["step"], out=out)
+    return post.write_outputs(outdir, s, stl, st, bed, sp, wet)

@@ -1,0 +1,47 @@
+# sandbox stage (thesis ch. 7, docs/physics.md §12): the virtual sandbox.
+#   sandbox_surface  scan -> cleaned cloud -> closed sand surface: results/sandbox/<name>/surface/
+#                    surface.stl, surface.vtk, surface.json, contours.png (wetbridge.sandbox.surface)
+#   sandbox_dem      LIGGGHTS on surface.stl (fix wet/bridge, built into build/ by dem_build): pour and
+#                    settle (settle/), a film on the wet region and spreading while the surface vibrates
+#                    (spread/; both resume from their restart files) -> summary.json, bed.json, front.csv,
+#                    saturation.png, front.png (+ particles.pvd for ParaView); a bed that does not settle
+#                    by settle.t_max is recorded as failed in summary.json
+# Stage module: wetbridge.sandbox (run_stage).
+from wetbridge.sandbox import OUTPUTS as SANDBOX_OUTPUTS
+from wetbridge.sandbox import SURFACE_OUTPUTS as SANDBOX_SURFACE_OUTPUTS
+
+SB = config.get("sandbox", {"enabled": False})
+SANDBOX_DIR = under_results(f"{RESULTS}/sandbox/{SB.get('name', 'demo')}")
+SANDBOX_EXT = [str(Path(workflow.basedir) / "build" / f) for f in ("libwetbridge_liggghts.so", "wetbridge-liggghts")]
+
+if SB.get("enabled"):
+    ALL.extend(f"{SANDBOX_DIR}/{f}" for f in SANDBOX_OUTPUTS)
+
+
+rule sandbox_surface:
+    input:
+        code("sandbox_surface.py"),
+    output:
+        reported([f"{SANDBOX_DIR}/surface/{f}" for f in SANDBOX_SURFACE_OUTPUTS], "sandbox_surface.rst", "sandbox"),
+    params:
+        settings=canonical(SB.get("surface", {})),
+    log:
+        f"{RESULTS}/logs/sandbox/surface.log",
+    shell:
+        "{PY:q} {SCRIPTS}/sandbox_surface.py {SANDBOX_DIR:q}/surface {params.settings:q} > {log:q} 2>&1"
+
+
+rule sandbox_dem:
+    input:
+        SANDBOX_EXT,
+        f"{SANDBOX_DIR}/surface/surface.stl",
+        code("sandbox_dem.py"),
+    output:
+        reported([f"{SANDBOX_DIR}/{f}" for f in SANDBOX_OUTPUTS], "sandbox_dem.rst", "sandbox"),
+    params:
+        section=canonical({k: v for k, v in SB.items() if k not in ("enabled", "surface")}),
+    threads: max(1, int(SB.get("nprocs", 1)))
+    log:
+        f"{RESULTS}/logs/sandbox/dem.log",
+    shell:
+        "{PY:q} -u {SCRIPTS}/sandbox_dem.py {SANDBOX_DIR:q} {params.section:q} > {log:q} 2>&1"
