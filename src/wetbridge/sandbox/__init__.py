@@ -44,7 +44,7 @@ def check_config(section: dict) -> list[str]:
     p = section.get("particles") or {}
     d, f = p.get("diameters", [0.004]), p.get("fractions", [1.0])
     if len(d) != len(f):
-        out.append(f"sandbox.particles.fractions: {len(f)} fractions for {len(d)} diameters; give one per diameter")
+        out.append(f"sandbox.particles.fractions: {len(f)} fractions for {len(d)} diameters; allowed: one per diameter")
     elif abs(sum(f) - 1.0) > 1e-9:
         out.append(f"sandbox.particles.fractions: they sum to {sum(f):.12g}; allowed: a sum of 1 (mass fractions)")
     if d and max(d) > 3.0 * min(d):

@@ -1,0 +1,184 @@
+"""Sandbox stage, LIGGGHTS part (thesis ch. 7, docs/physics.md §12): the real LIGGGHTS with fix
+wet/bridge on small cases (a few hundred particles, seconds each).
+
+The surface is the analytic height field of tests/sandbox_stl.py (a FALLBACK fixture until
+wetbridge.sandbox.surface lands on this branch; the stage itself reads the surface.stl that
+build_surface writes), so the true surface is known."""
+from __future__ import annotations
+
+import json
+import math
+import re
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from conftest import REPO
+from sandbox_stl import heightfield_stl, hill
+from wetbridge.config import ConfigError
+from wetbridge.dem.runner import extension_available
+from wetbridge.sandbox import case as case_mod
+from wetbridge.sandbox import post, settings
+from wetbridge.sandbox.run import series, settle, spread
+
+pytestmark = pytest.mark.skipif(not extension_available(), reason="LIGGGHTS extension not built")
+
+#: a small case: 300 beads of 3.6 and 4.4 mm (mass fractions 1/2) on the hill, 60 x 40 mm
+SMALL = {"name": "t", "particles": {"count": 300, "diameters": [0.0036, 0.0044], "fractions": [0.5, 0.5]},
+         "settle": {"t_max": 1.5}, "liquid": {"radius": 0.015, "depth": 2.0},
+         "spread": {"t_end": 0.15, "output_every": 0.05}}
+
+
+@pytest.fixture(scope="module")
+def bed(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sandbox")
+    (out / "surface").mkdir()
+    stl = out / "surface" / "surface.stl"
+    heightfield_stl(stl)
+    s = settings(SMALL)
+    st = settle(out / "settle", s, stl)
+    return out, s, stl, st
+
+
+def test_surface_height_ray_test_matches_the_height_field_at_the_vertices():
+    """The ray test on the STL's triangles gives the analytic height at the grid vertices (to
+    rounding: 1e-12 m) and a value between the vertex heights inside a triangle."""
+    import tempfile
+    from pathlib import Path
+
+    with tempfile.TemporaryDirectory() as d:
+        stl = Path(d) / "s.stl"
+        heightfield_stl(stl)
+        v, f = case_mod.read_stl(stl)
+    gx, gy = np.meshgrid(np.linspace(0.0, 0.06, 31)[1:-1], np.linspace(0.0, 0.04, 21)[1:-1], indexing="ij")
+    h = case_mod.surface_height(v, f, gx.ravel(), gy.ravel())
+    # binary STL stores float32 coordinates: 1e-7 relative of 0.06 m
+    assert np.max(np.abs(h - hill(gx.ravel(), gy.ravel()))) < 1e-8
+    # between vertices: linear interpolation of a smooth hill, error <= curvature x cell^2 / 8
+    xm, ym = gx.ravel() + 0.001, gy.ravel() + 0.0005
+    hm = case_mod.surface_height(v, f, xm, ym)
+    assert np.max(np.abs(hm - hill(xm, ym))) < 2.0e-4
+    assert np.isnan(case_mod.surface_height(v, f, [0.1], [0.02])[0])   # outside the footprint
+
+
+def test_expected_bed_top_of_a_flat_surface_is_the_volume_over_the_area(tmp_path):
+    """Flat sand at 5 mm: the level that V_s/phi fills is 5 mm + V_s/(phi A), exactly (bisection
+    to 1e-12 m)."""
+    stl = tmp_path / "flat.stl"
+    heightfield_stl(stl, height=lambda x, y: 0.005 + 0 * x, n=(5, 4))
+    v, f = case_mod.read_stl(stl)
+    H = case_mod.expected_bed_top(v, f, [[0.0, 0.06], [0.0, 0.04]], 1.2e-5, 0.6, n=50)
+    assert abs(H - (0.005 + 1.2e-5 / (0.6 * 0.06 * 0.04))) < 1e-9
+
+
+def test_liggghts_reads_the_stl_and_no_particle_ends_below_the_surface(bed):
+    """Every poured particle is in the settled bed, and none lies below the surface: the clearance
+    z - r - h(x, y) (h by the ray test on the STL) >= -0.05 d. Tolerance: the elastic overlap under
+    the bed's weight, m g N_layers / k_n ~ 0.5% d for 5 layers at k_n = 200 N/m, force chains up to
+    10 times that; a particle through the mesh would be at least a radius below."""
+    out, s, stl, st = bed
+    assert st["status"] == "settled", st["reason"]
+    b = post.bed_report(out / "settle", s, stl, st)
+    assert b["particles"] == b["poured"] == 300
+    assert b["below_surface_rays_missed"] == 0
+    assert b["clearance_min_over_d"] > -0.05, b
+    # on the hill's flank (surface 10.6-12.7 mm high) the particles rest on the mesh, not on the 6 mm base
+    df = post.settled_state(out / "settle", st)
+    rho = np.hypot(df.x - 0.02, df.y - 0.02)
+    flank = (rho > 0.005) & (rho < 0.009)
+    assert flank.sum() >= 3 and (df.z[flank] - df.radius[flank]).min() > 0.010
+
+
+def test_settled_count_and_bed_height_against_the_poured_volume(bed):
+    """The bed top (mean over bins of 2 d of the highest particle top) lies between the level the
+    poured solids volume fills at phi = 0.64 (random close packing) and at phi = 0.50 (a loose bed
+    beside walls 10-15 d apart) plus 0.5 d (the highest top of a bin stands above the mean level by
+    up to about a radius). The settled KE per particle is below the threshold."""
+    out, s, stl, st = bed
+    b = post.bed_report(out / "settle", s, stl, st)
+    d = b["mean_diameter_m"]
+    lo, hi = b["top_expected_m"]["0.64"], b["top_expected_m"]["0.5"]
+    assert lo < b["top_mean_m"] < hi + 0.5 * d, b
+    assert st["ke_per_particle"] < st["threshold"] and st["t"] >= st["t_min"]
+
+
+def test_settling_resumes_from_the_log_without_rerunning(bed):
+    """The same call again replays the checks on the log: the same step, no LIGGGHTS run."""
+    out, s, stl, st = bed
+    again = settle(out / "settle", s, stl)
+    assert again["step"] == st["step"] and again["cpu_s"] == 0.0
+
+
+def test_bed_that_does_not_settle_by_t_max_is_recorded_as_failed(tmp_path):
+    stl = tmp_path / "surface.stl"
+    heightfield_stl(stl)
+    s = settings({**SMALL, "settle": {"t_max": 0.05}})
+    st = settle(tmp_path / "settle", s, stl)
+    assert st["status"] == "failed"
+    assert "settle.t_max" in st["reason"] and "KE per particle" in st["reason"]
+
+
+def test_liquid_spreads_and_is_conserved_to_1e_12(bed):
+    """Spot of film on the top layers, vibrating surface: bridges form and rupture, the wet
+    fraction grows, and film + bridge liquid equals the liquid put in (sum of film_to_liquid over
+    the wet particles, computed here) to 1e-12 relative in every thermo row (printed with 17
+    digits; the fix moves liquid by transfers that sum to zero)."""
+    out, s, stl, st = bed
+    wet = post.wet_set(out / "settle", s, stl, st)
+    assert 5 <= len(wet) < 300
+    sp = spread(out / "spread", s, stl, out / "settle" / "restart.liggghts", wet, st["step"])
+    df = post.settled_state(out / "settle", st).set_index("id")
+    r = df.loc[wet, "radius"].to_numpy()
+    put_in = float(np.sum(4.0 / 3.0 * math.pi * r**3 * ((1.0 + 0.05) ** 3 - 1.0)))
+    ser = series(out / "spread")
+    ser = ser[ser.Step > st["step"]]
+    assert len(ser) >= 3
+    err = np.abs(ser["wb[1]"] + ser["wb[2]"] - put_in) / put_in
+    assert err.max() < 1e-12, err.max()
+    assert ser["wb[4]"].iloc[-1] > 0 and ser["wb[5]"].iloc[-1] > 0          # formed, ruptured
+    front, frames = post.front_rows(out, s, stl, sp["dt"], put_in, sp["start"])
+    assert front.wet_particles.iloc[-1] > front.wet_particles.iloc[0] >= len(wet) * 0.9
+    assert np.all(np.abs(front.liquid_rel_error) < 1e-12)
+    summary = post.write_outputs(out, s, stl, st, post.bed_report(out / "settle", s, stl, st), sp, wet)
+    assert summary["status"] == "ok" and summary["conservation"]["liquid_rel_error_max"] < 1e-12
+    for f in ("front.csv", "saturation.png", "front.png", "particles.pvd", "summary.json", "bed.json"):
+        assert (out / f).is_file(), f
+
+
+@pytest.mark.parametrize("section, key", [
+    ({"particles": {"diameters": [0.004, 0.005], "fractions": [0.5]}}, "sandbox.particles.fractions"),
+    ({"particles": {"diameters": [0.004, 0.005], "fractions": [0.5, 0.6]}}, "sandbox.particles.fractions"),
+    ({"particles": {"diameters": [0.001, 0.005], "fractions": [0.5, 0.5]}}, "sandbox.particles.diameters"),
+    ({"settle": {"ke_threshold": -1.0}}, "sandbox.settle.ke_threshold"),
+    ({"liquid": {"region": "lake"}}, "sandbox.liquid.region"),
+    ({"liquid": {"centre": [0.5, 1.5]}}, "sandbox.liquid.centre[1]"),
+    ({"name": "../x"}, "sandbox.name"),
+    ({"spread": {"vibration": {"period": 0.0}}}, "sandbox.spread.vibration.period"),
+    ({"pour": {"fill_fraction": 0.5}}, "sandbox.pour.fill_fraction"),
+])
+def test_bad_config_names_the_key_and_the_allowed_range(section, key):
+    with pytest.raises(ConfigError) as exc:
+        settings(section)
+    msg = str(exc.value)
+    assert key in msg and "allowed" in msg, msg
+
+
+def test_rendered_inputs_use_the_project_fix_line_and_the_mesh(bed):
+    out, s, stl, st = bed
+    text = (out / "settle" / "in.liggghts").read_text()
+    assert f"fix surf all mesh/surface file {stl.resolve()} type 1" in text
+    assert "particledistribution/discrete" in text and text.count("particletemplate/sphere") == 2
+    seeds = [int(x) for x in re.findall(r"(?:seed|sphere|discrete) (\d{5,})", text)]
+    assert len(set(seeds)) == len(seeds) == 4 and min(seeds) > 10000
+    assert case_mod.wetbridge_fix_line(s) in case_mod.prepare_spread(out / "render", s, stl, "x", [1, 2]).read_text()
+
+
+def test_dry_run_of_the_default_study_plans_the_sandbox(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "snakemake", "-s", str(REPO / "Snakefile"), "-n", "-d", str(tmp_path),
+                           "results/sandbox/demo/summary.json"], cwd=REPO, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "sandbox_surface" in proc.stdout and "sandbox_dem" in proc.stdout
+    cfg = json.loads(json.dumps(__import__("wetbridge.config", fromlist=["load"]).load(REPO / "config.yaml")["sandbox"]))
+    assert cfg["enabled"] and cfg["liquid"]["model"] == "C"
