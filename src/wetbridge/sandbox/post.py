@@ -12,7 +12,8 @@
   rows at full precision, and the relative liquid error against the liquid put in.
 * ``saturation.png``: top views of the saturation (liquid volume over particle volume per x-y
   bin, liquid = film + half of each bridge) at ``maps.panels`` times; ``front.png``: front and wet
-  fraction against t; ``particles.pvd`` (+ ``particles/*.vtu``): the spreading for ParaView.
+  fraction against t; ``particles.pvd`` (+ ``particles/*.vtu``): the spreading for ParaView
+  (times there counted from the start of the pour, as LIGGGHTS counts the steps).
 * ``summary.json``: status (``ok`` or ``failed`` with its reason), settling, spreading, the
   largest relative liquid error over every thermo row, the cost.
 """
@@ -171,7 +172,7 @@ def saturation_figure(path, s: dict, stl, frames, message: str | None = None) ->
     nb = int(s["maps"]["bins"])
     L = max(x1 - x0, y1 - y0)
     nx, ny = max(1, int(round(nb * (x1 - x0) / L))), max(1, int(round(nb * (y1 - y0) / L)))
-    fig, axes = plt.subplots(1, len(pick), figsize=(3.2 * len(pick) + 1.0, 3.0), squeeze=False)
+    fig, axes = plt.subplots(1, len(pick), figsize=(3.2 * len(pick) + 1.0, 3.0), squeeze=False, layout="constrained")
     maps = []
     for i in pick:
         _, _, df = frames[i]
