@@ -172,7 +172,9 @@ cfddem:
 # wetbridge.sandbox.surface.build_surface) -> LIGGGHTS pours glass beads onto it and settles them (KE per
 # particle < ke_threshold x m g d, checked every check_every s) -> a film on the top layers of a wet spot ->
 # spreading through fix wet/bridge (model C) bridges while the surface vibrates (1 mm, 20 Hz: 1.6 g).
-# Outputs: summary.json, bed.json, front.csv, saturation.png, front.png, particles.pvd.
+# Outputs: summary.json, bed.json, front.csv, saturation.png, front.png, particles.pvd. Measured 2026-12-17 (run
+# directly, on the hill of tests/sandbox_stl.py): 66 s wall, 19 s CPU on the shared 2-core machine at load 9;
+# settled at t = 0.30 s (KE/particle 4e-11 J), bed top 27.7 mm vs 23.9-28.5 mm for phi 0.64-0.50, liquid error 7e-16.
 sandbox:
   enabled: true
   name: demo

@@ -20,7 +20,7 @@ from sandbox_stl import heightfield_stl, hill
 from wetbridge.config import ConfigError
 from wetbridge.dem.runner import extension_available
 from wetbridge.sandbox import case as case_mod
-from wetbridge.sandbox import post, settings
+from wetbridge.sandbox import OUTPUTS, post, run_stage, settings
 from wetbridge.sandbox.run import series, settle, spread
 
 pytestmark = pytest.mark.skipif(not extension_available(), reason="LIGGGHTS extension not built")
@@ -112,12 +112,36 @@ def test_settling_resumes_from_the_log_without_rerunning(bed):
 
 
 def test_bed_that_does_not_settle_by_t_max_is_recorded_as_failed(tmp_path):
-    stl = tmp_path / "surface.stl"
-    heightfield_stl(stl)
-    s = settings({**SMALL, "settle": {"t_max": 0.05}})
-    st = settle(tmp_path / "settle", s, stl)
-    assert st["status"] == "failed"
-    assert "settle.t_max" in st["reason"] and "KE per particle" in st["reason"]
+    """The stage writes every output, summary.json with status failed and the reason."""
+    (tmp_path / "surface").mkdir()
+    heightfield_stl(tmp_path / "surface" / "surface.stl")
+    summary = run_stage({**SMALL, "settle": {"t_max": 0.05}}, tmp_path)
+    assert summary["status"] == "failed"
+    assert "settle.t_max" in summary["reason"] and "KE per particle" in summary["reason"]
+    assert json.loads((tmp_path / "summary.json").read_text())["status"] == "failed"
+    for f in OUTPUTS:
+        assert (tmp_path / f).is_file(), f
+
+
+def test_wet_region_spot_and_rain_take_the_top_layers_inside():
+    """Spot: inside the disc; rain: x <= x0 + share L_x; both only the particles whose top is within
+    depth (0.5 d here) of the local bed top: the top layer of a two-layer lattice."""
+    s = settings({"particles": {"diameters": [0.004]}, "liquid": {"region": "spot", "radius": 0.01, "depth": 0.5}})
+    fp = [[0.0, 0.06], [0.0, 0.04]]
+    # two layers on a 2 mm lattice: z = 0.002 (bottom) and 0.006 (top)
+    g = np.arange(0.002, 0.06, 0.004)
+    X, Y = np.meshgrid(g, np.arange(0.002, 0.04, 0.004), indexing="ij")
+    xy = np.c_[X.ravel(), Y.ravel()]
+    pos = np.vstack([np.c_[xy, np.full(len(xy), 0.002)], np.c_[xy, np.full(len(xy), 0.006)]])
+    ids, r = np.arange(1, len(pos) + 1), np.full(len(pos), 0.002)
+    wet = case_mod.wet_ids(s, fp, ids, pos, r)
+    sel = pos[wet - 1]
+    assert np.all(sel[:, 2] == 0.006) and np.all(np.hypot(sel[:, 0] - 0.03, sel[:, 1] - 0.02) <= 0.01)
+    inside_top = (pos[:, 2] == 0.006) & (np.hypot(pos[:, 0] - 0.03, pos[:, 1] - 0.02) <= 0.01)
+    assert len(wet) == inside_top.sum() > 0
+    s["liquid"].update(region="rain", rain_share=0.25)
+    wet = case_mod.wet_ids(s, fp, ids, pos, r)
+    assert len(wet) == ((pos[:, 2] == 0.006) & (pos[:, 0] <= 0.015)).sum() > 0
 
 
 def test_liquid_spreads_and_is_conserved_to_1e_12(bed):
@@ -141,9 +165,11 @@ def test_liquid_spreads_and_is_conserved_to_1e_12(bed):
     front, frames = post.front_rows(out, s, stl, sp["dt"], put_in, sp["start"])
     assert front.wet_particles.iloc[-1] > front.wet_particles.iloc[0] >= len(wet) * 0.9
     assert np.all(np.abs(front.liquid_rel_error) < 1e-12)
-    summary = post.write_outputs(out, s, stl, st, post.bed_report(out / "settle", s, stl, st), sp, wet)
+    # the whole stage on the same folders: both runs found finished (no LIGGGHTS run), outputs written
+    summary = run_stage(SMALL, out)
     assert summary["status"] == "ok" and summary["conservation"]["liquid_rel_error_max"] < 1e-12
-    for f in ("front.csv", "saturation.png", "front.png", "particles.pvd", "summary.json", "bed.json"):
+    assert summary["spread"]["cpu_s"] == 0.0 and summary["spread"]["resumed_from"] == st["step"] + sp["steps"]
+    for f in OUTPUTS + ["particles.pvd"]:
         assert (out / f).is_file(), f
 
 
