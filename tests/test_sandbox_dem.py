@@ -162,7 +162,7 @@ def test_liquid_spreads_and_is_conserved_to_1e_12(bed):
     err = np.abs(ser["wb[1]"] + ser["wb[2]"] - put_in) / put_in
     assert err.max() < 1e-12, err.max()
     assert ser["wb[4]"].iloc[-1] > 0 and ser["wb[5]"].iloc[-1] > 0          # formed, ruptured
-    front, frames = post.front_rows(out, s, stl, sp["dt"], put_in, sp["start"])
+    front, frames = post.front_rows(out / "spread", s, stl, sp["dt"], put_in, sp["start"])
     assert front.wet_particles.iloc[-1] > front.wet_particles.iloc[0] >= len(wet) * 0.9
     assert np.all(np.abs(front.liquid_rel_error) < 1e-12)
     # the whole stage on the same folders: both runs found finished (no LIGGGHTS run), outputs written
@@ -208,3 +208,21 @@ def test_dry_run_of_the_default_study_plans_the_sandbox(tmp_path):
     assert "sandbox_surface" in proc.stdout and "sandbox_dem" in proc.stdout
     cfg = json.loads(json.dumps(__import__("wetbridge.config", fromlist=["load"]).load(REPO / "config.yaml")["sandbox"]))
     assert cfg["enabled"] and cfg["liquid"]["model"] == "C"
+
+
+def test_a_static_bed_spreads_only_to_the_first_neighbours(bed):
+    """Without vibration the contacts of the settled bed stay closed: the bridges of the wet
+    particles form once (no rupture beyond a stray one), their neighbours count as wet through
+    the bridge share, and then the wet set stops growing (docs/physics.md §12)."""
+    out, s, stl, st = bed
+    s = {**s, "spread": {**s["spread"], "t_end": 0.2, "vibration": {"amplitude": 0.0, "period": 0.05}}}
+    wet = post.wet_set(out / "settle", s, stl, st)
+    sp = spread(out / "static", s, stl, out / "settle" / "restart.liggghts", wet, st["step"])
+    assert "fix shake" not in (out / "static" / "in.liggghts").read_text()
+    ser = series(out / "static")
+    assert ser["wb[4]"].iloc[-1] > len(wet)            # the wet particles' contacts became bridges
+    assert ser["wb[5]"].iloc[-1] <= 0.02 * ser["wb[4]"].iloc[-1]
+    df = post.settled_state(out / "settle", st).set_index("id")
+    put_in = float(np.sum(4.0 / 3.0 * math.pi * df.loc[wet, "radius"].to_numpy() ** 3 * (1.05**3 - 1.0)))
+    front, _ = post.front_rows(out / "static", s, stl, sp["dt"], put_in, sp["start"])
+    assert front.wet_particles.iloc[-1] - front.wet_particles.iloc[-2] <= 1

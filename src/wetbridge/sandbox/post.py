@@ -113,16 +113,17 @@ def liquid_put_in(settle_case, s: dict, st: dict, wet) -> float:
     return float(np.sum(film_to_liquid(float(s["liquid"]["h0_plus"]), r)))
 
 
-def front_rows(outdir, s: dict, stl, dt: float, put_in: float, start: int = 0) -> tuple[pd.DataFrame, list]:
-    """front.csv's rows and the per-dump frames (step, t, frame) of the spreading."""
+def front_rows(spread_case, s: dict, stl, dt: float, put_in: float, start: int = 0) -> tuple[pd.DataFrame, list]:
+    """front.csv's rows and the per-dump frames (step, t, frame) of the spreading run in
+    ``spread_case`` (started at step ``start``)."""
     b = case_mod.stl_bounds(stl)
     fp = [b["x"], b["y"]]
-    ser = series(Path(outdir) / "spread").set_index("Step")
+    ser = series(spread_case).set_index("Step")
     h0 = float(s["liquid"]["h0_plus"])
     s_wet0 = (1.0 + h0) ** 3 - 1.0                      # film_to_liquid(h0, R) / (4/3 pi R^3)
     thr = float(s["liquid"]["wet_threshold"]) * s_wet0
     rows, frames = [], []
-    for step, f in dumps(Path(outdir) / "spread" / "post", "spread_"):
+    for step, f in dumps(Path(spread_case) / "post", "spread_"):
         df = read_dump(f)
         vol = 4.0 / 3.0 * math.pi * df["radius"].to_numpy() ** 3
         liq = df["surface_liquid"].to_numpy() + df["bridge_liquid"].to_numpy()
@@ -143,10 +144,10 @@ def front_rows(outdir, s: dict, stl, dt: float, put_in: float, start: int = 0) -
     return pd.DataFrame(rows, columns=FRONT_COLUMNS), frames
 
 
-def conservation(outdir, put_in: float, start: int = 0) -> dict:
+def conservation(spread_case, put_in: float, start: int = 0) -> dict:
     """The largest |film + bridges - liquid put in| / put in over every thermo row after the
     first (the fix gives the films at the first step)."""
-    ser = series(Path(outdir) / "spread")
+    ser = series(spread_case)
     ser = ser[ser.Step > start]
     tot = ser["wb[1]"].to_numpy() + ser["wb[2]"].to_numpy()
     err = np.abs(tot - put_in) / put_in
@@ -222,8 +223,8 @@ def write_failed(outdir, s: dict, st: dict, bed: dict) -> dict:
 def write_outputs(outdir, s: dict, stl, st: dict, bed: dict, sp: dict, wet) -> dict:
     outdir = Path(outdir)
     put_in = liquid_put_in(outdir / "settle", s, st, wet)
-    front, frames = front_rows(outdir, s, stl, sp["dt"], put_in, sp["start"])
-    cons = conservation(outdir, put_in, sp["start"])
+    front, frames = front_rows(outdir / "spread", s, stl, sp["dt"], put_in, sp["start"])
+    cons = conservation(outdir / "spread", put_in, sp["start"])
     write_json(outdir / "bed.json", bed)
     write_csv(outdir / "front.csv", front)
     saturation_figure(outdir / "saturation.png", s, stl, frames)
