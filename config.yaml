@@ -169,33 +169,37 @@ cfddem:
 
 # Virtual sandbox (thesis ch. 7, docs/physics.md §12; keys: workflow/schemas/sandbox.schema.yaml): a scanned
 # sand surface -> closed surface results/sandbox/<name>/surface/surface.stl (surface: settings of
-# wetbridge.sandbox.surface.build_surface) -> LIGGGHTS pours glass beads onto it and settles them (KE per
-# particle < ke_threshold x m g d, checked every check_every s) -> a film on the top layers of a wet spot ->
-# spreading through fix wet/bridge (model C) bridges while the surface vibrates (1 mm, 20 Hz: 1.6 g).
-# Outputs: summary.json, bed.json, front.csv, saturation.png, front.png, particles.pvd. Measured 2026-12-17 (run
-# directly, on the hill of tests/sandbox_stl.py): 66 s wall, 19 s CPU on the shared 2-core machine at load 9;
-# settled at t = 0.30 s (KE/particle 4e-11 J), bed top 27.7 mm vs 23.9-28.5 mm for phi 0.64-0.50, liquid error 7e-16.
+# wetbridge.sandbox.surface.build_surface; the demo's synthetic 40 x 30 mm landscape, 4 mm relief) ->
+# LIGGGHTS pours 1200 glass beads (1.8/2.2 mm) onto it and settles them (KE per particle < ke_threshold x
+# m g d, checked every check_every s) -> a film on the top layers of a spot over the lake -> spreading
+# through fix wet/bridge (model C) bridges while the surface vibrates (0.5 mm, 29 Hz: 1.6 g).
+# Outputs: summary.json, bed.json, front.csv, saturation.png, front.png, particles.pvd. The LIGGGHTS cost
+# grows with the mesh's triangles (every particle checks the triangles near it, and the vibrating mesh
+# moves them all each step): 15k triangles cost 5x the CPU of 2k, hence max_triangles 2000.
+# Measured 2026-12-17 on that surface (run directly; the shared 2-core machine at load 11): 77 s wall,
+# 19 s CPU of LIGGGHTS; settled at t = 0.24 s, bed top 8.0 mm vs 6.5-8.3 mm for phi 0.64-0.50, liquid
+# error 1.3e-15.
 sandbox:
   enabled: true
   name: demo
-  surface: {}                 # the demo scan of build_surface (synthetic landscape)
+  surface: {max_triangles: 2000}
   particles:
-    count: 800
-    diameters: [0.0036, 0.0044]   # m, two size classes
+    count: 1200
+    diameters: [0.0018, 0.0022]   # m, two size classes
     fractions: [0.5, 0.5]     # mass fractions
     density: 2500.0
-  contact: {k_n: 200.0, restitution: 0.5, friction: 0.5}   # 20 steps per contact: dt ~ 7e-5 s
-  settle: {ke_threshold: 1.0e-4, check_every: 0.05, t_max: 3.0}
+  contact: {k_n: 100.0, restitution: 0.5, friction: 0.5}   # 20 steps per contact: dt ~ 3.6e-5 s
+  settle: {ke_threshold: 1.0e-4, check_every: 0.03, t_max: 2.0}
   liquid:
     model: C
-    surface_tension: 0.065    # N/m, viscosity 0.1 Pa s (glycerol-water): filling time R mu/sigma ~ 3 ms
+    surface_tension: 0.065    # N/m, viscosity 0.1 Pa s (glycerol-water): filling time R mu/sigma ~ 1.5 ms
     viscosity: 0.1
     h0_plus: 0.05
     region: spot              # or rain (the band x <= x0 + rain_share Lx)
-    centre: [0.5, 0.5]        # fractions of the footprint
-    radius: 0.012             # m
+    centre: [0.52, 0.27]      # fractions of the footprint: the demo landscape's lake
+    radius: 0.006             # m
     depth: 2.0                # the film goes to the particles within 2 mean diameters of the bed top
   spread:
-    t_end: 0.5
-    output_every: 0.05
-    vibration: {amplitude: 0.001, period: 0.05}
+    t_end: 0.3
+    output_every: 0.03
+    vibration: {amplitude: 0.0005, period: 0.035}

@@ -226,3 +226,12 @@ def test_a_static_bed_spreads_only_to_the_first_neighbours(bed):
     put_in = float(np.sum(4.0 / 3.0 * math.pi * df.loc[wet, "radius"].to_numpy() ** 3 * (1.05**3 - 1.0)))
     front, _ = post.front_rows(out / "static", s, stl, sp["dt"], put_in, sp["start"])
     assert front.wet_particles.iloc[-1] - front.wet_particles.iloc[-2] <= 1
+
+
+def test_surface_settings_are_checked_before_any_job():
+    """A wrong surface key stops the configuration with a message naming sandbox.surface (the
+    surface module's own check; skipped where that module is not present)."""
+    pytest.importorskip("wetbridge.sandbox.surface")
+    with pytest.raises(ConfigError) as exc:
+        settings({"surface": {"no_such_key": 1}})
+    assert "sandbox.surface" in str(exc.value) and "no_such_key" in str(exc.value)

@@ -55,7 +55,29 @@ def check_config(section: dict) -> list[str]:
         r = q.get("radius", 0.01)
         if not math.isfinite(r) or r <= 0:
             out.append(f"sandbox.liquid.radius: {r!r}; allowed: > 0")
+    out += _surface_problems(section.get("surface") or {})
     return out
+
+
+def _surface_problems(surface: dict) -> list[str]:
+    """The surface settings checked by the surface module itself (its settings_with_defaults),
+    before any job starts."""
+    import importlib
+
+    try:
+        surface_mod = importlib.import_module(f"{__name__}.surface")
+    except ModuleNotFoundError as exc:
+        if exc.name == f"{__name__}.surface":
+            return []        # the surface module is not on this branch: its job checks them
+        raise
+    check = getattr(surface_mod, "settings_with_defaults", None)
+    if check is None:
+        return []
+    try:
+        check(surface)
+    except ValueError as exc:
+        return [f"sandbox.surface: {exc}"]
+    return []
 
 
 def run_stage(section: dict, outdir, out=None) -> dict:
