@@ -364,17 +364,36 @@ def top_faces(V, F, z_bottom: float, nz_min: float = 0.05):
     return (nz > nz_min) & (zc > z_bottom + 1e-9 + 1e-6 * abs(z_bottom))
 
 
-def top_grid(V, F, gx, gy, z_bottom: float):
-    """Heights of the mesh's top at the grid nodes: linear interpolation between the vertices
-    of the top faces (nearest vertex outside their hull)."""
-    from scipy.interpolate import LinearNDInterpolator, NearestNDInterpolator
+def top_interpolate(V, Ft, x, y):
+    """The height at (x, y) of the surface of the triangles ``Ft`` (the top faces, see
+    :func:`top_faces`), linear on those triangles (matplotlib's
+    trapezoid-map triangle finder); NaN outside them. If the top faces' projection is not a
+    valid planar triangulation (a fold of a Poisson surface), the linear interpolation between
+    the top vertices over their Delaunay triangulation is used instead."""
+    from matplotlib.tri import LinearTriInterpolator, Triangulation
 
-    vi = np.unique(F[top_faces(V, F, z_bottom)])
+    vi, local = np.unique(Ft, return_inverse=True)
     p = V[vi]
+    try:
+        tri = Triangulation(p[:, 0], p[:, 1], local.reshape(-1, 3))
+        z = LinearTriInterpolator(tri, p[:, 2])(x, y)
+        return np.ma.filled(z.astype(float), np.nan)
+    except (RuntimeError, ValueError):
+        from scipy.interpolate import LinearNDInterpolator
+
+        return LinearNDInterpolator(p[:, :2], p[:, 2])(x, y)
+
+
+def top_grid(V, F, gx, gy, z_bottom: float):
+    """Heights of the mesh's top at the grid nodes (:func:`top_interpolate`; the nearest top
+    vertex where no top face lies above a node)."""
+    from scipy.interpolate import NearestNDInterpolator
+
     X, Y = np.meshgrid(gx, gy)
-    z = LinearNDInterpolator(p[:, :2], p[:, 2])(X, Y)
+    z = top_interpolate(V, F[top_faces(V, F, z_bottom)], X, Y)
     miss = np.isnan(z)
     if miss.any():
+        p = V[np.unique(F[top_faces(V, F, z_bottom)])]
         z[miss] = NearestNDInterpolator(p[:, :2], p[:, 2])(X[miss], Y[miss])
     return z
 
@@ -438,12 +457,10 @@ def compare_with_truth(surface: Surface, scan, transform, n: int = 200, margin: 
     """Errors of the reconstructed top against the true landscape of a synthetic scan.
 
     The mesh is mapped back into the true frame (the inverse of the cleaning ``transform`` and of
-    the scan's tilt/offset), so alignment errors count. Height errors: the top faces' vertices
-    interpolated linearly at an n x n grid over the footprint less ``margin`` (default 2 grid
+    the scan's tilt/offset), so alignment errors count. Height errors: the top faces
+    (:func:`top_interpolate`) at an n x n grid over the footprint less ``margin`` (default 2 grid
     cells) minus the true height there; area error: the area of the top faces clipped to that
     region (:func:`clipped_area`) against the true area of the region (:meth:`Landscape.area`)."""
-    from scipy.interpolate import LinearNDInterpolator
-
     T = np.asarray(transform, float)
     Vw = scan.to_world((surface.vertices - T[:3, 3]) @ T[:3, :3])
     top = top_faces(surface.vertices, surface.faces, surface.z_bottom)
@@ -451,11 +468,8 @@ def compare_with_truth(surface: Surface, scan, transform, n: int = 200, margin: 
     if margin is None:
         margin = 2.0 * float(max(np.diff(surface.grid_x)[0], np.diff(surface.grid_y)[0]))
     region = (margin, land.width - margin, margin, land.length - margin)
-    vi = np.unique(surface.faces[top])
-    xs = np.linspace(region[0], region[1], n)
-    ys = np.linspace(region[2], region[3], n)
-    X, Y = np.meshgrid(xs, ys)
-    zr = LinearNDInterpolator(Vw[vi, :2], Vw[vi, 2])(X, Y)
+    X, Y = np.meshgrid(np.linspace(region[0], region[1], n), np.linspace(region[2], region[3], n))
+    zr = top_interpolate(Vw, surface.faces[top], X, Y)
     err = zr - land(X, Y)
     area = clipped_area(Vw[surface.faces[top]], region)
     true_area = land.area(region=region)
