@@ -281,6 +281,7 @@ def test_voxel_downsampling_bounds_the_cloud():
     assert v is None and same is not None and len(same) == 1000
 
 
+@pytest.mark.slow
 def test_poisson_is_selectable(tmp_path):
     pytest.importorskip("pymeshlab")
     syn = {"rays": [60, 45], "holes": 0, "letters": ""}

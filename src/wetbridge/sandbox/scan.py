@@ -464,7 +464,8 @@ def synthetic_scan(settings: dict | None = None) -> Scan:
 
     The camera sits ``camera_height`` above the patch centre; its rays go through a regular
     grid of ``rays`` target points on the ground rectangle. Each ray's first hit on the surface
-    is found by marching down the ray in steps of relief/25 and bisecting the first sign change
+    is found by marching down the ray (40 steps over 2.4 x relief in height) and bisecting the first
+    sign change
     (so a letter hides what is behind it, as for a real camera). Hits outside the rectangle are
     cropped (the sandbox walls)."""
     s = dict(SCAN_DEFAULTS)

@@ -550,12 +550,14 @@ def write_vtk(path, V, F, point_data=None) -> None:
 
 
 def contour_figure(surface: Surface, path, interval: float) -> None:
-    """Height contours over the footprint (filled, colour by height, lines every ``interval``)."""
+    """Height contours over the footprint (filled, colour by height, lines every ``interval``,
+    half an interval off the ground level z = 0 so that the scan noise on the flat ground draws
+    no lines)."""
     plt = pyplot()
     X, Y = np.meshgrid(surface.grid_x, surface.grid_y)
     Z = surface.grid_z
-    lo = math.floor(Z.min() / interval) * interval
-    hi = math.ceil(Z.max() / interval) * interval
+    lo = (math.floor(Z.min() / interval - 0.5) + 0.5) * interval
+    hi = (math.ceil(Z.max() / interval + 0.5) - 0.5) * interval
     levels = np.arange(lo, hi + interval / 2, interval)
     if len(levels) < 2:
         levels = np.array([lo, lo + interval])
@@ -567,9 +569,9 @@ def contour_figure(surface: Surface, path, interval: float) -> None:
     ax.set_aspect("equal")
     ax.set_xlabel("x [mm]")
     ax.set_ylabel("y [mm]")
-    ax.set_title(f"sand height above the ground plane, contours every {interval * 1e3:g} mm")
+    ax.set_title(f"sand height above the ground plane, contours every {interval * 1e3:g} mm", fontsize=10)
     fig.colorbar(cf, ax=ax, label="z [mm]", shrink=0.8)
-    save_figure(fig, path)
+    save_figure(fig, path, bbox_inches="tight")
 
 
 def save_grid(path, surface: Surface, transform) -> None:
