@@ -2,9 +2,9 @@
 sand body against the known synthetic landscape, the mesh checks, the readers and the refusals.
 
 Tolerances of the reconstruction come from scripts/bench_sandbox_surface.py (default synthetic
-TUG scan, relief 4 mm, 0.2 mm ray spacing, grid 0.4 mm): height field clean RMS 0.063 mm,
-max 0.65 mm, area -1.45 %; noisy (0.1 mm depth noise, holes, 1 % flying pixels, 5 degree tilt)
-RMS 0.063 mm, max 0.80 mm, area +1.44 %. The bounds below are those with a margin of ~1.5x
+TUG scan, relief 4 mm, 0.2 mm ray spacing, grid 0.4 mm): height field clean RMS 0.032 mm,
+max 0.37 mm, area -1.04 %; noisy (0.1 mm depth noise, holes, 1 % flying pixels, 5 degree tilt)
+RMS 0.064 mm, max 0.79 mm, area +1.44 %. The bounds below are those with a margin of ~1.5x
 (the scan is seeded, but the RANSAC and median steps differ in the last bits between CPUs).
 """
 import json
@@ -29,7 +29,7 @@ def built(tmp_path_factory):
     return out
 
 
-@pytest.mark.parametrize("label, rms, hmax, area", [("clean", 0.09e-3, 1.0e-3, 0.025),
+@pytest.mark.parametrize("label, rms, hmax, area", [("clean", 0.05e-3, 0.6e-3, 0.02),
                                                     ("noisy", 0.09e-3, 1.2e-3, 0.025)])
 def test_reconstruction_matches_the_true_landscape(built, label, rms, hmax, area):
     r, d = built[label]
@@ -291,3 +291,17 @@ def test_poisson_is_selectable(tmp_path):
     assert ch["watertight"] and ch["manifold"] and ch["outward"] and r["triangles"] <= 4000
     # coarse (60 x 45 rays, depth 6): within 0.1 relief RMS of the truth
     assert r["truth"]["height_rms"] < 0.1 * r["truth"]["relief"]
+
+
+def test_flat_tilted_plane_gives_a_slab(tmp_path):
+    # a flat sandbox (a plane cloud is not degenerate: it has a footprint): the body is the slab
+    # footprint x base_depth; the plane is exact, so only rounding separates the volumes
+    x, y = np.meshgrid(np.linspace(0, 0.03, 61), np.linspace(0, 0.02, 41))
+    p = np.column_stack([x.ravel(), y.ravel(), np.zeros(x.size)]) @ S.rotation_tilt(3.0, 10.0).T + [1.0, 2.0, 0.5]
+    S.write_csv(tmp_path / "flat.csv", p)
+    r = SF.build_surface({"input": str(tmp_path / "flat.csv"), "base_depth": 0.004}, tmp_path / "o")
+    x0, x1, y0, y1 = r["footprint"]
+    assert (x1 - x0, y1 - y0) == pytest.approx((0.03, 0.02), rel=1e-6)   # %.9g in the CSV
+    assert r["checks"]["volume"] == pytest.approx((x1 - x0) * (y1 - y0) * 0.004, rel=1e-5)
+    assert r["clean"]["tilt_deg"] == pytest.approx(3.0, abs=1e-4)
+    assert "truth" not in r

@@ -22,8 +22,8 @@ reading, checking, a synthetic depth-camera scan with a known truth, and cleanin
   tilted and offset (the camera is not aligned with the sandbox). Seeded: the same settings give
   the same cloud. The truth (height function, tilt, offset) is returned with it.
 * Cleaning (:func:`clean`): statistical outlier removal (mean distance to the k nearest
-  neighbours more than ``outlier_std_ratio`` standard deviations above the mean of all points is
-  an outlier), the ground plane fitted by RANSAC (plane through 3 random points, most points within
+  neighbours more than ``outlier_std_ratio`` standard deviations above the mean of all points,
+  and more than twice their median, is an outlier), the ground plane fitted by RANSAC (plane through 3 random points, most points within
   the threshold wins; then a least-squares refit on its inliers), the cloud rotated (the smallest
   rotation taking the plane normal onto +z) and translated so that the ground is z = 0, z up, and
   the footprint's corner at x = y = 0; then a local median filter (points further than
@@ -531,12 +531,14 @@ def synthetic_scan(settings: dict | None = None) -> Scan:
 # --------------------------------------------------------------------------------------------
 
 def statistical_outliers(points, k: int = 16, std_ratio: float = 3.0) -> np.ndarray:
-    """Mask of outliers: mean distance to the k nearest neighbours above mean + std_ratio * std."""
+    """Mask of outliers: mean distance to the k nearest neighbours above mean + std_ratio * std of
+    all points' and above twice their median (the second condition keeps the edge of a regular
+    scan, whose points see only half their neighbours, when the spread of the distances is tiny)."""
     from scipy.spatial import cKDTree
 
     dist, _ = cKDTree(points).query(points, k=k + 1)
     m = dist[:, 1:].mean(axis=1)
-    return m > m.mean() + std_ratio * m.std()
+    return (m > m.mean() + std_ratio * m.std()) & (m > 2.0 * np.median(m))
 
 
 def pca_normals(points, k: int = 16, up=(0.0, 0.0, 1.0)) -> tuple[np.ndarray, np.ndarray]:

@@ -120,6 +120,13 @@ def settings_with_defaults(settings: dict | None) -> dict:
             raise CloudError(f"sandbox surface: {key} = {v!r} must be null (automatic) or a number > 0 (m)")
     if s["method"] not in METHODS:
         raise CloudError(f"sandbox surface: method = {s['method']!r} must be one of {METHODS}")
+    if s["method"] == "poisson":
+        import importlib.util
+
+        if importlib.util.find_spec("pymeshlab") is None:
+            raise CloudError("sandbox surface: method = 'poisson' needs pymeshlab, which is not in "
+                             "requirements.txt (pip install pymeshlab==2025.7.post1, 280 MB), or use "
+                             "method: heightfield")
     if s["nonfinite"] not in ("drop", "refuse"):
         raise CloudError(f"sandbox surface: nonfinite = {s['nonfinite']!r} must be 'drop' or 'refuse'")
     up = np.asarray(s["up"], float) if isinstance(s["up"], (list, tuple)) else np.zeros(0)
