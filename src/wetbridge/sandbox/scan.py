@@ -14,7 +14,7 @@ reading, checking, a synthetic depth-camera scan with a known truth, and cleanin
   a degenerate cloud (no extent, or all points on one line: no footprint) refused, each with a
   message that says what was found. Large clouds are reduced by :func:`voxel_downsample`
   (the mean point of each occupied voxel; the voxel edge grows until at most ``max_points``
-  remain), which is O(n log n) in numpy: 10^7 points take seconds, not minutes.
+  remain), which is O(n log n) in numpy (10^7 points: see scripts/bench_sandbox_surface.py --big).
 * :func:`synthetic_scan`: a landscape height field over a rectangle (two hills, a lake basin,
   raised letters, as the "TUG" sand logo of Fig. 7.5) seen by a depth camera above it: a grid of
   perspective rays, the first hit of each ray on the surface, depth noise along the ray, dropped
@@ -81,7 +81,8 @@ def _is_number(s: str) -> bool:
 
 
 def read_csv(path) -> np.ndarray:
-    """xyz text: comma or whitespace separated; a header line optional (then columns x, y, z)."""
+    """xyz text: comma or whitespace separated; a header line optional (then columns x, y, z).
+    Entries that are not numbers become NaN (counted and dropped, or refused, by check_cloud)."""
     import pandas as pd
 
     path = Path(path)
@@ -312,9 +313,10 @@ def voxel_downsample(points, voxel: float) -> np.ndarray:
 
 
 def reduce_cloud(points, max_points: int) -> tuple[np.ndarray, float | None]:
-    """At most ``max_points`` points: voxel down-sampling with the voxel edge grown (x1.25) from
-    the mean spacing of ``max_points`` points over the cloud's footprint until they fit.
-    Returns (points, voxel edge or None if the cloud was small enough)."""
+    """At most ``max_points`` points by :func:`voxel_downsample`. The first voxel edge is the mean
+    spacing of ``max_points`` points over the cloud's footprint; while too many voxels remain,
+    the edge is scaled by 1.05 sqrt(voxels / max_points) (a surface's voxel count falls as the
+    edge squared), usually once. Returns (points, voxel edge, or None if already small enough)."""
     pts = np.asarray(points, dtype=np.float64)
     if len(pts) <= max_points:
         return pts, None
@@ -324,7 +326,7 @@ def reduce_cloud(points, max_points: int) -> tuple[np.ndarray, float | None]:
         out = voxel_downsample(pts, voxel)
         if len(out) <= max_points:
             return out, voxel
-        voxel *= 1.25
+        voxel *= 1.05 * math.sqrt(len(out) / max_points)
 
 
 # --------------------------------------------------------------------------------------------

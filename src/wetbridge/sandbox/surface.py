@@ -41,6 +41,7 @@ and, for a synthetic scan, ``scan.ply`` (the raw synthetic cloud).
 """
 from __future__ import annotations
 
+import contextlib
 import copy
 import math
 import time
@@ -642,28 +643,32 @@ def build_surface(settings: dict, out_dir) -> dict:
     The summary: ``files``, ``counts`` (read, NaN/inf dropped, down-sampled, outliers, used),
     ``clean`` (plane fit, tilt, spacing), ``grid``, ``bbox`` [[x0, y0, z0], [x1, y1, z1]],
     ``z_bottom``, ``footprint``, ``triangles``, ``checks`` (:func:`mesh_checks`), ``truth``
-    (:func:`compare_with_truth`, synthetic input only), ``seconds`` per step, ``transform``
+    (:func:`compare_with_truth`, synthetic input only), ``seconds`` and ``cpu_seconds`` per step
+    (read, downsample, clean, reconstruct, compare, write), ``transform``
     (4 x 4, input frame -> sandbox frame).
     """
     s = settings_with_defaults(settings)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    sec = {}
-    t = time.perf_counter()
-    pts, scan, counts = load_points(s)
-    sec["read"] = time.perf_counter() - t
-    t = time.perf_counter()
-    pts, voxel = _scan.reduce_cloud(pts, int(s["max_points"]))
+    sec, cpu = {}, {}
+
+    @contextlib.contextmanager
+    def step(name):  # wall and CPU seconds of one step
+        t, c = time.perf_counter(), time.process_time()
+        yield
+        sec[name], cpu[name] = time.perf_counter() - t, time.process_time() - c
+
+    with step("read"):
+        pts, scan, counts = load_points(s)
+    with step("downsample"):
+        pts, voxel = _scan.reduce_cloud(pts, int(s["max_points"]))
     counts.update(downsample_voxel=voxel, points_after_downsample=int(len(pts)))
-    sec["downsample"] = time.perf_counter() - t
-    t = time.perf_counter()
-    cloud = _scan.clean(pts, up=s["up"], k=int(s["neighbours"]), outlier_std_ratio=float(s["outlier_std_ratio"]),
-                        plane_threshold=s["plane_threshold"], ransac_iterations=int(s["ransac_iterations"]),
-                        seed=int(s["seed"]), local_mad_ratio=float(s["local_mad_ratio"]))
-    sec["clean"] = time.perf_counter() - t
-    t = time.perf_counter()
-    surf = reconstruct(cloud, s)
-    sec["reconstruct"] = time.perf_counter() - t
+    with step("clean"):
+        cloud = _scan.clean(pts, up=s["up"], k=int(s["neighbours"]), outlier_std_ratio=float(s["outlier_std_ratio"]),
+                            plane_threshold=s["plane_threshold"], ransac_iterations=int(s["ransac_iterations"]),
+                            seed=int(s["seed"]), local_mad_ratio=float(s["local_mad_ratio"]))
+    with step("reconstruct"):
+        surf = reconstruct(cloud, s)
     checks = mesh_checks(surf.vertices, surf.faces)
     if not (checks["watertight"] and checks["manifold"] and checks["outward"]):
         raise CloudError(f"surface ({s['method']}): the reconstructed mesh fails its checks {checks}; "
@@ -678,18 +683,16 @@ def build_surface(settings: dict, out_dir) -> dict:
                "bbox": [surf.vertices.min(axis=0).tolist(), surf.vertices.max(axis=0).tolist()],
                "triangles": checks["triangles"], "checks": checks, "transform": cloud.transform.tolist()}
     if scan is not None:
-        t = time.perf_counter()
-        summary["truth"] = compare_with_truth(surf, scan, cloud.transform)
-        sec["compare"] = time.perf_counter() - t
+        with step("compare"):
+            summary["truth"] = compare_with_truth(surf, scan, cloud.transform)
         files["scan"] = str(out / "scan.ply")
         _scan.write_ply(files["scan"], scan.points)
-    t = time.perf_counter()
-    write_stl(files["stl"], surf.vertices, surf.faces)
-    write_vtk(files["vtk"], surf.vertices, surf.faces)
-    save_grid(files["grid"], surf, cloud.transform)
-    contour_figure(surf, files["contours"], float(s["contour_interval"]))
-    sec["write"] = time.perf_counter() - t
-    summary["seconds"] = sec
+    with step("write"):
+        write_stl(files["stl"], surf.vertices, surf.faces)
+        write_vtk(files["vtk"], surf.vertices, surf.faces)
+        save_grid(files["grid"], surf, cloud.transform)
+        contour_figure(surf, files["contours"], float(s["contour_interval"]))
+    summary["seconds"], summary["cpu_seconds"] = sec, cpu
     summary["files"] = files
     write_json(files["json"], summary)
     return summary
