@@ -1,6 +1,6 @@
 """Benchmark of the sandbox surface reconstructions (wetbridge.sandbox.surface) on the synthetic
 TUG landscape, clean and noisy scans: height RMS/max error and area error against the true
-surface, wall and CPU seconds, triangles; and the 10^7-point path (binary PLY, voxel
+surface, wall and CPU seconds (whole build_surface, and its reconstruction step), triangles; and the 10^7-point path (binary PLY, voxel
 down-sampling).
 
     PYTHONPATH=src .venv/bin/python scripts/bench_sandbox_surface.py [--methods heightfield,poisson]
@@ -28,7 +28,8 @@ def run(method, scan_settings, out):
     tr = r["truth"]
     return {"method": method, "height_rms_mm": tr["height_rms"] * 1e3, "height_max_mm": tr["height_max"] * 1e3,
             "area_error_pct": tr["area_error"] * 100, "wall_s": wall, "cpu_s": cpu,
-            "reconstruct_s": r["seconds"]["reconstruct"], "triangles": r["triangles"],
+            "reconstruct_s": r["seconds"]["reconstruct"], "reconstruct_cpu_s": r["cpu_seconds"]["reconstruct"],
+            "triangles": r["triangles"],
             "checks_ok": r["checks"]["watertight"] and r["checks"]["manifold"] and r["checks"]["outward"]}
 
 
@@ -61,11 +62,13 @@ def main():
             row = {"scan": label, **run(m, settings, Path(a.out) / f"{label}_{m}")}
             rows.append(row)
             print(json.dumps(row), flush=True)
-    print("| scan | method | height RMS [mm] | max [mm] | area error [%] | wall [s] | CPU [s] | triangles |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| scan | method | height RMS [mm] | max [mm] | area error [%] | wall [s] | CPU [s] "
+          "| reconstruction CPU [s] | triangles |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         print(f"| {r['scan']} | {r['method']} | {r['height_rms_mm']:.4f} | {r['height_max_mm']:.3f} | "
-              f"{r['area_error_pct']:+.2f} | {r['wall_s']:.1f} | {r['cpu_s']:.1f} | {r['triangles']} |")
+              f"{r['area_error_pct']:+.2f} | {r['wall_s']:.1f} | {r['cpu_s']:.1f} | {r['reconstruct_cpu_s']:.2f} "
+              f"| {r['triangles']} |")
     if a.big:
         print(json.dumps(big(a.big, a.out)), flush=True)
 

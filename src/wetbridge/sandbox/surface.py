@@ -22,14 +22,29 @@ Two reconstructions (``method``):
   the reconstructed surface closes around the sand body; then quadric edge-collapse decimation
   to ``max_triangles``.
 
-Why the height field is the default (measured on the synthetic TUG landscape of
-:func:`wetbridge.sandbox.scan.synthetic_scan`, noisy scan, docs in the stage note): a sandbox
-seen from above by one camera is a height field, so the 2.5-D gridding loses nothing; it is more
-accurate than Poisson (whose implicit function rounds the letter edges and the box corners and
-whose octree limits the resolution), its mesh is closed and manifold by construction (Poisson's
-output after decimation has to be checked and can fail), it takes well under a second where
-Poisson takes seconds to tens of seconds, and it needs no extra package (pymeshlab adds 280 MB
-to the venv). Poisson stays selectable for scans that are not height fields.
+Why the height field is the default (measured by scripts/bench_sandbox_surface.py on the
+synthetic TUG landscape of :func:`wetbridge.sandbox.scan.synthetic_scan`: 40 x 30 mm, relief
+4 mm, 200 x 150 rays; "noisy": 0.1 mm depth noise, 4 holes, 2 % drop-outs, 1 % flying pixels,
+5 degree tilt):
+
+    ============  =====  ==============  ========  ===========  ==========  ===========
+    method        scan   height RMS, mm  max, mm   area error   CPU s       triangles
+    ============  =====  ==============  ========  ===========  ==========  ===========
+    heightfield   clean  0.032           0.37      -1.0 %       3.0         16050
+    heightfield   noisy  0.064           0.79      +1.4 %       2.3         15334
+    poisson (8)   clean  0.22            1.6       -0.6 %       22.8        20000
+    poisson (8)   noisy  0.18            1.25      +10.6 %      19.4        20000
+    ============  =====  ==============  ========  ===========  ==========  ===========
+
+(whole CPU: build_surface including the synthetic scan and the comparison; the height-field
+reconstruction step itself takes 0.01 s CPU, Poisson's the difference, ~17-20 s.)
+
+A sandbox seen from above by one camera is a height field, so the 2.5-D gridding loses nothing;
+it is 3-7x more accurate in height than Poisson (whose implicit function smooths sharp features
+and, on the noisy scan, follows the noise: +10.6 % area), closed and manifold by construction
+(Poisson's output needs topology-preserving decimation to stay closed, and is checked), about
+1000x cheaper, and needs no extra package (pymeshlab adds 280 MB to the venv). Poisson stays
+selectable (``method: poisson``) for scans that are not height fields.
 
 Outputs of :func:`build_surface` (all written atomically through :mod:`wetbridge.io`):
 ``surface.stl`` (binary STL, metres, z up, closed, outward normals), ``surface.vtk`` (legacy VTK
