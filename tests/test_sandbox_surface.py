@@ -112,7 +112,11 @@ def test_triangle_bound_and_settings_checked(tmp_path):
                       ({"cell": -1}, "cell"), ({"depth": 3}, "unknown key"),
                       ({"synthetic": {"nois": 1}}, "unknown synthetic key"),
                       ({"input": str(tmp_path / "none.ply")}, "input"), ({"up": [0, 0, 0]}, "up"),
-                      ({"poisson_depth": 20}, "poisson_depth")):
+                      ({"poisson_depth": 20}, "poisson_depth"),
+                      ({"synthetic": {"width": -0.01}}, r"synthetic\.width"),
+                      ({"synthetic": {"rays": [5, 5]}}, r"synthetic\.rays"),
+                      ({"synthetic": {"dropout": 1.0}}, r"synthetic\.dropout"),
+                      ({"heightmap_nodata": -3}, "heightmap_nodata")):
         with pytest.raises(CloudError, match=word):
             SF.build_surface(bad, tmp_path / "bad")
 

@@ -472,11 +472,7 @@ def synthetic_scan(settings: dict | None = None) -> Scan:
     sign change
     (so a letter hides what is behind it, as for a real camera). Hits outside the rectangle are
     cropped (the sandbox walls)."""
-    s = dict(SCAN_DEFAULTS)
-    unknown = set(settings or {}) - set(s)
-    if unknown:
-        raise CloudError(f"synthetic: unknown key(s) {sorted(unknown)} (allowed: {sorted(s)})")
-    s.update(settings or {})
+    s = synthetic_settings(settings)
     rng = np.random.default_rng(int(s["seed"]))
     land = Landscape(s["width"], s["length"], s["relief"], s["letters"])
     W, L, H = float(s["width"]), float(s["length"]), float(s["camera_height"])
@@ -528,6 +524,45 @@ def synthetic_scan(settings: dict | None = None) -> Scan:
     R = rotation_tilt(float(s["tilt_deg"]), float(s["tilt_azimuth_deg"]))
     off = np.asarray(s["offset"], float)
     return Scan(p @ R.T + off, land, R, off, s)
+
+
+def synthetic_settings(settings: dict | None) -> dict:
+    """``settings`` over :data:`SCAN_DEFAULTS`, checked (:class:`CloudError` naming the key)."""
+    s = dict(SCAN_DEFAULTS)
+    unknown = set(settings or {}) - set(s)
+    if unknown:
+        raise CloudError(f"synthetic: unknown key(s) {sorted(unknown)} (allowed: {sorted(s)})")
+    s.update(settings or {})
+    _check_scan_settings(s)
+    return s
+
+
+def _check_scan_settings(s: dict) -> None:
+    def num(key, lo, hi=None, lo_open=True):
+        v = s[key]
+        ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+        ok = ok and (v > lo if lo_open else v >= lo) and (hi is None or v < hi)
+        if not ok:
+            rng = ("> " if lo_open else ">= ") + f"{lo}" + (f" and < {hi}" if hi is not None else "")
+            raise CloudError(f"synthetic.{key} = {v!r} must be a number {rng}")
+
+    for key in ("width", "length", "relief", "camera_height"):
+        num(key, 0.0)
+    for key in ("noise", "hole_radius", "outlier_range", "holes"):
+        num(key, 0.0, lo_open=False)
+    for key in ("dropout", "outliers"):
+        num(key, 0.0, 1.0, lo_open=False)
+    num("tilt_deg", -90.0, 90.0)
+    num("tilt_azimuth_deg", -360.0, 360.0)
+    r, o = s["rays"], s["offset"]
+    if not (isinstance(r, (list, tuple)) and len(r) == 2 and all(isinstance(v, int) and v >= 10 for v in r)):
+        raise CloudError(f"synthetic.rays = {r!r} must be two integers >= 10 (rays along x, y)")
+    if not (isinstance(o, (list, tuple)) and len(o) == 3 and all(isinstance(v, (int, float)) for v in o)):
+        raise CloudError(f"synthetic.offset = {o!r} must be three numbers (m)")
+    if s["camera_height"] <= 1.2 * s["relief"]:
+        raise CloudError(f"synthetic.camera_height = {s['camera_height']!r} must be above 1.2 x relief")
+    if not isinstance(s["letters"], str):
+        raise CloudError(f"synthetic.letters = {s['letters']!r} must be a string of T, U, G")
 
 
 # --------------------------------------------------------------------------------------------

@@ -143,6 +143,11 @@ def settings_with_defaults(settings: dict | None) -> dict:
             raise CloudError("sandbox surface: method = 'poisson' needs pymeshlab, which is not in "
                              "requirements.txt (pip install pymeshlab==2025.7.post1, 280 MB), or use "
                              "method: heightfield")
+    nd = s["heightmap_nodata"]
+    if nd is not None and not (isinstance(nd, int) and not isinstance(nd, bool) and 0 <= nd <= 65535):
+        raise CloudError(f"sandbox surface: heightmap_nodata = {nd!r} must be null or a grey level 0..65535")
+    if s["input"] == "synthetic":
+        _scan.synthetic_settings(s["synthetic"])
     if s["nonfinite"] not in ("drop", "refuse"):
         raise CloudError(f"sandbox surface: nonfinite = {s['nonfinite']!r} must be 'drop' or 'refuse'")
     up = np.asarray(s["up"], float) if isinstance(s["up"], (list, tuple)) else np.zeros(0)
