@@ -16,7 +16,8 @@ reading, checking, a synthetic depth-camera scan with a known truth, and cleanin
   (the mean point of each occupied voxel; the voxel edge grows until at most ``max_points``
   remain), which is O(n log n) in numpy: 10^7 points from a binary PLY took 13 s CPU from the
   file to the written surface (69 s wall on the shared, loaded 2-core machine), of which the
-  down-sampling ~10 s (scripts/bench_sandbox_surface.py --big 10000000).
+  down-sampling ~10 s (scripts/bench_sandbox_surface.py --big 10000000); reading the same
+  points from a 297 MB CSV takes 2.5 s CPU more (6.7 s wall), from the PLY 0.15 s.
 * :func:`synthetic_scan`: a landscape height field over a rectangle (two hills, a lake basin,
   raised letters, as the "TUG" sand logo of Fig. 7.5) seen by a depth camera above it: a grid of
   perspective rays, the first hit of each ray on the surface, depth noise along the ray, dropped
