@@ -16,7 +16,8 @@ import json
 import tempfile
 
 from wetbridge.dns.mesh import layout, mesh_cell_count, uniform_cell_count
-from wetbridge.dns.run import run_scene, solver_steps
+from wetbridge.dns.foam import solver_steps
+from wetbridge.dns.run import run_scene
 from wetbridge.dns.scene import Scene
 from wetbridge.io import write_json
 

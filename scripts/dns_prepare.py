@@ -15,7 +15,7 @@ import traceback
 from pathlib import Path
 
 from wetbridge.dns.case import initialise_case, load_scene, render_case, render_mesh_case
-from wetbridge.dns.run import make_mesh
+from wetbridge.dns.solver import make_mesh
 from wetbridge.dns.scene import Scene
 from wetbridge.io import write_json, write_text
 

@@ -7,18 +7,22 @@ sub-sampled cell fractions on a synthetic grid; meshes are checked by OpenFOAM's
 Measured (not a test, recorded here): the installed interFoam v1912 diverges within ~10 steps
 on any mesh with non-rectangular cells - the unmodified capillaryRise tutorial diverges after
 two of its vertices are moved to make a 0.8-degree trapezoid, while icoFoam is fine on the same
-mesh - hence the Cartesian stair-step mesh is the default and the body-fitted one only an option.
+mesh - hence the body-fitted meshes run with the patched interFoam (wetbridge.dns.solver,
+chosen by the mesh-layout registry wetbridge.dns.layouts).
 """
+import gzip
 import math
+import os
 import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from wetbridge.config import ConfigError, validate
 from wetbridge.dns import check_config
-from wetbridge.dns.case import (analytic_liquid, lens_volume, liquid_fraction, liquid_indicator, ring_geometry,
-                                _ring_volume_cyl)
+from wetbridge.dns.liquid import (analytic_liquid, lens_volume, liquid_fraction, liquid_indicator, ring_geometry,
+                                  _ring_volume_cyl)
 from wetbridge.dns.mesh import cell_count, layout, uniform_cell_count
 from wetbridge.dns.scene import Scene, SceneError, expand_cases
 from wetbridge.scaling import film_to_liquid
@@ -83,6 +87,37 @@ def test_scene_limits_are_the_schema_limits():
                 Scene(**_probe_scene(key, outside))
     props = config.read_yaml(config.SCHEMA_DIR / "dns.schema.yaml")["$defs"]["scene"]["properties"]
     assert set(props["initial_shape"]["enum"]) == set(SHAPES) and set(props["mesh_grading"]["enum"]) == set(GRADINGS)
+
+
+def test_mesh_layout_registry_is_the_schema_enum_with_one_default():
+    """One registry of mesh layouts (wetbridge.dns.layouts): its names are the schema's
+    ``mesh_type`` enum, its default is the one the schema and config.yaml state and the one a
+    Scene and a case.json without ``mesh_type`` get, and every stage reads its properties."""
+    from wetbridge import config
+    from wetbridge.dns import layouts, sampling
+    from wetbridge.dns.case import numerics
+    from wetbridge.dns.solver import PATCHED_INTERFOAM, SolverUnavailable, interfoam_binary
+
+    props = config.read_yaml(config.SCHEMA_DIR / "dns.schema.yaml")["$defs"]["scene"]["properties"]
+    assert set(props["mesh_type"]["enum"]) == set(layouts.NAMES)
+    assert props["mesh_type"]["description"].startswith(f"{layouts.DEFAULT} (config.yaml default)")
+    assert config.read_yaml(config.REPO / "config.yaml")["dns"]["defaults"]["mesh_type"] == layouts.DEFAULT
+    assert Scene().mesh_type == layouts.DEFAULT == sampling.DEFAULT_MESH_TYPE
+    assert layouts.of({"R1": 1.0}).name == layouts.DEFAULT
+    with pytest.raises(SceneError, match="mesh_type='hex' not allowed; allowed: one of \\['cartesian', 'bodyfitted'\\]"):
+        Scene(mesh_type="hex")
+    for name, lay in layouts.LAYOUTS.items():
+        s = Scene(mesh_type=name, S=0.0)
+        import wetbridge.dns.mesh as M
+
+        assert callable(getattr(M, lay.builder)) and M.layout(s).info["mesh_type"] == name
+        assert numerics(s) == {"laplacian": lay.laplacian, "snGrad": lay.sn_grad}
+        assert (s.flat_gap > 0) == lay.flattens_contact  # touching spheres: cut flat only if the layout says so
+        try:
+            assert (interfoam_binary(name) == Path(os.environ.get("WETBRIDGE_PATCHED_INTERFOAM", PATCHED_INTERFOAM))) \
+                == (lay.solver == "patched")
+        except SolverUnavailable:
+            pass
 
 
 def _cfg(dns):
@@ -261,7 +296,7 @@ def test_graded_mesh_has_far_fewer_cells_than_uniform(mesh_type):
 ])
 def test_mesh_checkmesh_clean(tmp_path, kw):
     from wetbridge.dns.case import render_mesh_case
-    from wetbridge.dns.run import make_mesh
+    from wetbridge.dns.solver import make_mesh
 
     s = Scene(name="m", dx_over_h=kw.pop("dx_over_h", 0.5), **kw)
     info = render_mesh_case(s, tmp_path)
@@ -286,8 +321,9 @@ def test_uniform_grading_meshes_clean_and_counts_agree(tmp_path, mesh_type):
     """mesh_grading uniform (Fig. 4.10 scene, dx/h 0.33): checkMesh clean, the predicted cell
     count is checkMesh's, no cell of the Cartesian mesh is wider than dx (no outward grading)
     and uniform_cell_count is exactly the cell count of that mesh."""
-    from wetbridge.dns.case import read_back_faces, render_mesh_case
-    from wetbridge.dns.run import make_mesh
+    from wetbridge.dns.case import render_mesh_case
+    from wetbridge.dns.foam import read_back_faces
+    from wetbridge.dns.solver import make_mesh
 
     kw = dict(name="u", h1=0.07, h2=0.1, S=0.0, dx_over_h=0.33, mesh_type=mesh_type)
     cells = {}
@@ -322,9 +358,11 @@ def test_scene_dx_is_the_cell_size_of_films_and_bridge(tmp_path, mesh_type, dx_o
     below dx); body-fitted, every film-shell cell outside the gap block is dx deep radially
     (within 10% below: ~18 cells over the shell, measured 0.946 and 0.992) and no bridge cell is
     wider than dx (measured 0.985 dx)."""
-    from wetbridge.dns.case import read_back_faces, render_mesh_case, ring_geometry
+    from wetbridge.dns.case import render_mesh_case
+    from wetbridge.dns.foam import read_back_faces
+    from wetbridge.dns.liquid import ring_geometry
     from wetbridge.dns.mesh import layout
-    from wetbridge.dns.run import make_mesh
+    from wetbridge.dns.solver import make_mesh
 
     s = Scene(name="d", h1=0.07, h2=0.1, S=0.0, dx_over_h=dx_over_h, mesh_type=mesh_type)
     assert s.dx == pytest.approx(dx_over_h * 0.07, rel=1e-15)
@@ -382,14 +420,14 @@ def test_thin_film_bodyfitted_mesh_graded_clean(tmp_path, monkeypatch, h, S):
     volume (checkMesh cellVolumeRatio 0.125), where interFoam blew up at t+ ~ 0.6."""
     import wetbridge.dns.mesh as M
     from wetbridge.dns.case import render_mesh_case
-    from wetbridge.dns.run import foam, make_mesh
+    from wetbridge.dns.solver import foam, make_mesh
 
     def quality(d, s):
         info = render_mesh_case(s, d)
         res = make_mesh(d)
         assert res["mesh_ok"] and "***" not in (d / "log.checkMesh").read_text()
         foam("checkMesh -writeFields '(cellVolumeRatio)'", d, "log.checkMesh.fields")
-        from wetbridge.dns.case import read_back_faces
+        from wetbridge.dns.foam import read_back_faces
 
         c = read_back_faces(d).mean(axis=1)
         cvr = _foam_field(d / "constant/cellVolumeRatio")
@@ -415,7 +453,7 @@ def test_thin_film_bodyfitted_mesh_graded_clean(tmp_path, monkeypatch, h, S):
 def test_initial_liquid_against_analytic(tmp_path, kw, tol):
     """Sub-sampled alpha holds the analytic film + ring liquid; the stair step of setFields does not."""
     from wetbridge.dns.case import initialise_case, render_case, render_mesh_case
-    from wetbridge.dns.run import make_mesh
+    from wetbridge.dns.solver import make_mesh
 
     s = Scene(name="i", dx_over_h=0.33, **kw)
     render_mesh_case(s, tmp_path / "m")
@@ -459,8 +497,9 @@ def test_fine_bodyfitted_contact_cusp_wall_cells_start_wet(tmp_path):
     """The real mesh of the Fig. 4.10 scene at dx/h 0.15 (S = 0): no sphere-wall cell starts
     dry (measured before the fix: 3 per sphere below alpha 0.05; one of them still at 0 when
     the round-off of W - w_sol was taken for liquid-free samples)."""
-    from wetbridge.dns.case import initialise_case, read_back_faces, render_case, render_mesh_case, wall_cell_mask
-    from wetbridge.dns.run import make_mesh
+    from wetbridge.dns.case import initialise_case, render_case, render_mesh_case
+    from wetbridge.dns.foam import read_back_faces, wall_cell_mask
+    from wetbridge.dns.solver import make_mesh
 
     s = Scene(name="cusp", h1=0.07, h2=0.1, S=0.0, dx_over_h=0.15, mesh_type="bodyfitted")
     render_mesh_case(s, tmp_path / "mesh")
@@ -498,3 +537,27 @@ def test_resolution_from_a_recommended_json_sets_the_defaults_dx_and_dt(tmp_path
         expand_cases(section)
     with pytest.raises(SceneError, match="no such file"):
         expand_cases({**section, "resolution": {"from": str(tmp_path / "missing.json")}})
+
+
+def test_points_reader_reads_ascii_and_gzip_and_names_a_binary_file(tmp_path):
+    """wetbridge.dns.foam.read_points, the one points reader (mesh set-up and the extractor's wedge
+    angle): the numbers written here come back exactly from ``points`` and ``points.gz``; a binary
+    file is an error naming it, a missing one FileNotFoundError."""
+    from wetbridge.dns import foam
+
+    pts = np.array([[0.0, 0.0, 0.0], [1.5, -2.25e-3, 3.0], [-0.125, 1e-12, 7.0]])
+    body = "\n".join(f"({x!r} {y!r} {z!r})" for x, y, z in pts.tolist())
+    text = (f"FoamFile\n{{\n    version 2.0;\n    format ascii;\n    class vectorField;\n    object points;\n}}\n"
+            f"// note\n\n{len(pts)}\n(\n{body}\n)\n")
+    a, b, c = (tmp_path / n for n in ("a", "b", "c"))
+    for d in (a, b, c):
+        d.mkdir()
+    (a / "points").write_text(text)
+    with gzip.open(b / "points.gz", "wt") as fh:
+        fh.write(text)
+    assert np.array_equal(foam.read_points(a), pts) and np.array_equal(foam.read_points(b), pts)
+    (c / "points").write_text(text.replace("format ascii", "format binary"))
+    with pytest.raises(foam.FoamFormatError, match="binary"):
+        foam.read_points(c)
+    with pytest.raises(FileNotFoundError):
+        foam.read_points(tmp_path)

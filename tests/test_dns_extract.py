@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from wetbridge.dns import extract, outputs, sampling
+from wetbridge.dns import extract, outputs, sampling, solver
 
 WEDGE = 2.0
 
@@ -636,10 +636,10 @@ def test_real_interfoam_initial_field_sampled_and_conserved(tmp_path, mesh_type,
                mesh_type=mesh_type)
     md, cd = tmp_path / "mesh", tmp_path / "case"
     case_mod.render_mesh_case(sc, md)
-    run_mod.make_mesh(md)  # blockMesh (+ topoSet/subsetMesh for the stair-step spheres)
+    solver.make_mesh(md)  # blockMesh (+ topoSet/subsetMesh for the stair-step spheres)
     case_mod.render_case(sc, cd)
     rep = case_mod.initialise_case(sc, cd, md)
-    sampling.sample_initial(cd, str(run_mod.interfoam_binary(mesh_type)))
+    sampling.sample_initial(cd, str(solver.interfoam_binary(mesh_type)))
     df = extract.extract_case(cd)
     row = df.iloc[0]
     assert row.t_plus == 0.0

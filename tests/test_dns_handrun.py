@@ -12,7 +12,8 @@ import subprocess
 import pytest
 
 from wetbridge.dns.case import initialise_case, render_case, render_mesh_case
-from wetbridge.dns.run import FOAM_ENV, interfoam_binary, make_mesh, time_dirs
+from wetbridge.dns.run import time_dirs
+from wetbridge.dns.solver import FOAM_ENV, interfoam_binary, make_mesh
 from wetbridge.dns.scene import Scene
 
 TINY = dict(mesh_type="cartesian", h1=0.1, h2=0.1, S=0.01, dx_over_h=0.5, domain=2.0, t_end=0.02,

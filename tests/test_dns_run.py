@@ -20,7 +20,9 @@ import pandas as pd
 import pytest
 
 from wetbridge.dns.case import initialise_case, render_case, render_mesh_case
-from wetbridge.dns.run import make_mesh, read_dat, run_case
+from wetbridge.dns.foam import read_dat
+from wetbridge.dns.run import run_case
+from wetbridge.dns.solver import make_mesh
 from wetbridge.dns.scene import Scene
 
 pytestmark = [pytest.mark.openfoam,
@@ -284,7 +286,7 @@ def test_failing_mesh_stage_is_carried_to_failures_csv(tmp_path):
 # workflow/openfoam/patch_interfoam.sh makes Foam::reusable<vector, fvPatchField, volMesh> return
 # false. The same patch applies to potentialFoam, whose U = fvc::reconstruct(phi) checks the defect
 # and the fix directly.
-from wetbridge.dns.run import PATCH_SCRIPT, STOCK_INTERFOAM, patched_interfoam_problem  # noqa: E402
+from wetbridge.dns.solver import PATCH_SCRIPT, STOCK_INTERFOAM, patched_interfoam_problem  # noqa: E402
 
 _HDR = "FoamFile { version 2.0; format ascii; class %s; object %s; }\n"
 
@@ -440,7 +442,7 @@ def test_adaptive_time_step_varies_respects_maxco_and_samples_on_time(tmp_path):
     max_co = 0.02 must cut the step). Measured: dt+ 0.0078 .. 0.0179; Co with the step's own dt
     mostly 0.017-0.020, up to 0.024 = 1.2 maxCo on the steps before a sampling time (v1912's
     function objects with adjustableRunTime stretch the step to land on it)."""
-    from wetbridge.dns.run import parse_log
+    from wetbridge.dns.foam import parse_log
     from wetbridge.dns.sampling import SET_NAME
 
     max_co, dt = 0.02, 0.02

@@ -22,7 +22,8 @@ import pytest
 
 from wetbridge.config import ConfigError, validate
 from wetbridge.dns.case import initialise_case, render_case, render_mesh_case
-from wetbridge.dns.run import STOCK_INTERFOAM, make_mesh, patched_interfoam_problem, run_case
+from wetbridge.dns.run import run_case
+from wetbridge.dns.solver import STOCK_INTERFOAM, make_mesh, patched_interfoam_problem
 from wetbridge.dns.scene import Scene
 from wetbridge.stability import (StabilityError, case_record, check_config, stability_map, summarise,
                                  thresholds)

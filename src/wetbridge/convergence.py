@@ -42,7 +42,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .dns.run import solver_steps
+from .dns.foam import solver_steps
 
 #: quantities this stage knows; V_b is evaluated at each of ``times``
 QUANTITIES = ("V_b", "phi_m1", "phi_m2", "V_b0")

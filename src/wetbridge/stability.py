@@ -43,7 +43,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .dns.run import INTERRUPTED_RECORD, alpha_extremes, cpu_seconds, parse_log, read_dat
+from .dns.foam import alpha_extremes, cpu_seconds, parse_log, read_dat
+from .dns.run import INTERRUPTED_RECORD
 
 STATUSES = ("stable", "unstable", "diverged", "failed")
 DEFAULTS = {"u_stable_max": 1.0, "liquid_drift_max": 1.0e-3, "alpha_tol": 1.0e-3, "reference_dt": 0.005}

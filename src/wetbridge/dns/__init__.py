@@ -5,6 +5,11 @@ a monitor) -> extract (bridge.csv; the post-processing engineer's module).
 """
 from __future__ import annotations
 
+from ..config import name_problem
+from .mesh import MAX_CELLS, MeshError, cell_count, layout
+from .scene import SceneError, expand_cases
+from .solver import SolverUnavailable, interfoam_binary
+
 #: what every case of a study states (in dns.defaults or its row / grid): its physics and
 #: numerics; none of them falls back to a silent value (Re may instead come from ``si``)
 REQUIRED_KEYS = ("R1", "R2", "h1", "h2", "S", "Re", "rho_ratio", "mu_ratio", "dx_over_h", "dt", "t_end")
@@ -29,9 +34,6 @@ def missing_keys(section: dict) -> list[str]:
 
 def check_config(section: dict) -> list[str]:
     """Cross-key checks of the ``dns`` section (each scene: R1 <= R2, S >= 0, films, dx/h ...)."""
-    from ..config import name_problem
-    from .scene import SceneError, expand_cases
-
     if not section.get("enabled", False) and not (section.get("cases") or section.get("sweeps")):
         return []
     problems = missing_keys(section)
@@ -46,14 +48,10 @@ def check_config(section: dict) -> list[str]:
     problems = [m for m in (name_problem(f"dns: case name", s.name) for s in scenes) if m]
     if section.get("enabled", False) and not scenes:
         problems.append("dns: enabled but no cases: give dns.cases (a table) or dns.sweeps (grids)")
-    from .mesh import MAX_CELLS, MeshError, cell_count, layout
-
-    from .run import SolverUnavailable, interfoam_binary
-
     for s in scenes:
-        if s.mesh_type == "bodyfitted":
+        if s.mesh_layout.solver == "patched":
             try:
-                interfoam_binary("bodyfitted")
+                interfoam_binary(s.mesh_type)
             except SolverUnavailable as exc:
                 problems.append(f"dns: case {s.name!r}: {exc}")
         try:

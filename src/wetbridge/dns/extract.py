@@ -70,17 +70,17 @@ wins.
 """
 from __future__ import annotations
 
-import gzip
 import json
 import math
-import re
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from scipy.spatial import cKDTree
 
 from ..scaling import Scales
-from . import sampling
+from ..vtkio import polyline_mesh, write_series
+from . import foam, layouts, sampling
 
 COLUMNS = [
     "t_plus", "V_b_plus", "L_p1_plus", "L_p2_plus", "liquid_total_plus",
@@ -379,28 +379,11 @@ def _integrate(x, A, a, b):
 
 
 # --------------------------------------------------------------------------- file reading
-def _time_dirs(root: Path):
-    out = []
-    if root.is_dir():
-        for p in root.iterdir():
-            try:
-                out.append((float(p.name), p))
-            except ValueError:
-                continue
-    return sorted(out)
-
-
 def _read_raw(path: Path) -> np.ndarray:
-    """A ``setFormat raw`` file with ``axis xyz``: rows x y z value."""
     try:
-        data = np.loadtxt(path, comments="#", ndmin=2)
-    except ValueError as exc:
-        raise ExtractError(f"{path}: unreadable raw set ({exc})") from None
-    if data.size == 0:
-        return np.empty((0, 4))
-    if data.shape[1] != 4:
-        raise ExtractError(f"{path}: expected 4 columns x y z alpha, got {data.shape[1]}")
-    return data
+        return foam.read_raw_set(path)
+    except foam.FoamFormatError as exc:
+        raise ExtractError(str(exc)) from None
 
 
 def read_total(case_dir) -> pd.Series:
@@ -410,19 +393,11 @@ def read_total(case_dir) -> pd.Series:
     # to an existing file): files are read in the order written and each one supersedes the
     # rows of the earlier ones from its first time on (the later start wins where they
     # overlap, also when the same time is printed with other last digits)
-    files = [(st, f.stat().st_mtime, f.name, f) for st, d in _time_dirs(root)
+    files = [(st, f.stat().st_mtime, f.name, f) for st, d in foam.time_dirs(root)
              for f in d.glob("volFieldValue*.dat")]
     rows = {}
     for _, _, _, f in sorted(files, key=lambda x: x[:3]):
-        new = {}
-        for line in f.read_text().splitlines():
-            s = line.split()
-            if not s or s[0].startswith("#"):
-                continue
-            try:
-                new[float(s[0])] = float(s[1])
-            except (ValueError, IndexError):
-                continue
+        new = foam.dat_rows(f)
         if not new:
             continue
         first = min(new)
@@ -438,7 +413,10 @@ def wedge_angle_deg(case_dir, case: dict) -> float:
         if case.get(key) is not None:
             return float(case[key])
     mesh = Path(case_dir) / "constant" / "polyMesh"
-    pts = _read_points(mesh)
+    try:
+        pts = foam.read_points(mesh)
+    except (OSError, ValueError):  # none, binary, unreadable
+        pts = None
     if pts is None:
         raise ExtractError(f"{case_dir}: no wedge_angle_deg in case.json and no readable {mesh}/points")
     y, z = pts[:, 1], pts[:, 2]
@@ -450,22 +428,6 @@ def wedge_angle_deg(case_dir, case: dict) -> float:
     if not 0 < ang < 90:
         raise ExtractError(f"{mesh}/points: measured wedge angle {ang} deg not in (0, 90)")
     return ang
-
-
-def _read_points(mesh: Path):
-    for name in ("points", "points.gz"):
-        p = mesh / name
-        if not p.exists():
-            continue
-        raw = gzip.open(p, "rt").read() if name.endswith(".gz") else p.read_text(errors="replace")
-        if "binary" in raw[:2000]:
-            return None
-        body = raw[raw.find("(", raw.find("}")) :]
-        nums = re.findall(r"\(([^()]+)\)", body)
-        if not nums:
-            return None
-        return np.array([[float(v) for v in s.split()] for s in nums])
-    return None
 
 
 def _load_case(case_dir: Path):
@@ -499,19 +461,17 @@ def mesh_wall_radius(case_dir: Path, plan: sampling.Plan, scene: dict):
     (:func:`wetbridge.dns.sampling.wall_radius`); None (the exact spheres) for the Cartesian
     mesh, whose cut radius removes exactly the sphere volume, or without a readable ASCII mesh
     (synthetic cases)."""
-    if scene.get("mesh_type", sampling.DEFAULT_MESH_TYPE) != "bodyfitted":
+    if not layouts.of(scene).faceted_walls:
         return None
     poly = Path(case_dir) / "constant" / "polyMesh"
     if not (poly / "faces").is_file():
         return None
-    from .case import patch_points_xr
-
     key = (str(poly.resolve()), (poly / "faces").stat().st_mtime_ns, (poly / "points").stat().st_mtime_ns,
            len(plan.x_stations), float(plan.x_stations[0]), float(plan.x_stations[-1]))
     if key in _WALL_CACHE:  # the run monitor extracts every few seconds; the mesh is static
         return _WALL_CACHE[key]
     try:
-        walls = patch_points_xr(case_dir, [f"sphere{num}" for num, *_ in plan.spheres])
+        walls = foam.patch_points_xr(case_dir, [f"sphere{num}" for num, *_ in plan.spheres])
     except (ValueError, IndexError) as exc:
         raise ExtractError(f"{poly}: cannot read the sphere walls ({exc})") from None
     if not walls:
@@ -533,8 +493,6 @@ def _scales(scene: dict) -> Scales:
 
 def _match(plan_pts, data, ds, label):
     """Map output rows to plan point numbers (nearest plan point, within 5% of spacing)."""
-    from scipy.spatial import cKDTree
-
     tree = cKDTree(plan_pts[:, :2])
     dist, idx = tree.query(data[:, :2])
     bad = dist > 0.05 * ds
@@ -668,8 +626,6 @@ def write_interface_series(outdir, curves, length: float = 1.0) -> Path:
     overlays the wedge of ``<case>.foam`` in ParaView. Point data ``region`` (1 film of particle 1,
     0 bridge, 2 film of particle 2), ``h_plus`` (film thickness over R2, NaN in the bridge),
     ``r_plus`` (distance from the axis); the times t+ are in the collection."""
-    from ..vtkio import polyline_mesh, write_series
-
     def frames():
         for t, (pts, region, h) in curves:
             p = pts / length
@@ -740,7 +696,7 @@ def complete_times(case_dir: Path, plan: sampling.Plan):
     row count that most times have (the mesh is static, so all times sample the same points);
     a run still writing, or killed while writing, leaves an incomplete last time."""
     root = case_dir / "postProcessing" / sampling.SET_NAME
-    times = _time_dirs(root)
+    times = foam.time_dirs(root)
     if not times:
         raise ExtractError(f"{root}: no sampled times (did the run include sampling.function_objects?)")
     counts = {name: [_rows(d / f"{name}_{sampling.FIELD}.xy") for _, d in times] for name in plan.sets}

@@ -38,195 +38,35 @@ import json
 import math
 import os
 import re
+import shutil
 import signal
 import subprocess
 import time
 from pathlib import Path
 
+import pandas as pd
+
 from .. import procs
 from ..io import write_json, write_text
-from ..templating import REPO
+from . import foam, layouts
+from .case import initialise_case, render_case, render_mesh_case
+from .extract import extract_case
+from .foam import cpu_seconds
+from .sampling import SET_NAME as SAMPLE_DIR
+from .solver import SolverUnavailable, foam_env, interfoam_binary, make_mesh, sha256_file
 
-STOCK_INTERFOAM = Path("/usr/bin/interFoam")
-PATCHED_INTERFOAM = REPO / "build" / "openfoam" / "bin" / "interFoam"
-PATCH_SCRIPT = REPO / "workflow" / "openfoam" / "patch_interfoam.sh"
-PATCH_BYTES = b"\x31\xc0\xc3"  # xor eax,eax; ret at Foam::reusable<vector, fvPatchField, volMesh>
-REUSABLE_VECTOR = ("bool Foam::reusable<Foam::Vector<double>, Foam::fvPatchField, Foam::volMesh>"
-                   "(Foam::tmp<Foam::GeometricField<Foam::Vector<double>, Foam::fvPatchField, Foam::volMesh> > const&)")
-
-
-class SolverUnavailable(ValueError):
-    """The interFoam executable a scene needs is missing (mesh_type bodyfitted without the patch)."""
-
-
-_SHA: dict = {}
-
-
-def sha256_file(path: str | Path) -> str:
-    import hashlib
-
-    path = Path(path)
-    key = (str(path), path.stat().st_mtime_ns, path.stat().st_size)
-    if key not in _SHA:
-        h = hashlib.sha256()
-        with open(path, "rb") as fh:
-            for chunk in iter(lambda: fh.read(1 << 20), b""):
-                h.update(chunk)
-        _SHA[key] = h.hexdigest()
-    return _SHA[key]
-
-
-def patched_interfoam_problem(path: str | Path | None = None) -> str | None:
-    """None when ``path`` (default build/openfoam/bin/interFoam) is the patched interFoam, else why not.
-
-    Checks: the file exists and is executable, has the size of /usr/bin/interFoam, and differs
-    from it in at most the 3 patched bytes, which hold ``31 c0 c3``.
-    """
-    path = Path(path or os.environ.get("WETBRIDGE_PATCHED_INTERFOAM", PATCHED_INTERFOAM))
-    fix = f"run `bash {PATCH_SCRIPT.relative_to(REPO)}` (or `make install`)"
-    if not path.is_file() or not os.access(path, os.X_OK):
-        return f"{path} not found; {fix}"
-    if not STOCK_INTERFOAM.is_file():
-        return f"{STOCK_INTERFOAM} not found (OpenFOAM v1912 not installed)"
-    if path.stat().st_mtime < STOCK_INTERFOAM.stat().st_mtime:
-        return f"{path} is older than {STOCK_INTERFOAM} (OpenFOAM updated?); {fix}"
-    a, b = STOCK_INTERFOAM.read_bytes(), path.read_bytes()
-    if len(a) != len(b):
-        return f"{path} is not a patched copy of {STOCK_INTERFOAM} (size differs); {fix}"
-    diff = [i for i in range(0, len(a), 4096) if a[i:i + 4096] != b[i:i + 4096]]
-    pos = [i + j for i in diff for j in range(min(4096, len(a) - i)) if a[i + j] != b[i + j]]
-    if not pos or max(pos) - min(pos) > 2 or b[min(pos):min(pos) + 3] != PATCH_BYTES:
-        return f"{path} is not the patched interFoam ({len(pos)} bytes differ from the stock binary); {fix}"
-    return None
-
-
-def interfoam_binary(mesh_type: str = "cartesian") -> Path:
-    """The interFoam executable for a mesh layout; raises :class:`SolverUnavailable` if missing."""
-    if mesh_type == "bodyfitted":
-        why = patched_interfoam_problem()
-        if why:
-            raise SolverUnavailable(f"mesh_type bodyfitted needs the patched interFoam: {why}")
-        return Path(os.environ.get("WETBRIDGE_PATCHED_INTERFOAM", PATCHED_INTERFOAM))
-    if not STOCK_INTERFOAM.is_file():
-        raise SolverUnavailable(f"{STOCK_INTERFOAM} not found (OpenFOAM v1912 not installed)")
-    return STOCK_INTERFOAM
-
-FOAM_ENV = {"WM_PROJECT_DIR": "/usr/share/openfoam", "OMPI_ALLOW_RUN_AS_ROOT": "1",
-            "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1"}
-
-
-def foam_env() -> dict:
-    env = dict(os.environ)
-    for k, v in FOAM_ENV.items():
-        env.setdefault(k, v)
-    return env
-
-
-def foam(cmd: str, case_dir: str | Path, log: str, timeout: float | None = None) -> subprocess.CompletedProcess:
-    """Run an OpenFOAM utility in ``case_dir`` writing ``log``; returns the completed process."""
-    case_dir = Path(case_dir)
-    with open(case_dir / log, "w") as fh:
-        return subprocess.run(cmd, shell=True, cwd=case_dir, env=foam_env(), stdout=fh,
-                              stderr=subprocess.STDOUT, timeout=timeout)
-
-
-def make_mesh(mesh_dir: str | Path) -> dict:
-    """blockMesh + checkMesh in ``mesh_dir``; raises RuntimeError unless checkMesh says 'Mesh OK'."""
-    mesh_dir = Path(mesh_dir)
-    r = foam("blockMesh", mesh_dir, "log.blockMesh")
-    if r.returncode != 0:
-        raise RuntimeError(f"blockMesh failed in {mesh_dir}: {_tail(mesh_dir / 'log.blockMesh')}")
-    for d in sorted((mesh_dir / "system").glob("topoSetDict.*")):
-        patch = d.name.split(".", 1)[1]
-        for cmd, log in ((f"topoSet -dict system/{d.name}", f"log.topoSet.{patch}"),
-                         (f"subsetMesh keep_{patch} -patch {patch} -overwrite", f"log.subsetMesh.{patch}")):
-            r = foam(cmd, mesh_dir, log)
-            if r.returncode != 0:
-                raise RuntimeError(f"{cmd} failed in {mesh_dir}: {_tail(mesh_dir / log)}")
-    for stale in (mesh_dir / "constant" / "polyMesh" / "sets",):
-        if stale.exists():
-            import shutil
-
-            shutil.rmtree(stale)
-    foam("checkMesh", mesh_dir, "log.checkMesh")
-    text = (mesh_dir / "log.checkMesh").read_text()
-    ok = "Mesh OK." in text
-    cells = re.search(r"cells:\s+(\d+)", text)
-    nonortho = re.search(r"non-orthogonality Max:\s+([\d.eE+-]+)", text)
-    info = {"mesh_ok": ok, "cells": int(cells.group(1)) if cells else None,
-            "non_orthogonality_max": float(nonortho.group(1)) if nonortho else None}
-    if not ok:
-        raise RuntimeError(f"checkMesh failed in {mesh_dir}: {_tail(mesh_dir / 'log.checkMesh')}")
-    return info
-
-
-def _tail(path: Path, n: int = 6) -> str:
-    try:
-        return " | ".join(path.read_text(errors="replace").strip().splitlines()[-n:])
-    except FileNotFoundError:
-        return "(no log)"
-
-
-def _last_value(dat_files: list[Path], column: int = 1) -> tuple[float, float] | None:
-    """Last (time, value) row of OpenFOAM function-object .dat files (the latest start folder)."""
-    best = None
-    for f in dat_files:
-        try:  # the last few kB only: these files grow by a row every time step
-            with open(f, "rb") as fh:
-                size = fh.seek(0, os.SEEK_END)
-                fh.seek(max(0, size - 8192))
-                tail = fh.read().decode(errors="replace")
-        except FileNotFoundError:
-            continue
-        lines = [ln for ln in tail.splitlines()[(1 if size > 8192 else 0):] if ln and not ln.startswith("#")]
-        if not lines:
-            continue
-        parts = lines[-1].split("\t") if column > 1 else lines[-1].split()
-        try:
-            row = (float(parts[0]), float(parts[column]))
-        except (ValueError, IndexError):
-            continue
-        if best is None or row[0] > best[0]:
-            best = row
-    return best
-
+# re-exported for callers outside wetbridge.dns that still import them from here
+# (workflow/rules/dns.smk, scripts/dns_verify.py); their home is wetbridge.dns.solver / .foam
+from .foam import read_dat, read_probes  # noqa: F401,E402
 
 def wall_alpha_min(case_dir: Path) -> dict:
     """Latest minimum alpha.water on each sphere wall: {patch: (t, value)}."""
     out = {}
     for d in sorted((case_dir / "postProcessing").glob("wbWallAlpha_*")):
-        v = _last_value(list(d.glob("*/surfaceFieldValue.dat")))
+        v = foam.last_dat_value(list(d.glob("*/surfaceFieldValue.dat")))
         if v is not None:
             out[d.name.split("_", 1)[1]] = v
     return out
-
-
-_ALPHA_BOUNDS = re.compile(r"^(?:Time = (\S+)|.*Min\(alpha\.water\) = (\S+)\s+Max\(alpha\.water\) = (\S+))", re.M)
-
-
-def alpha_extremes(text: str) -> tuple[float, float, float] | None:
-    """(time, min, max) of the Min/Max(alpha.water) lines interFoam logs in ``text``: the lowest
-    min and highest max over the steps (NaN, once logged, stays: it counts as out of bounds),
-    with the time of the last step that set one; None if there is no such line."""
-    worst, t = None, float("nan")
-    for m in _ALPHA_BOUNDS.finditer(text):
-        if m.group(1):
-            try:
-                t = float(m.group(1))
-            except ValueError:
-                pass
-            continue
-        lo, hi = float(m.group(2)), float(m.group(3))
-        if worst is None:
-            worst = (t, lo, hi)
-        elif math.isnan(lo) or math.isnan(hi) or lo < worst[1] or hi > worst[2]:
-            worst = (t, lo if (math.isnan(lo) or lo < worst[1]) else worst[1],
-                     hi if (math.isnan(hi) or hi > worst[2]) else worst[2])
-    return worst
-
-
-_LAST_TIME = re.compile(r"^Time = ([-+\d.eE]+)\s*$", re.M)
-_LAST_CPU = re.compile(r"^ExecutionTime = ([-+\d.eE]+) s", re.M)
 
 
 def _log_news(logfile: Path, pos: int):
@@ -241,8 +81,8 @@ def _log_news(logfile: Path, pos: int):
         return pos, None, None, None
     end = chunk.rfind(b"\n") + 1
     text = chunk[:end].decode(errors="replace")
-    times, cpus = _LAST_TIME.findall(text[-20000:]), _LAST_CPU.findall(text[-20000:])
-    return (pos + end, alpha_extremes(text), (float(times[-1]) if times else None),
+    times, cpus = foam.LAST_TIME.findall(text[-20000:]), foam.LAST_CPU.findall(text[-20000:])
+    return (pos + end, foam.alpha_extremes(text), (float(times[-1]) if times else None),
             (float(cpus[-1]) if cpus else None))
 
 
@@ -276,34 +116,19 @@ def _early_dry_wall(case_dir: Path, t_max: float, dry: float):
 
 def _set_stop(case_dir: Path) -> None:
     cd = case_dir / "system" / "controlDict"
-    text = cd.read_text()
-    text = re.sub(r"^stopAt\s+\w+;", "stopAt          writeNow;", text, flags=re.M)
     # atomically (interFoam never reads a half-written dictionary), with a fresh time stamp:
     # the case checks it by time stamp (fileModificationChecking timeStamp), not by inode
-    write_text(cd, text)
+    foam.set_entry(cd, "stopAt", "writeNow")
     os.utime(cd)
 
 
 def _reset_stop(case_dir: Path) -> None:
-    cd = case_dir / "system" / "controlDict"
-    text = re.sub(r"^stopAt\s+\w+;", "stopAt          endTime;", cd.read_text(), flags=re.M)
-    write_text(cd, text)
-
-
-def _time_names(case_dir: Path) -> list[tuple[float, str]]:
-    """(time, directory name) of the time directories of a case, in time order."""
-    out = []
-    for p in Path(case_dir).iterdir():
-        if p.is_dir():
-            try:
-                out.append((float(p.name), p.name))
-            except ValueError:
-                pass
-    return sorted(out)
+    foam.set_entry(case_dir / "system" / "controlDict", "stopAt", "endTime")
 
 
 def time_dirs(case_dir: Path) -> list[float]:
-    return [t for t, _ in _time_names(case_dir)]
+    """The times of the case's time directories, in order (:func:`wetbridge.dns.foam.time_dirs`)."""
+    return [t for t, _ in foam.time_dirs(case_dir)]
 
 
 RESTART_SIGNAL = signal.SIGUSR1  # interFoam writes its fields at the end of the next step (writeNowSignal)
@@ -320,8 +145,6 @@ def _ensure_write_now_signal(case_dir: Path) -> None:
     line = f"    writeNowSignal {int(RESTART_SIGNAL)};  // the run monitor's restart points (SIGUSR1)\n"
     m = re.search(r"^OptimisationSwitches\s*\{\s*\n", text, flags=re.M)
     text = (text[:m.end()] + line + text[m.end():]) if m else (text + "\nOptimisationSwitches\n{\n" + line + "}\n")
-    from ..io import write_text
-
     write_text(cd, text)
 
 
@@ -337,17 +160,10 @@ def _align_writes(case_dir: Path, scene: dict, t_start: float) -> None:
         return
     wi = float(scene.get("write_interval") or 0.0) * t_ref or t_end
     n = max(1, math.ceil(span / wi - 1e-9))
-    cd = case_dir / "system" / "controlDict"
-    text = cd.read_text()
-    new = re.sub(r"^writeInterval\s+[^;]+;", f"writeInterval   {span / n!r};", text, count=1, flags=re.M)
-    if new != text:
-        from ..io import write_text
-
-        write_text(cd, new)
+    foam.set_entry(case_dir / "system" / "controlDict", "writeInterval", repr(span / n), count=1)
 
 
 FOAM_FOOTER = b"// ************************************************************************* //"
-SAMPLE_DIR = "bridgeSampling"  # wetbridge.dns.sampling.SET_NAME (not imported: the monitor runs without it)
 
 
 def _lines(path: Path) -> int:
@@ -381,12 +197,7 @@ def _restart_problem(case_dir: Path, name: str, t: float, sample_every: float) -
     k = t / sample_every
     if abs(k - round(k)) > 1e-6 * max(1.0, k):
         return None  # not a sampled time
-    sampled = {}
-    for p in root.iterdir():
-        try:
-            sampled[float(p.name)] = p
-        except ValueError:
-            pass
+    sampled = dict(foam.time_dirs(root))
     tol = 1e-6 * sample_every
     before = [u for u in sampled if t - 1.5 * sample_every < u < t - tol]
     if not before:
@@ -405,11 +216,9 @@ def _restart_point(case_dir: Path, scene: dict) -> float | None:
     """The latest time directory > 0 usable as a restart point (None: start from 0/); later,
     unusable ones (a run killed while writing them) are removed, so that interFoam's
     ``startFrom latestTime`` takes the usable one."""
-    import shutil
-
     t_ref = scene["solver"]["t_ref"]
     every = float(scene.get("sample_interval") or 0.0) * t_ref
-    for t, name in reversed(_time_names(case_dir)):
+    for t, name in ((t, p.name) for t, p in reversed(foam.time_dirs(case_dir))):
         if t <= 0:
             return None
         why = _restart_problem(case_dir, name, t, every)
@@ -490,7 +299,7 @@ def _run_locked(case_dir: Path, lock, *, wall_alpha_dry, growth_tol, growth_wind
     status = {"case": scene.get("name"), "status": "running", "reason": "", "resumed_from_t_plus":
               (resumed_from / t_ref if resumed_from else None), "stop": None}
     try:
-        binary = Path(solver) if solver else interfoam_binary(scene.get("mesh_type", "cartesian"))
+        binary = Path(solver) if solver else interfoam_binary(layouts.of(scene).name)
     except SolverUnavailable as exc:
         return failed_status(case_dir, str(exc))
     status["solver_binary"], status["solver_binary_sha256"] = str(binary), sha256_file(binary)
@@ -506,13 +315,6 @@ def _run_locked(case_dir: Path, lock, *, wall_alpha_dry, growth_tol, growth_wind
     log = open(logfile, "a")
     proc = procs.spawn([str(binary)], cwd=case_dir, env=foam_env(), stdout=log, stderr=subprocess.STDOUT)
     lock.add(proc.pid, role="interFoam")
-    extract_case = None
-    try:
-        import pandas as pd
-
-        from .extract import extract_case  # noqa: F811
-    except ImportError:
-        pass
     last_check = time.time()
     # a wall dry within the first 5 steps was dry in the initial field (a rupture takes t+ ~ 10)
     t_init_check = 5.0 * float(scene["solver"].get("deltaT", 0.0))
@@ -552,7 +354,7 @@ def _run_locked(case_dir: Path, lock, *, wall_alpha_dry, growth_tol, growth_wind
                 # blow-up: unbounded alpha on a wall or velocities far beyond any capillary scale
                 bad = [f"alpha.water {a:.3g} on {p} at t+ = {t / t_ref:.4g}" for p, (t, a) in wall_alpha_min(case_dir).items()
                        if not (a > -0.5)]
-                um = _last_value(list((case_dir / "postProcessing").glob("wbUmax/*/fieldMinMax.dat")), column=4)
+                um = foam.last_dat_value(list((case_dir / "postProcessing").glob("wbUmax/*/fieldMinMax.dat")), column=4)
                 if um is not None and not (um[1] < u_blowup):
                     bad.append(f"max |U| {um[1]:.3g} at t+ = {um[0] / t_ref:.4g}")
                 progress.maybe(t_now / t_ref, cpu_before + cpu)
@@ -583,7 +385,7 @@ def _run_locked(case_dir: Path, lock, *, wall_alpha_dry, growth_tol, growth_wind
                         stop_set_at = time.time()
                         break
                 # the extractor's neck thickness (rupture) and the bridge growth, every check_every s
-                if stop is None and extract_case and time.time() - last_check > check_every:
+                if stop is None and time.time() - last_check > check_every:
                     last_check = time.time()
                     after = float(df["t_plus"].iloc[-1]) if df is not None else None
                     try:
@@ -679,8 +481,6 @@ def run_scene(scene, root: str | Path, **run_kw) -> tuple[Path, dict, dict]:
 
     Returns (case_dir, init report, run status).
     """
-    from .case import initialise_case, render_case, render_mesh_case
-
     root = Path(root)
     mesh = root / "meshes" / scene.mesh_key()
     if not (mesh / "constant" / "polyMesh" / "owner").exists():
@@ -688,108 +488,7 @@ def run_scene(scene, root: str | Path, **run_kw) -> tuple[Path, dict, dict]:
         make_mesh(mesh)
     case = root / scene.name
     if case.exists():
-        import shutil
-
         shutil.rmtree(case)
     render_case(scene, case)
     init = initialise_case(scene, case, mesh)
     return case, init, run_case(case, **run_kw)
-
-
-def read_probes(path: Path):
-    """OpenFOAM probes output: (times, values[n_times, n_probes])."""
-    import numpy as np
-
-    rows = [ln.split() for ln in Path(path).read_text().splitlines() if ln.strip() and not ln.startswith("#")]
-    data = np.array(rows, float)
-    return data[:, 0], data[:, 1:]
-
-
-def read_dat(path: Path, column: int = 1):
-    """(times, values) of column ``column`` of a function-object .dat file.
-
-    Columns are tab-separated: a vector entry such as fieldMinMax's ``location(min)`` holds
-    spaces, so ``max`` of ``mag(U)`` is column 4 (splitting at white space would give the y
-    coordinate of the minimum's location there).
-    """
-    import numpy as np
-
-    rows = [ln.split("\t") for ln in Path(path).read_text().splitlines() if ln.strip() and not ln.startswith("#")]
-    t = np.array([float(r[0]) for r in rows])
-    v = np.array([float(r[column]) for r in rows])
-    return t, v
-
-
-_LOG_LINE = re.compile(r"^(?:(Courant Number mean: (\S+) max: (\S+))|(Interface Courant Number mean: (\S+) max: (\S+))"
-                       r"|(deltaT = (\S+))|(Time = (\S+)))\s*$", re.M)
-
-
-def solver_steps(text: str) -> list[list[tuple[float, float, float]]]:
-    """Per run segment of an interFoam log (a resumed run appends a new banner), the list of
-    (simulation time, ExecutionTime, ClockTime) after each time step. ExecutionTime is the
-    solver's CPU time, ClockTime its wall time, both counted from the segment's start."""
-    segments = re.split(r"^(?=/\*-+\*\\\s*$)", text, flags=re.M) if "/*-" in text else [text]
-    out = []
-    for seg in segments:
-        steps, t = [], None
-        for m in _STEP_TIMES.finditer(seg):
-            if m.group(1) is not None:
-                t = float(m.group(1))
-            elif t is not None:
-                steps.append((t, float(m.group(2)), float(m.group(3))))
-                t = None
-        if steps:
-            out.append(steps)
-    return out
-
-
-def cpu_seconds(text: str) -> float:
-    """Solver CPU seconds of an interFoam log: the last ExecutionTime of each run segment, summed
-    (nan if no step finished)."""
-    segs = solver_steps(text)
-    return float(sum(s[-1][1] for s in segs)) if segs else float("nan")
-
-
-_STEP_TIMES = re.compile(r"^Time = ([-+\d.eE]+)\s*$|^ExecutionTime = ([-+\d.eE]+) s\s+ClockTime = ([-+\d.eE]+) s", re.M)
-
-
-def parse_log(text: str, deltaT0: float | None = None):
-    """Per time step of an interFoam log: a DataFrame with columns ``time``, ``deltaT``,
-    ``co_max``, ``alpha_co_max`` (the Courant numbers printed before the step, i.e. of the
-    velocities at its start with the PREVIOUS deltaT), ``deltaT_prev`` and ``co_max_new`` /
-    ``alpha_co_max_new`` (the same velocities with the step's own deltaT: the number the
-    adjustable time step limits to maxCo / maxAlphaCo).
-
-    With a fixed time step interFoam prints no ``deltaT =`` line; the step is then the time
-    difference (first step: ``deltaT0``). Non-finite Courant numbers ("nan") are kept as NaN.
-    Lines of a resumed run's earlier part are included (the log is appended).
-    """
-    import numpy as np
-    import pandas as pd
-
-    rows, cur = [], {}
-    for m in _LOG_LINE.finditer(text):
-        if m.group(1):
-            cur = {"co_max": float(m.group(3))}
-        elif m.group(4):
-            cur["alpha_co_max"] = float(m.group(6))
-        elif m.group(7):
-            cur["deltaT"] = float(m.group(8))
-        else:
-            try:
-                cur["time"] = float(m.group(10))
-            except ValueError:
-                continue
-            rows.append(cur)
-            cur = {}
-    df = pd.DataFrame(rows, columns=["time", "deltaT", "co_max", "alpha_co_max"])
-    if df.empty:
-        return df.assign(deltaT_prev=[], co_max_new=[], alpha_co_max_new=[])
-    dt_from_t = df["time"].diff()
-    dt_from_t.iloc[0] = deltaT0 if deltaT0 is not None else np.nan
-    df["deltaT"] = df["deltaT"].fillna(dt_from_t)
-    df["deltaT_prev"] = df["deltaT"].shift(1)
-    df.loc[df.index[0], "deltaT_prev"] = deltaT0 if deltaT0 is not None else df["deltaT"].iloc[0]
-    df["co_max_new"] = df["co_max"] * df["deltaT"] / df["deltaT_prev"]
-    df["alpha_co_max_new"] = df["alpha_co_max"] * df["deltaT"] / df["deltaT_prev"]
-    return df

@@ -49,7 +49,14 @@ import json
 import math
 from dataclasses import dataclass, field
 
+import os
+import subprocess
+from pathlib import Path
+
 import numpy as np
+
+from . import foam, layouts
+from .scene import Scene
 
 SET_NAME = "bridgeSampling"
 TOTAL_NAME = "liquidTotal"
@@ -72,7 +79,7 @@ DEFAULTS = {
 
 
 #: mesh layout of a scene dict without ``mesh_type`` (wetbridge.dns.scene.Scene's default)
-DEFAULT_MESH_TYPE = "bodyfitted"
+DEFAULT_MESH_TYPE = layouts.DEFAULT  # a scene dict without mesh_type (wetbridge.dns.layouts)
 
 
 class SamplingError(ValueError):
@@ -122,8 +129,8 @@ def scene_geometry(scene) -> dict:
     single = bool(_get(d, "single", default=False))
     # only the body-fitted mesh (the default) cuts touching spheres flat; the
     # Cartesian (stair-step) mesh keeps them whole
-    bodyfitted = _get(d, "mesh_type", default=DEFAULT_MESH_TYPE) == "bodyfitted"
-    delta = flatten * dx if (S < flatten * dx and not single and bodyfitted) else 0.0
+    flattens = layouts.get(_get(d, "mesh_type", default=DEFAULT_MESH_TYPE)).flattens_contact
+    delta = flatten * dx if (S < flatten * dx and not single and flattens) else 0.0
     return {
         "R1": R1, "R2": R2, "h1": h1, "h2": h2, "S": S,
         # the verification scene ``single`` meshes sphere 2 alone, centred at the origin
@@ -323,8 +330,6 @@ def solver_t_ref(scene) -> float:
     if d.get("t_ref") is not None:  # case.json's solver.t_ref, as the case was written
         return float(d["t_ref"])
     try:
-        from .scene import Scene
-
         names = set(Scene.__dataclass_fields__)
         return float(Scene.from_dict({k: v for k, v in d.items() if k in names}).physical()["t_ref"])
     except (ImportError, ValueError, TypeError, KeyError):
@@ -363,31 +368,13 @@ def function_objects(scene, **options) -> str:
     """
     plan = build_plan(scene, **options)
     wc, n = write_control(scene, plan.options)
-    sets = []
     L, fy = write_transform(plan.geometry)
-    for name, pts in plan.sets.items():
-        pts = pts * np.array([L, L * fy, 1.0])
-        sets.append(
-            f"            {name}\n            {{\n                type    cloud;\n"
-            f"                axis    xyz;\n                points\n                (\n"
-            f"{_fmt_points(pts)}\n                );\n            }}"
-        )
+    sets = [foam.entry("functions/cloudSet", name=name, points=_fmt_points(pts * np.array([L, L * fy, 1.0])))
+            for name, pts in plan.sets.items()]
     opts = {k: v for k, v in plan.options.items() if not k.startswith("_")}
-    return (
-        f"    {PLAN_TAG.strip()} {json.dumps(opts, sort_keys=True)}\n"
-        f"    {SET_NAME}\n    {{\n"
-        f"        type    sets;\n        libs    (\"libsampling.so\");\n"
-        f"        writeControl  {wc};\n        writeInterval {n};\n"
-        f"        setFormat     raw;\n        interpolationScheme cellPoint;\n"
-        f"        fields  ({FIELD});\n        sets\n        (\n"
-        + "\n".join(sets)
-        + "\n        );\n    }\n"
-        f"    {TOTAL_NAME}\n    {{\n"
-        f"        type            volFieldValue;\n        libs            (\"libfieldFunctionObjects.so\");\n"
-        f"        writeControl    {wc};\n        writeInterval   {n};\n"
-        f"        writeFields     false;\n        log             false;\n"
-        f"        operation       volIntegrate;\n        fields          ({FIELD});\n    }}\n"
-    )
+    return foam.render("functions/sampling", plan_tag=PLAN_TAG.strip(), plan=json.dumps(opts, sort_keys=True),
+                       set_name=SET_NAME, total_name=TOTAL_NAME, field=FIELD, write_control=wc, write_interval=n,
+                       sets="\n".join(sets))
 
 
 def plan_from_controldict(text: str) -> dict | None:
@@ -407,10 +394,6 @@ def sample_initial(case_dir, application: str = "interFoam") -> None:
     file of time 0 is then ``volFieldValue.dat`` and the run's ``volFieldValue_0.dat`` (both
     read by the extractor). Log: ``<case>/log.sampleInitial``.
     """
-    import os
-    import subprocess
-    from pathlib import Path
-
     case_dir = Path(case_dir)
     env = dict(os.environ)
     env.setdefault("WM_PROJECT_DIR", "/usr/share/openfoam")

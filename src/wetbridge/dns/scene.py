@@ -25,6 +25,8 @@ import json
 import math
 from dataclasses import dataclass, field
 
+from . import layouts
+
 SHAPES = ("cylinder", "none", "large-cylinder", "circle")
 GRADINGS = ("graded", "uniform")
 
@@ -98,7 +100,7 @@ class Scene:
     max_co: float = 0.0
     # bodyfitted (arc blocks, patched interFoam): film pressure within 0.4% of 2 sigma/(R+h) at
     # dx/h 0.33-0.1; cartesian (stair-stepped spheres, stock solver): -9 to -11%, not converging
-    mesh_type: str = "bodyfitted"
+    mesh_type: str = layouts.DEFAULT  # wetbridge.dns.layouts
     mesh_grading: str = "graded"  # graded (dx near films/bridge, coarser outward) | uniform (dx everywhere, the thesis's setup)
     si: dict | None = field(default=None, compare=False)
 
@@ -131,11 +133,11 @@ class Scene:
             p.append("symmetric=true needs R1 == R2 and h1 == h2 (mirror-symmetric pair)")
         if self.symmetric and self.single:
             p.append("symmetric and single exclude each other")
-        if self.mesh_type not in ("cartesian", "bodyfitted"):
-            p.append(f"mesh_type={self.mesh_type!r} not allowed; allowed: one of ['cartesian', 'bodyfitted']")
+        if layouts.problem(self.mesh_type):
+            p.append(layouts.problem(self.mesh_type))
         if self.mesh_grading not in GRADINGS:
             p.append(f"mesh_grading={self.mesh_grading!r} not allowed; allowed: one of {list(GRADINGS)}")
-        if self.mesh_type == "bodyfitted" and self.S == 0 and self.flatten == 0 and not self.single:
+        if self.flattens_contact and self.S == 0 and self.flatten == 0 and not self.single:
             p.append("S=0 (touching spheres) needs flatten > 0 (the contact point cannot be meshed)")
         if self.si is not None:
             for k in ("sigma", "mu_l", "rho_l", "R2"):
@@ -163,9 +165,18 @@ class Scene:
         return self.R1 != self.R2
 
     @property
+    def mesh_layout(self) -> layouts.MeshLayout:
+        """The mesh layout of ``mesh_type`` (:mod:`wetbridge.dns.layouts`)."""
+        return layouts.get(self.mesh_type)
+
+    @property
+    def flattens_contact(self) -> bool:
+        return self.mesh_type in layouts.LAYOUTS and self.mesh_layout.flattens_contact
+
+    @property
     def flat_gap(self) -> float:
         """Half gap at which the spheres are cut flat (0: not cut)."""
-        if self.mesh_type != "bodyfitted" or self.single:
+        if not self.flattens_contact or self.single:
             return 0.0
         d = self.flatten * self.dx
         return d if self.S < d else 0.0
