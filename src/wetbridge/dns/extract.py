@@ -1,72 +1,14 @@
-"""Bridge-volume time series from interFoam's sampled output (docs/physics.md §3; thesis 4.2.3, 5.2.2,
-Fig. 4.3).
+"""Bridge-volume time series of a DNS case from interFoam's sampled output: bridge.csv
+(docs/physics.md §3; thesis 4.2.3, 5.2.2, Fig. 4.3; the method, its keywords and defaults,
+measured accuracies and restrictions: docs/dns_postprocessing.md).
 
-Reads ``case.json`` and the output of :func:`wetbridge.dns.sampling.function_objects` under
-``<case>/postProcessing/`` and, for every sampled time:
-
-1. **Film thickness profile** h_i(theta) on each particle: along each ray from the centre of
-   sphere i, the first alpha = 0.5 crossing going outward from the solid surface (linear
-   interpolation between the two samples that bracket it). A ray that sees liquid up to its
-   end or into the other sphere lies in the bridge (h = inf); a ray that starts in gas sees a
-   dry surface (h = 0). A single sample below 0.5 next to a wall (the own surface followed by
-   liquid, or the last sample before the other sphere) is a wall-cell artefact and ignored.
-   theta is measured from the line of centres, 0 = towards the other particle.
-2. **Neck** = the thinnest film (thesis 4.2.3), :func:`locate_neck`: on the profile smoothed
-   by a local least-squares parabola over +-3 rays (:func:`smooth_profile`; unbiased at a
-   smooth minimum), the first dip going away from the bridge that lies below the film level
-   (median film) and that the film leaves again, by tolerances ``neck_tol`` cells or five
-   times the grid noise of the profile (:func:`profile_noise`; stair-stepped walls make it
-   ~0.1-0.25 dx) if larger. Its position is the vertex of the least-squares parabola
-   through the smoothed profile on the rays around it (so the neck moves continuously
-   between rays instead of jumping by whole rays on a noisy profile); without such a dip
-   (uniform film, e.g. the initial state) the neck is the foot of the bridge meniscus, where
-   the film comes down to the film level + tolerance; a dip just emerging from the noise
-   moves the neck continuously from the foot to the dip. (A ripple of a uniform film far
-   from the bridge is not a neck: that put the initial neck of the small sphere of the
-   polydisperse demo at 72 deg instead of 31 deg.) The reported ``neck_angle_deg`` is the
-   ray of the neck, ``h_neck`` the smaller of the refined thickness and the raw film on
-   the neck ray and its neighbours (a sharp or dry neck is not lifted by the smoothing);
-   the neck point on the interface, x_n,i = c_i -/+ (R_i + h_n) cos(theta_n) with the
-   refined theta_n, h_n, defines the slice planes that separate bridge from film.
-3. **Volumes by direct integration along slices** (trapezoidal slices, Fig. 4.3 b): on each
-   slice line x = x_k the liquid cross-section A(x_k) = 2 pi int alpha y dy from the solid
-   wall to the end of the line (:func:`slice_liquid`; alpha linear between the samples, the
-   first sample's value between the wall and it), i.e. pi (y_eq^2 - r_in^2) with y_eq the
-   volume-equivalent interface radius. The inner limit r_in is the solid at x_k: on a
-   body-fitted mesh the mesh's own faceted wall, read from ``constant/polyMesh``
-   (straight faces between wall vertices on the sphere; the film fills the sliver between
-   them and the sphere, 0.1-0.2% of the liquid at dx/h 0.33, :func:`mesh_wall_radius`); on the
-   Cartesian mesh and without a mesh the exact sphere (its cut removes exactly the sphere
-   volume). V_b = int_{x_n1}^{x_n2} A dx, L_p1 = int_{-inf}^{x_n1} A dx,
-   L_p2 = int_{x_n2}^{inf} A dx. For a symmetric half domain (x >= 0) V_b is doubled and
-   L_p1 = L_p2. The three parts are cut by the same planes, so they add up to the sampled
-   liquid exactly. Why not the alpha = 0.5 crossings (:func:`slice_area`, kept as the
-   diagnostic ``V_b_iso``): on the body-fitted mesh the crossing of the cellPoint-interpolated
-   field lies ~0.03 dx inside the exact film surface on the initial field (measured), which
-   over the film area is -0.5 to -1.1% of the liquid; the liquid content closes the budget
-   to +0.1 to +0.4% at t = 0 on the three demo scenes at dx/h 0.33 (the Cartesian mesh: +0.4
-   to +0.5%; the alpha = 0.5 crossings there: -0.04 to +0.4%), and V_b differs from V_b_iso by
-   < 0.5% on the Fig. 4.10 scene over t+ 0-9. (The film beyond the neck *cone* about the
-   centre, from the ray profile as a body of revolution, :func:`film_volume_rays`, is
-   reported as a diagnostic: it omits the thin film wedge between that cone and the neck
-   plane, ~2% of L_p at the initial state, and would break the balance if mixed with the
-   slice bridge volume.)
-4. **Audit**: the sum V_b + L_p1 + L_p2 against the mesh total of alpha (volFieldValue
-   volIntegrate scaled from the wedge to the full body of revolution by 2 pi / sin(wedge)
-   for the flat wedge faces, times 2 for a symmetric half domain).
-5. **Rupture** (docs/physics.md §3): the first sampled time at which a neck is thinner than
-   ``rupture_tol`` cells (or dry); rows after it are discarded.
-
-Normalisation (docs/physics.md §1): t+ = t / t_ref with t_ref = R_eff mu_l / sigma; volumes over
-R_eff^3 (R_eff = R for equal spheres); film thicknesses over R2 (= R), with case.json's
-``solver.length`` and ``solver.t_ref`` as the solver's units (1 and R_eff: SI scenes run their
-dimensionless twin and case.json's ``si_scales`` convert the results; a case written in
-metres and seconds would be read through the same two keys).
-
-Resumed runs: every ``liquidTotal/<startTime>/volFieldValue*.dat`` is read in the order
-written, a later file superseding the earlier rows from its first time on; sampled times
-that differ by less than 1e-3 of the sample spacing are one time, the folder written later
-wins.
+Per sampled time: film thickness profiles along the rays (:func:`film_thickness`), the neck on
+each particle (:func:`locate_neck`), the liquid cross-section of each slice
+(:func:`slice_liquid`) integrated between and beyond the neck planes into V_b, L_p1, L_p2,
+the audit against the mesh total (:func:`read_total`) and rupture (a neck thinner than
+``rupture_tol`` cells; later rows dropped). Normalised as in docs/physics.md §1 (t+ = t/t_ref,
+volumes over R_eff^3, (5.1)-(5.2) for a polydisperse pair). Files are read through
+:mod:`wetbridge.dns.foam`; the sampling plan is :mod:`wetbridge.dns.sampling`'s.
 """
 from __future__ import annotations
 
