@@ -1,7 +1,19 @@
 """DNS stage (docs/physics.md §2-§3): axisymmetric interFoam cases of two coated spheres.
 
-scene (Scene) -> mesh (blockMeshDict) -> case (templates, initial alpha) -> run (interFoam with
-a monitor) -> extract (bridge.csv; the post-processing engineer's module).
+Modules, each importing only those listed before it:
+
+* ``layouts``  the mesh layouts (bodyfitted, cartesian) and the one default;
+* ``foam``     every OpenFOAM file read or written (dictionaries, fields, polyMesh, sets,
+  function-object tables, the solver log, time directories);
+* ``scene``    the Scene (geometry, fluid, numerics; dimensionless units of eqs. (5.1)-(5.2));
+* ``solver``   the interFoam of a layout, the OpenFOAM environment, blockMesh + checkMesh;
+* ``liquid``   the initial films and ring (thesis 4.2.1 / App. B) and alpha per cell;
+* ``sampling`` the rays and slices interFoam samples; ``mesh`` the blockMesh layouts;
+* ``case``     rendering and initialising a case; ``extract`` bridge.csv from the samples
+  (docs/dns_postprocessing.md); ``run`` interFoam with its monitor; ``outputs`` the files
+  of a finished case.
+
+This file: the config checks of the ``dns`` section (before any job starts).
 """
 from __future__ import annotations
 

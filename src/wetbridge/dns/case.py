@@ -1,17 +1,18 @@
-"""Render an interFoam case for a :class:`~wetbridge.dns.scene.Scene` and initialise its fields.
+"""Render an interFoam case for a :class:`~wetbridge.dns.scene.Scene` and initialise its fields
+(docs/physics.md §2; thesis 4.2.1-4.2.2, eqs. (4.1)-(4.5) solved by interFoam).
 
-* :func:`ring_geometry` - the initial bridge (thesis 4.2.1 / App. B, Fig. 4.1b): the film
-  liquid that would overlap is displaced into a ring coaxial with the axis between the films.
-  ``cylinder`` uses ``wetbridge.geometry.type2_parts`` (R_cyl, x_a, x_b); ``large-cylinder`` the
-  same ring with a 20% larger radius; ``circle`` a concave circular-arc meniscus holding the
-  same displaced volume as the cylinder; ``none`` the films alone.
-* :func:`liquid_fraction` - alpha per cell by sub-sampling each (axisymmetric) cell with
-  n x n points weighted by the radius (the volume element of the wedge), i.e. the exact
-  cell fraction up to O(1/n^2) at the interface instead of setFields' stair step.
-* :func:`render_case` / :func:`initialise_case` - dictionaries from templates/openfoam with
-  :mod:`wetbridge.templating`; the mesh is copied from the shared mesh directory.
+* :func:`render_case` - the case dictionaries from templates/openfoam (physical properties of
+  the dimensionless scene, time step and end time, fvSchemes of the mesh layout, the sampling
+  and run-monitor function objects) and case.json; :func:`render_mesh_case` - the shared mesh
+  case (blockMeshDict from :mod:`wetbridge.dns.mesh`, topoSetDicts of a Cartesian cut).
+* :func:`initialise_case` - the mesh copied from the shared mesh directory and 0/alpha.water
+  from the initial liquid of :mod:`wetbridge.dns.liquid` (films + ring, sub-sampled cell
+  fractions), with its error against the analytic liquid.
 * :func:`write_hand_run_files` - ``<case>.foam`` for ParaView and an executable ``Allrun`` that
   reruns the case by hand with the solver and environment the pipeline uses.
+
+Files are written through :mod:`wetbridge.dns.foam`; the solver comes from
+:mod:`wetbridge.dns.solver` (the interFoam of the scene's mesh layout).
 """
 from __future__ import annotations
 

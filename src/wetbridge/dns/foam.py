@@ -14,10 +14,13 @@ Reading
     ``setFormat raw`` sets; the interFoam log (time steps, CPU and wall seconds, Courant numbers,
     alpha bounds).
 
-foamlib 1.7.10 was measured against these readers (scripts/bench_foam_io.py): it reads the
-ASCII and binary points and fields, but 5-10x slower on the project's polyMesh, not the
-function-object tables, raw sets or the log, and it drops the sampling plan's comment line of
-controlDict; it is therefore not used.
+foamlib 1.7.10 was measured against these readers (scripts/bench_foam_io.py, 2026-12-17, shared
+2-core machine): the same numbers from the ASCII points, faces, owner and alpha.water, but the
+polyMesh 1.4-2.5x slower (Fig. 4.10 scene, 11.8k cells: 109 vs 275 ms; 70.7k cells: 1.40 vs
+2.33 s), the points alone at par (0.9-1.4x); it reads binary meshes and fields (this module does
+not: the cases are written ASCII), but not the surfaceFieldValue / volFieldValue tables or the
+log (decode errors), gives fieldMinMax tables and raw sets as flat token tuples, and drops the
+sampling plan's comment line of controlDict. It is therefore not used.
 """
 from __future__ import annotations
 
@@ -28,6 +31,7 @@ import re
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
 from ..io import write_text
 from ..templating import TEMPLATES, render_text
@@ -346,8 +350,6 @@ def parse_log(text: str, deltaT0: float | None = None):
     difference (first step: ``deltaT0``). Non-finite Courant numbers ("nan") are kept as NaN.
     Lines of a resumed run's earlier part are included (the log is appended).
     """
-    import pandas as pd  # only the log tables need pandas (the run monitor imports this module)
-
     rows, cur = [], {}
     for m in _LOG_LINE.finditer(text):
         if m.group(1):

@@ -1,6 +1,8 @@
 """Structured multi-block axisymmetric wedge meshes for blockMesh (docs/physics.md §2).
 
-Two layouts (``Scene.mesh_type``):
+Two layouts (``Scene.mesh_type``; their properties and the default are the registry
+:mod:`wetbridge.dns.layouts`, whose ``builder`` names the function here: :func:`cartesian_layout`,
+:func:`bodyfitted_layout`); the dictionaries are written from templates/openfoam/dicts:
 
 ``cartesian`` (opt-in)
     Rectangular blocks in (x, r): uniform dx in a box around both films and the bridge, graded

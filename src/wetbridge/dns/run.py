@@ -1,4 +1,4 @@
-"""Run interFoam on a rendered, initialised case with a small monitor (docs/physics.md §2-§3).
+"""Run interFoam on a rendered, initialised case with a small monitor (docs/physics.md §2-§3, §5).
 
 The solver writes sampled data every step (function objects) and full fields rarely. While it
 runs, :func:`run_case` polls the sampled output and stops the run (``stopAt writeNow`` in
@@ -10,14 +10,14 @@ system/controlDict, read because ``runTimeModifiable yes``) when
   mesh stick out of a thin film, so only a low threshold is safe); data after rupture are
   discarded (thesis 4.2.2);
 * the bridge stops growing: |dV_b+/dt+| < ``growth_tol`` over the last ``growth_window`` t+
-  (needs wetbridge.dns.extract; skipped when it is not available);
+  (the same extractor);
 * the end time is reached (OpenFOAM's own stop).
 
-The solver executable depends on the mesh layout (:func:`interfoam_binary`): stock
-/usr/bin/interFoam for the Cartesian mesh; for the body-fitted mesh the patched copy
-build/openfoam/bin/interFoam made by workflow/openfoam/patch_interfoam.sh (Debian's v1912 build
-miscomputes fvc::reconstruct on non-rectangular cells, see that script). Its path and sha256
-are recorded in case.json (solver.binary, solver.binary_sha256) and run_status.json.
+The solver executable depends on the mesh layout (:func:`wetbridge.dns.solver.interfoam_binary`,
+from the registry :mod:`wetbridge.dns.layouts`): stock /usr/bin/interFoam for the Cartesian
+mesh, the patched build/openfoam/bin/interFoam for the body-fitted one. Its path and sha256
+are recorded in case.json (solver.binary, solver.binary_sha256) and run_status.json. The
+function-object tables, time directories and the log are read through :mod:`wetbridge.dns.foam`.
 
 A run that diverges (solver exit code != 0, a floating point exception, NaN), crashes or stops
 with a FOAM FATAL error is recorded as ``failed`` with the reason; :func:`run_case` never raises

@@ -34,7 +34,8 @@ lines and rows ``time volIntegrate(alpha.water)``. Neither writes the initial ti
 
 The sampling plan (points, options) is deterministic given the scene and the options; the
 options are also written as a one-line JSON comment (``// wetbridge-sampling {...}``) into
-the text so that the extractor can rebuild the plan from ``system/controlDict``.
+the text so that the extractor can rebuild the plan from ``system/controlDict``. The entries
+are templates/openfoam/functions/{sampling,cloudSet}.tmpl (:mod:`wetbridge.dns.foam`).
 
 Scene coordinates (DNS common contract): axis = x, radial = y, wedge about the x axis,
 sample points in the wedge's mid-plane z = 0 at y = r cos(wedge/2) (the flat wedge faces put

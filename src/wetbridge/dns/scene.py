@@ -21,10 +21,15 @@ from __future__ import annotations
 import dataclasses
 import functools
 import hashlib
+import itertools
 import json
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 
+import yaml
+
+from ..templating import REPO
 from . import layouts
 
 SHAPES = ("cylinder", "none", "large-cylinder", "circle")
@@ -45,10 +50,6 @@ def schema_ranges() -> dict:
     config; :meth:`Scene.problems` applies the same numbers to every scene, also to scenes made in
     Python that no config validation sees. What a schema cannot say (R1 <= R2, h_i <= R_i / 2,
     S below the film overlap) is checked in :meth:`Scene.problems` only."""
-    import yaml
-
-    from ..templating import REPO
-
     props = yaml.safe_load((REPO / SCHEMA_FILE).read_text())["$defs"]["scene"]["properties"]
     out = {}
     for key, p in props.items():
@@ -274,10 +275,6 @@ def recommended_resolution(path) -> dict:
     directory, then in the repository."""
     if path is None:
         return {}
-    from pathlib import Path
-
-    from ..templating import REPO
-
     p = Path(path)
     if not p.is_absolute() and not p.exists():
         p = REPO / p
@@ -311,8 +308,6 @@ def expand_cases(section: dict) -> list[Scene]:
     With ``resolution: {from: <recommended.json>}`` the defaults' dx_over_h and dt are the
     convergence study's recommended setting (:func:`recommended_resolution`).
     """
-    import itertools
-
     defaults = {**dict(section.get("defaults", {})), **recommended_resolution((section.get("resolution") or {}).get("from"))}
     out: list[Scene] = []
 
