@@ -420,13 +420,13 @@ def test_thin_film_bodyfitted_mesh_graded_clean(tmp_path, monkeypatch, h, S):
     volume (checkMesh cellVolumeRatio 0.125), where interFoam blew up at t+ ~ 0.6."""
     import wetbridge.dns.mesh as M
     from wetbridge.dns.case import render_mesh_case
-    from wetbridge.dns.solver import foam, make_mesh
+    from wetbridge.dns.solver import make_mesh, run_utility
 
     def quality(d, s):
         info = render_mesh_case(s, d)
         res = make_mesh(d)
         assert res["mesh_ok"] and "***" not in (d / "log.checkMesh").read_text()
-        foam("checkMesh -writeFields '(cellVolumeRatio)'", d, "log.checkMesh.fields")
+        run_utility("checkMesh -writeFields '(cellVolumeRatio)'", d, "log.checkMesh.fields")
         from wetbridge.dns.foam import read_back_faces
 
         c = read_back_faces(d).mean(axis=1)

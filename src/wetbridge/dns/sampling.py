@@ -50,14 +50,14 @@ import json
 import math
 from dataclasses import dataclass, field
 
-import os
-import subprocess
+import shlex
 from pathlib import Path
 
 import numpy as np
 
 from . import foam, layouts
 from .scene import Scene
+from .solver import run_utility
 
 SET_NAME = "bridgeSampling"
 TOTAL_NAME = "liquidTotal"
@@ -396,11 +396,7 @@ def sample_initial(case_dir, application: str = "interFoam") -> None:
     read by the extractor). Log: ``<case>/log.sampleInitial``.
     """
     case_dir = Path(case_dir)
-    env = dict(os.environ)
-    env.setdefault("WM_PROJECT_DIR", "/usr/share/openfoam")
     log = case_dir / "log.sampleInitial"
-    with open(log, "w") as fh:
-        r = subprocess.run([application, "-postProcess", "-time", "0"], cwd=case_dir, env=env,
-                           stdout=fh, stderr=subprocess.STDOUT)
+    r = run_utility(f"{shlex.quote(application)} -postProcess -time 0", case_dir, log.name)
     if r.returncode != 0:
         raise SamplingError(f"{application} -postProcess -time 0 failed (exit {r.returncode}); see {log}")

@@ -5,7 +5,7 @@
   build/openfoam/bin/interFoam made by workflow/openfoam/patch_interfoam.sh (Debian's v1912
   build miscomputes fvc::reconstruct on non-rectangular cells, see that script), checked byte
   for byte by :func:`patched_interfoam_problem`;
-* :data:`FOAM_ENV` / :func:`foam` - the environment (no etc/bashrc) and a utility run in a case;
+* :data:`FOAM_ENV` / :func:`run_utility` - the environment (no etc/bashrc) and a utility run in a case;
 * :func:`make_mesh` - blockMesh (+ topoSet/subsetMesh of a Cartesian cut) + checkMesh.
 
 No OpenFOAM file is read or written here (:mod:`wetbridge.dns.foam`) but checkMesh's log.
@@ -96,7 +96,7 @@ def foam_env() -> dict:
     return env
 
 
-def foam(cmd: str, case_dir: str | Path, log: str, timeout: float | None = None) -> subprocess.CompletedProcess:
+def run_utility(cmd: str, case_dir: str | Path, log: str, timeout: float | None = None) -> subprocess.CompletedProcess:
     """Run an OpenFOAM utility in ``case_dir`` writing ``log``; returns the completed process."""
     case_dir = Path(case_dir)
     with open(case_dir / log, "w") as fh:
@@ -107,20 +107,20 @@ def foam(cmd: str, case_dir: str | Path, log: str, timeout: float | None = None)
 def make_mesh(mesh_dir: str | Path) -> dict:
     """blockMesh + checkMesh in ``mesh_dir``; raises RuntimeError unless checkMesh says 'Mesh OK'."""
     mesh_dir = Path(mesh_dir)
-    r = foam("blockMesh", mesh_dir, "log.blockMesh")
+    r = run_utility("blockMesh", mesh_dir, "log.blockMesh")
     if r.returncode != 0:
         raise RuntimeError(f"blockMesh failed in {mesh_dir}: {_tail(mesh_dir / 'log.blockMesh')}")
     for d in sorted((mesh_dir / "system").glob("topoSetDict.*")):
         patch = d.name.split(".", 1)[1]
         for cmd, log in ((f"topoSet -dict system/{d.name}", f"log.topoSet.{patch}"),
                          (f"subsetMesh keep_{patch} -patch {patch} -overwrite", f"log.subsetMesh.{patch}")):
-            r = foam(cmd, mesh_dir, log)
+            r = run_utility(cmd, mesh_dir, log)
             if r.returncode != 0:
                 raise RuntimeError(f"{cmd} failed in {mesh_dir}: {_tail(mesh_dir / log)}")
     for stale in (mesh_dir / "constant" / "polyMesh" / "sets",):
         if stale.exists():
             shutil.rmtree(stale)
-    foam("checkMesh", mesh_dir, "log.checkMesh")
+    run_utility("checkMesh", mesh_dir, "log.checkMesh")
     text = (mesh_dir / "log.checkMesh").read_text()
     ok = "Mesh OK." in text
     cells = re.search(r"cells:\s+(\d+)", text)
