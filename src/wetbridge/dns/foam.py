@@ -17,7 +17,7 @@ Reading
 foamlib 1.7.10 was measured against these readers (scripts/bench_foam_io.py, 2026-12-17, shared
 2-core machine): the same numbers from the ASCII points, faces, owner and alpha.water, but the
 polyMesh 1.4-2.5x slower (Fig. 4.10 scene, 11.8k cells: 109 vs 275 ms; 70.7k cells: 1.40 vs
-2.33 s), the points alone at par (0.9-1.4x); it reads binary meshes and fields (this module does
+2.33 s), the points alone 0.9-1.5x; it reads binary meshes and fields (this module does
 not: the cases are written ASCII), but not the surfaceFieldValue / volFieldValue tables or the
 log (decode errors), gives fieldMinMax tables and raw sets as flat token tuples, and drops the
 sampling plan's comment line of controlDict. It is therefore not used.
