@@ -42,7 +42,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .dns.run import solver_steps
+from .dns.foam import solver_steps
 from .schema_defaults import stage_defaults
 
 #: quantities this stage knows; V_b is evaluated at each of ``times``

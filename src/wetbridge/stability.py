@@ -43,7 +43,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .dns.run import INTERRUPTED_RECORD, alpha_extremes, cpu_seconds, parse_log, read_dat
+from .dns.foam import alpha_extremes, cpu_seconds, parse_log, read_dat
+from .dns.run import INTERRUPTED_RECORD
 from .schema_defaults import stage_defaults
 
 STATUSES = ("stable", "unstable", "diverged", "failed")

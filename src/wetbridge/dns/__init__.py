@@ -1,9 +1,26 @@
 """DNS stage (docs/physics.md §2-§3): axisymmetric interFoam cases of two coated spheres.
 
-scene (Scene) -> mesh (blockMeshDict) -> case (templates, initial alpha) -> run (interFoam with
-a monitor) -> extract (bridge.csv; the post-processing engineer's module).
+Modules, each importing only those listed before it:
+
+* ``layouts``  the mesh layouts (bodyfitted, cartesian) and the one default;
+* ``foam``     every OpenFOAM file read or written (dictionaries, fields, polyMesh, sets,
+  function-object tables, the solver log, time directories);
+* ``scene``    the Scene (geometry, fluid, numerics; dimensionless units of eqs. (5.1)-(5.2));
+* ``solver``   the interFoam of a layout, the OpenFOAM environment, blockMesh + checkMesh;
+* ``liquid``   the initial films and ring (thesis 4.2.1 / App. B) and alpha per cell;
+* ``sampling`` the rays and slices interFoam samples; ``mesh`` the blockMesh layouts;
+* ``case``     rendering and initialising a case; ``extract`` bridge.csv from the samples
+  (docs/dns_postprocessing.md); ``run`` interFoam with its monitor; ``outputs`` the files
+  of a finished case.
+
+This file: the config checks of the ``dns`` section (before any job starts).
 """
 from __future__ import annotations
+
+from ..config import name_problem
+from .mesh import MAX_CELLS, MeshError, cell_count, layout
+from .scene import SceneError, expand_cases
+from .solver import SolverUnavailable, interfoam_binary
 
 #: what every case of a study states (in dns.defaults or its row / grid): its physics and
 #: numerics; none of them falls back to a silent value (Re may instead come from ``si``)
@@ -29,9 +46,6 @@ def missing_keys(section: dict) -> list[str]:
 
 def check_config(section: dict) -> list[str]:
     """Cross-key checks of the ``dns`` section (each scene: R1 <= R2, S >= 0, films, dx/h ...)."""
-    from ..config import name_problem
-    from .scene import SceneError, expand_cases
-
     if not section.get("enabled", False) and not (section.get("cases") or section.get("sweeps")):
         return []
     problems = missing_keys(section)
@@ -46,14 +60,10 @@ def check_config(section: dict) -> list[str]:
     problems = [m for m in (name_problem(f"dns: case name", s.name) for s in scenes) if m]
     if section.get("enabled", False) and not scenes:
         problems.append("dns: enabled but no cases: give dns.cases (a table) or dns.sweeps (grids)")
-    from .mesh import MAX_CELLS, MeshError, cell_count, layout
-
-    from .run import SolverUnavailable, interfoam_binary
-
     for s in scenes:
-        if s.mesh_type == "bodyfitted":
+        if s.mesh_layout.solver == "patched":
             try:
-                interfoam_binary("bodyfitted")
+                interfoam_binary(s.mesh_type)
             except SolverUnavailable as exc:
                 problems.append(f"dns: case {s.name!r}: {exc}")
         try:
