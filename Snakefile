@@ -11,7 +11,9 @@
 # The study: a study file given as `--config study=FILE` (read by wetbridge.config: a YAML syntax
 # error names the file and line) or `--configfile FILE` (read by Snakemake) is the whole study,
 # with the schema's defaults for what it leaves out; config.yaml (the demo) is read only when no
-# study file is given. Other `--config key=value` pairs apply on top of either.
+# study file is given. Other `--config key=value` pairs apply on top of either. Validation and a
+# dry run need no native build (build/): what a run would need is printed, and the jobs that use
+# it depend on rules that build it (dns_solver, dem_build).
 import sys
 from pathlib import Path
 
@@ -19,7 +21,8 @@ sys.path.insert(0, str(Path(workflow.basedir) / "src"))
 
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import update_config
-from wetbridge.config import ConfigError, read_study, validate
+from snakemake.logging import logger
+from wetbridge.config import ConfigError, build_needs, read_study, validate
 
 _cli_configfiles = list(getattr(workflow, "overwrite_configfiles", None) or workflow.config_settings.configfiles or [])
 _study_file = config.get("study") if isinstance(config.get("study"), str) else None
@@ -45,6 +48,8 @@ except ConfigError as exc:
     raise WorkflowError(str(exc)) from None
 config.clear()
 config.update(_validated)
+for _need in build_needs(config):  # not an error: planning works without the build; its rules make it
+    logger.warning(f"wetbridge: not built yet: {_need}")
 
 ALL = []  # each rule file appends the targets of its stage
 

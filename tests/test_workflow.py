@@ -261,3 +261,38 @@ def test_code_and_data_edits_rerun_exactly_their_dependents(tmp_path):
     assert plan_after("src/wetbridge/data/published_closures.yaml") == {"dns_extract": 2, "dns_failures": 1,
                                                                          "closures_fit_cases": 1,
                                                                          "closures_fit_sweep": 1, "all": 1}
+
+
+def test_a_checkout_without_the_build_validates_and_plans(tmp_path):
+    """A checkout without build/ (a login node, a fresh clone): validation passes and says what a run
+    would need, `snakemake -n` plans the default study with the jobs that build the patched interFoam
+    and the LIGGGHTS extension first; the jobs that use them depend on them, the others do not."""
+    files = subprocess.run(["git", "ls-files", "-co", "--exclude-standard"], cwd=REPO, capture_output=True,
+                           text=True, check=True).stdout.split()
+    checkout = tmp_path / "checkout"
+    for f in files:
+        if f.startswith(("build/", "results/", ".venv/")) or not (REPO / f).is_file():
+            continue
+        (checkout / f).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(REPO / f, checkout / f)
+    assert not (checkout / "build").exists()
+    env = {k: v for k, v in os.environ.items() if k not in ("WETBRIDGE_PATCHED_INTERFOAM", "PYTHONPATH")}
+    proc = subprocess.run([sys.executable, "-m", "snakemake", "-n", "-d", str(tmp_path / "work")], cwd=checkout,
+                          env=env, capture_output=True, text=True, timeout=600)
+    plan = _planned(proc)
+    out = proc.stdout + proc.stderr
+    assert "not built yet: dns: cases mono_S0.01_sym, mono_h0.07-0.1_S0, poly_Rr0.65" in out, out[-3000:]
+    assert "not built yet: dem and cfddem: the runs need" in out
+    assert plan["dns_solver"] == 1 and plan["dem_build"] == 1, plan
+    # the same jobs as with the build (config.yaml's 40) plus the two that make it
+    assert sum(plan.values()) - plan["dns_solver"] - plan["dem_build"] == 40, plan
+    # the DAG: the body-fitted runs wait for dns_solver, the DEM runs for dem_build
+    dag = subprocess.run([sys.executable, "-m", "snakemake", "--rulegraph", "-d", str(tmp_path / "work")],
+                         cwd=checkout, env=env, capture_output=True, text=True, timeout=600)
+    assert dag.returncode == 0, dag.stderr[-2000:]
+    ids = dict(re.findall(r'(\d+)\[label = "(\w+)"', dag.stdout))
+    edges = {(ids[a], ids[b]) for a, b in re.findall(r"(\d+) -> (\d+)", dag.stdout)}
+    assert ("dns_solver", "dns_run") in edges and ("dem_build", "dem_bed") in edges
+    assert ("dem_build", "cfddem_run") in edges
+    assert not any(a in ("dns_solver", "dem_build") and b.startswith(("analysis_", "dns_render", "dns_mesh"))
+                   for a, b in edges)

@@ -9,7 +9,7 @@ set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 cd "$here"
 
-APT_PACKAGES="openfoam liggghts libliggghts-dev liggghts-doc libopenmpi-dev openmpi-bin python3-venv cmake g++ make binutils"
+APT_PACKAGES="openfoam liggghts libliggghts-dev liggghts-doc libopenmpi-dev openmpi-bin python3-venv cmake g++ make binutils slurm-wlm munge"
 
 system() {
   local missing=""

@@ -13,7 +13,10 @@ output folder :data:`RELPATH_PATTERN`; the schema files refer to them as ``#/$de
 ``#/$defs/name_or_null`` and ``#/$defs/relpath`` (:func:`load_schema` puts them there).
 
 All problems are collected and raised together as one :class:`ConfigError` before any job
-starts.
+starts. What a run needs of the native build (the patched interFoam, the LIGGGHTS extension) is
+not a configuration problem: :func:`build_needs` lists what is missing, so that a checkout without
+``build/`` (a login node, a fresh clone) still validates and plans a study; the workflow builds it
+(rules dns_solver, dem_build) before the first job that uses it.
 """
 from __future__ import annotations
 
@@ -40,6 +43,12 @@ STAGE_CHECKS = {
     "stability": "wetbridge.stability:check_config",
     "cfddem": "wetbridge.cfddem:check_config",
 }
+
+#: stage section -> "module:function" returning what a run of that section needs of the native
+#: build and is missing (messages; see :func:`build_needs`)
+STAGE_NEEDS = {"dns": "wetbridge.dns:build_needs"}
+#: the LIGGGHTS extension (workflow/install.sh native) that the DEM and CFD-DEM runs load
+NATIVE_EXTENSION = ("libwetbridge_liggghts.so", "wetbridge-liggghts")
 
 
 #: the one pattern for a name that becomes a file or folder name or enters a solver dictionary:
@@ -237,3 +246,21 @@ def validate(config: dict, schema: dict | None = None, stage_checks: bool = True
 def load(path: str | Path) -> dict:
     """Read a YAML config file and validate it."""
     return validate(read_study(path))
+
+
+def build_needs(cfg: dict, build_dir: str | Path | None = None) -> list[str]:
+    """What a run of the validated study ``cfg`` needs of the native build and is missing, one
+    message per stage (empty when everything is built). ``build_dir``: the LIGGGHTS extension's
+    folder (default: the repository's build/)."""
+    out = []
+    for section, target in STAGE_NEEDS.items():
+        if cfg.get(section, {}).get("enabled"):
+            mod_name, func_name = target.split(":")
+            out += getattr(importlib.import_module(mod_name), func_name)(cfg[section])
+    build = Path(build_dir) if build_dir is not None else REPO / "build"
+    missing = [f for f in NATIVE_EXTENSION if not (build / f).is_file()]
+    users = [s for s in ("dem", "cfddem") if cfg.get(s, {}).get("enabled")]
+    if missing and users:
+        out.append(f"{' and '.join(users)}: the runs need {', '.join(str(build / f) for f in missing)} "
+                   f"(the LIGGGHTS extension: rule dem_build, or `bash workflow/install.sh native`)")
+    return out

@@ -15,6 +15,7 @@ for _product, _files in PRODUCT_OUTPUTS.items():
     rule:
         name:
             f"analysis_{_product}"
+        localrule: True
         input:
             code("run_analysis.py", modules=[PRODUCT_MODULE[_product]]),
         output:

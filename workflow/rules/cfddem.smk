@@ -3,8 +3,8 @@
 #   cfddem_run      one run: results/cfddem/<run>/case (LIGGGHTS case, restart files; a killed run
 #                   resumes from the last one; ends by the stop rule or at t_end) -> slip.csv, liquid.csv,
 #                   snapshot.png, slip.png, agglomerates.csv/png, summary.json (+ impacts.png with impacts)
-#                   resources: threads = nprocs (MPI ranks), mem_mb and runtime (min) from the scene
-#                   (wetbridge.cfddem.resources, cost_per_particle_step)
+#                   resources: threads = nprocs (MPI ranks: tasks, common.smk mpi_resources), mem_mb
+#                   and runtime (min) from the scene (wetbridge.cfddem.resources, cost_per_particle_step)
 #   cfddem_summary  results/cfddem/summary.csv, one row per run
 # Stage module: wetbridge.cfddem (run_stage, summary_table).
 from wetbridge.cfddem import OUTPUTS as CFDDEM_OUTPUTS
@@ -16,7 +16,7 @@ CFDDEM_DIR = f"{RESULTS}/cfddem"
 CFDDEM_RUNS = {r.name: r for r in expand_runs(C)} if C.get("enabled") else {}
 CFDDEM_COST = C.get("cost_per_particle_step", 5.0e-7)  # CPU s per particle-step (measured: study header)
 CFDDEM_RES = {n: cfddem_resources(r, CFDDEM_COST) for n, r in CFDDEM_RUNS.items()}
-CFDDEM_EXT = [str(Path(workflow.basedir) / "build" / f) for f in ("libwetbridge_liggghts.so", "wetbridge-liggghts")]
+CFDDEM_EXT = NATIVE_EXT
 
 for _r in CFDDEM_RUNS:  # each run's folder stays under the results (names: wetbridge.config.NAME_PATTERN)
     under_results(f"{CFDDEM_DIR}/{_r}")
@@ -52,13 +52,15 @@ rule cfddem_run:
     resources:
         mem_mb=lambda w: CFDDEM_RES[w.run]["mem_mb"],
         runtime=lambda w: CFDDEM_RES[w.run]["runtime"],
+        **mpi_resources(lambda w: CFDDEM_RUNS[w.run].nprocs),
     log:
         f"{RESULTS}/logs/cfddem/{{run}}.log",
     shell:
-        "{PY:q} -u {SCRIPTS}/cfddem_run.py run {CFDDEM_DIR}/{wildcards.run} {params.run:q} > {log:q} 2>&1"
+        MPI_ENV + "{PY:q} -u {SCRIPTS}/cfddem_run.py run {CFDDEM_DIR}/{wildcards.run} {params.run:q} > {log:q} 2>&1"
 
 
 rule cfddem_summary:
+    localrule: True
     input:
         summaries=[f"{CFDDEM_DIR}/{r}/summary.json" for r in CFDDEM_RUNS],
         code=code("cfddem_run.py"),

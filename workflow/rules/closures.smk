@@ -51,12 +51,15 @@ if C["enabled"]:
         params:
             settings=CLOSURE_SETTINGS,
             cases=" ".join(CLOSURE_CASES),
+        resources:
+            runtime=SMALL_JOB_MIN + len(CLOSURE_CASES),  # a few s per case (more with bootstrap.n)
         log:
             f"{RESULTS}/logs/closures/fit_cases.log",
         shell:
             "{PY:q} {SCRIPTS}/closures_fit_cases.py {CLOSURES_DIR:q} {params.settings:q} {CLOSURES_DNS_DIR:q} {params.cases} > {log:q} 2>&1"
 
     rule closures_fit_sweep:
+        localrule: True
         input:
             fits=f"{CLOSURES_DIR}/case_fits.csv",
             code=code("closures_fit_sweep.py"),

@@ -15,6 +15,14 @@
 #                               input where it is used (dns.smk: the patched interFoam; dem.smk:
 #                               the LIGGGHTS extension, itself built from src/liggghts)
 #   under_results(path)         a path check: the path stays under RESULTS
+#   SMALL_JOB_MIN, mpi_resources(ranks), MPI_ENV
+#                               cluster resources (workflow/profiles/slurm): the runtime (min) of a
+#                               job of seconds; an MPI run's tasks and launcher, passed to the run as
+#                               WETBRIDGE_MPI (wetbridge.dem.runner.mpi_launcher). The solver runs
+#                               size theirs from their scenes (wetbridge.cluster)
+#   NATIVE_EXT, PATCHED_INTERFOAM_BIN
+#                               the native build: the LIGGGHTS extension (rule dem_build) and the
+#                               patched interFoam (rule dns_solver); a dry run needs neither
 import ast
 import functools
 import json
@@ -23,7 +31,8 @@ import sys
 from pathlib import Path
 
 from snakemake.exceptions import WorkflowError
-from wetbridge.config import NAME_PATTERN
+from wetbridge.cluster import MARGIN_MIN
+from wetbridge.config import NAME_PATTERN, NATIVE_EXTENSION
 
 REPO = Path(workflow.basedir)
 SRC = REPO / "src"
@@ -152,3 +161,19 @@ def reported(files, caption, category, subcategory=None):
     extra = {"subcategory": subcategory} if subcategory else {}
     return [report(f, caption=str(REPORT / caption), category=category, **extra)
             if Path(f).suffix in FIGURE_SUFFIXES else f for f in files]
+
+
+SMALL_JOB_MIN = 2 * MARGIN_MIN  # a job of seconds to a few minutes (set-up, extraction, fits)
+NATIVE_EXT = [str(REPO / "build" / f) for f in NATIVE_EXTENSION]
+#: the launcher of an MPI run inside a SLURM job (the `mpi` resource; e.g. --set-resources
+#: dem_bed:mpi="srun --mpi=pmix"); outside SLURM the run uses mpirun on this machine
+MPI_LAUNCHER = "srun"
+MPI_ENV = "WETBRIDGE_MPI={resources.mpi:q} "
+
+
+def mpi_resources(ranks):
+    """Resources of a run on ``ranks`` MPI ranks (an int, or a function of the wildcards): as many
+    SLURM tasks of one CPU each, started by ``mpi`` (srun; "" for one rank: no MPI job)."""
+    n = ranks if callable(ranks) else (lambda w: ranks)
+    return {"tasks": lambda w: max(1, int(n(w))), "cpus_per_task": 1,
+            "mpi": lambda w: MPI_LAUNCHER if int(n(w)) > 1 else ""}

@@ -24,6 +24,7 @@ if S_CONVERGENCE["enabled"]:
     ALL.extend(f"{CONV_DIR}/{f}" for f in output_files())
 
     rule convergence_study:
+        localrule: True
         input:
             bridge=[f"{DNS_DIR}/{c}/bridge.csv" for c in _conv_cases],
             meta=[f"{DNS_DIR}/{c}/case.json" for c in _conv_cases],

@@ -9,7 +9,9 @@
 # failed case with its stage and reason. An interrupted run is no result: dns_run exits 3 without
 # outputs (run_interrupted.json in the case folder), so failures.csv waits until the same command
 # has resumed and finished it. Each job also depends on its code (common.smk: code()).
-from wetbridge.dns.run import SolverUnavailable, interfoam_binary
+from wetbridge.cluster import dns_job
+from wetbridge.dns.mesh import layout, mesh_cell_count
+from wetbridge.dns.run import PATCHED_INTERFOAM
 from wetbridge.dns.scene import expand_cases
 
 D = config["dns"]
@@ -21,6 +23,8 @@ for _c in DNS_SCENES:  # each case's folders stay under the results (names: wetb
     under_results(f"{DNS_DIR}/{_c}")
 DNS_RUN_SETTINGS = canonical(D.get("run", {}))
 DNS_PREPARE = code("dns_prepare.py")
+# cluster resources of each case's run (wetbridge.cluster.dns_job: its wall limit + margin, memory per cell)
+DNS_JOBS = {n: dns_job(mesh_cell_count(layout(s)), s.t_end, s.dt, D["run"]["wall_limit"]) for n, s in DNS_SCENES.items()}
 
 if DNS_SCENES:
     ALL.extend(f"{DNS_DIR}/{c}/{f}" for c in DNS_SCENES for f in ("bridge.csv", "case.json", "bridge.png"))
@@ -47,14 +51,9 @@ def _mesh_scene(key):
 
 
 def _solver(wildcards):
-    """The native build a run depends on: the patched interFoam of a body-fitted case (when built;
-    config validation reports a missing one)."""
-    if DNS_SCENES[wildcards.case].mesh_type != "bodyfitted":
-        return []
-    try:
-        return [str(interfoam_binary("bodyfitted"))]
-    except SolverUnavailable:
-        return []
+    """The native build a run depends on: the patched interFoam of a body-fitted case (built by
+    rule dns_solver when missing; the stock interFoam of a Cartesian case is a Debian package)."""
+    return [str(PATCHED_INTERFOAM)] if DNS_SCENES[wildcards.case].mesh_type == "bodyfitted" else []
 
 
 rule dns_render:
@@ -64,6 +63,8 @@ rule dns_render:
         f"{DNS_WORK}/{{case}}/case.json",
     params:
         scene=lambda w: _scene_json(w.case),
+    resources:
+        runtime=SMALL_JOB_MIN,
     log:
         f"{RESULTS}/logs/dns/{{case}}.render.log",
     shell:
@@ -78,6 +79,8 @@ rule dns_mesh:
         info=f"{DNS_MESH}/{{mesh}}/mesh.json",
     params:
         scene=lambda w: _mesh_scene(w.mesh),
+    resources:
+        runtime=SMALL_JOB_MIN,
     log:
         f"{RESULTS}/logs/dns/{{mesh}}.mesh.log",
     shell:
@@ -93,6 +96,8 @@ rule dns_initialise:
         f"{DNS_WORK}/{{case}}/init.json",
     params:
         mesh=lambda w: f"{DNS_MESH}/{DNS_SCENES[w.case].mesh_key()}",
+    resources:
+        runtime=SMALL_JOB_MIN,
     log:
         f"{RESULTS}/logs/dns/{{case}}.init.log",
     shell:
@@ -108,6 +113,9 @@ rule dns_run:
         f"{DNS_WORK}/{{case}}/run_status.json",
     params:
         settings=DNS_RUN_SETTINGS,
+    resources:
+        runtime=lambda w: DNS_JOBS[w.case]["runtime"],
+        mem_mb=lambda w: DNS_JOBS[w.case]["mem_mb"],
     log:
         f"{RESULTS}/logs/dns/{{case}}.run.log",
     shell:
@@ -124,6 +132,8 @@ rule dns_extract:
         png=report(f"{DNS_DIR}/{{case}}/bridge.png", caption=str(REPORT / "dns_bridge.rst"), category="dns",
                    subcategory="{case}"),
         status=f"{DNS_DIR}/{{case}}/status.json",
+    resources:
+        runtime=SMALL_JOB_MIN,
     log:
         f"{RESULTS}/logs/dns/{{case}}.extract.log",
     shell:
@@ -131,6 +141,7 @@ rule dns_extract:
 
 
 rule dns_failures:
+    localrule: True
     input:
         status=[f"{DNS_DIR}/{c}/status.json" for c in DNS_SCENES],
         code=code("dns_failures.py"),
@@ -138,6 +149,16 @@ rule dns_failures:
         f"{DNS_DIR}/failures.csv",
     shell:
         "{PY:q} {SCRIPTS}/dns_failures.py {output:q} {input.status}"
+
+
+rule dns_solver:
+    output:
+        str(PATCHED_INTERFOAM),
+    localrule: True
+    log:
+        f"{RESULTS}/logs/dns/solver.log",
+    shell:
+        "bash {workflow.basedir}/workflow/install.sh openfoam > {log:q} 2>&1 && test -x {output:q}"
 
 
 rule dns_verification:

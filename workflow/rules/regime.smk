@@ -13,6 +13,7 @@ if REGIME_ON:
 
 
 rule regime_map:
+    localrule: True
     input:
         [f"{CFDDEM_DIR}/{r}/{f}" for r in CFDDEM_RUNS for f in ("summary.json", "agglomerates.csv", "slip.csv")],
         code("regime_map.py"),

@@ -20,6 +20,7 @@ if S_STABILITY["enabled"]:
 
 
 rule stability_summary:
+    localrule: True
     input:
         _stability_inputs,
         code("stability_summary.py"),

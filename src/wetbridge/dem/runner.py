@@ -21,6 +21,7 @@ import locale
 import math
 import os
 import re
+import shlex
 import shutil
 import subprocess
 import threading
@@ -270,11 +271,22 @@ def _driver_command(input_file, nprocs: int, log) -> list[str]:
         raise DemError(f"nprocs must be >= 1, got {nprocs}")
     cmd = [str(DRIVER), "-in", str(input_file), "-log", str(log)]
     if nprocs > 1:
-        mpirun = shutil.which("mpirun")
-        if not mpirun:
-            raise DemError("mpirun not found (package openmpi-bin)")
-        cmd = [mpirun, "--oversubscribe", "-np", str(nprocs)] + cmd
+        return mpi_launcher(nprocs) + cmd
     return cmd
+
+
+def mpi_launcher(nprocs: int) -> list[str]:
+    """The command that starts ``nprocs`` ranks: inside a SLURM job (SLURM_JOB_ID set) the launcher
+    the workflow passes as WETBRIDGE_MPI (the rule's ``mpi`` resource, e.g. ``srun`` or
+    ``srun --mpi=pmix``), so the ranks are the job's tasks and may span its nodes; otherwise
+    ``mpirun --oversubscribe -np N`` on this machine."""
+    launcher = os.environ.get("WETBRIDGE_MPI", "").strip()
+    if launcher and os.environ.get("SLURM_JOB_ID"):
+        return shlex.split(launcher) + ["-n", str(nprocs)]
+    mpirun = shutil.which("mpirun")
+    if not mpirun:
+        raise DemError("mpirun not found (package openmpi-bin)")
+    return [mpirun, "--oversubscribe", "-np", str(nprocs)]
 
 
 class _Output(threading.Thread):

@@ -48,14 +48,7 @@ def check_config(section: dict) -> list[str]:
         problems.append("dns: enabled but no cases: give dns.cases (a table) or dns.sweeps (grids)")
     from .mesh import MAX_CELLS, MeshError, cell_count, layout
 
-    from .run import SolverUnavailable, interfoam_binary
-
     for s in scenes:
-        if s.mesh_type == "bodyfitted":
-            try:
-                interfoam_binary("bodyfitted")
-            except SolverUnavailable as exc:
-                problems.append(f"dns: case {s.name!r}: {exc}")
         try:
             n = cell_count(layout(s))
         except (MeshError, ValueError, ArithmeticError) as exc:
@@ -68,3 +61,25 @@ def check_config(section: dict) -> list[str]:
                 f"{s.h:g} over spheres R1 = {s.R1:g}, R2 = {s.R2:g} and domain = {s.domain:g}; raise dx_over_h "
                 f"(at most 0.5) or the films h1, h2, or lower R1, R2 (lengths are over R2)")
     return problems
+
+
+def build_needs(section: dict) -> list[str]:
+    """What a run of the section needs of the native build and is missing: the patched interFoam
+    of its body-fitted cases (not a configuration error: a dry run plans without it, and the
+    workflow's rule dns_solver builds it before the first such run)."""
+    from .run import SolverUnavailable, interfoam_binary
+    from .scene import SceneError, expand_cases
+
+    if not section or not section.get("enabled", False):
+        return []
+    try:
+        bodyfitted = [s.name for s in expand_cases(section) if s.mesh_type == "bodyfitted"]
+    except (SceneError, TypeError):
+        return []
+    if not bodyfitted:
+        return []
+    try:
+        interfoam_binary("bodyfitted")
+    except SolverUnavailable as exc:
+        return [f"dns: cases {', '.join(bodyfitted)}: {exc}"]
+    return []
