@@ -424,12 +424,14 @@ def test_bodyfitted_run_conserves_liquid_and_records_the_solver(bodyfit_run):
 
 
 def test_bodyfitted_refused_without_the_patched_solver(tmp_path, monkeypatch):
-    from wetbridge.dns import check_config
+    from wetbridge.dns import build_needs, check_config
 
     monkeypatch.setenv("WETBRIDGE_PATCHED_INTERFOAM", str(STOCK_INTERFOAM))  # not patched
-    probs = check_config({"enabled": True, "cases": [{**TINY_STATED, "name": "bf", "mesh_type": "bodyfitted"}]})
+    bf = {"enabled": True, "cases": [{**TINY_STATED, "name": "bf", "mesh_type": "bodyfitted"}]}
+    assert check_config(bf) == []  # not a configuration error: a dry run plans without the build
+    probs = build_needs(bf)
     assert len(probs) == 1 and "mesh_type bodyfitted needs the patched interFoam" in probs[0], probs
-    assert check_config({"enabled": True, "cases": [{**TINY_STATED, "name": "c", "mesh_type": "cartesian"}]}) == []
+    assert build_needs({"enabled": True, "cases": [{**TINY_STATED, "name": "c", "mesh_type": "cartesian"}]}) == []
     s, case = prepare(tmp_path, "bf", **BODYFIT, t_end=0.05)
     st = run_case(case)
     assert st["status"] == "failed" and "needs the patched interFoam" in st["reason"]
