@@ -210,3 +210,38 @@ def test_exponent_without_sign_reads_as_number_in_files_and_hint_otherwise(tmp_p
     cfg = _set(copy.deepcopy(default), "analysis.collisions.Bo", "2e2")
     with pytest.raises(ConfigError, match=r"write 1\.0e\+4"):
         validate(cfg)
+
+
+def test_what_one_stage_needs_of_another_is_a_config_problem(default):
+    """Cross-stage checks run with the others, before any job: the closures stage needs DNS cases;
+    the convergence stage runs its levels as dns cases and needs the closures fits."""
+    cfg = copy.deepcopy(default)
+    cfg["dns"] = {"enabled": False}
+    with pytest.raises(ConfigError, match="closures.enabled is true but there are no DNS cases"):
+        validate(cfg)
+    conv = yaml.safe_load((REPO / "workflow/studies/convergence.yaml").read_text())
+    validate(conv)
+    off = copy.deepcopy(conv)
+    off["dns"]["enabled"] = False
+    with pytest.raises(ConfigError, match="convergence.enabled is true but dns.enabled is false"):
+        validate(off)
+    off = copy.deepcopy(conv)
+    off["closures"] = {"enabled": False}
+    if any(q != "V_b" for q in validate(conv)["convergence"]["quantities"]):
+        with pytest.raises(ConfigError, match="come from the closures fits: set closures.enabled: true"):
+            validate(off)
+
+
+def test_validation_needs_no_native_build_and_says_what_a_run_would(default, tmp_path, monkeypatch):
+    """A missing build is no configuration problem; build_needs names what a run would need."""
+    from wetbridge.config import build_needs
+
+    monkeypatch.setenv("WETBRIDGE_PATCHED_INTERFOAM", str(tmp_path / "no-interFoam"))
+    cfg = validate(default)
+    needs = build_needs(cfg, build_dir=tmp_path)
+    assert len(needs) == 2, needs
+    assert needs[0].startswith("dns: cases mono_S0.01_sym, mono_h0.07-0.1_S0, poly_Rr0.65: mesh_type bodyfitted "
+                               "needs the patched interFoam") and "no-interFoam not found" in needs[0]
+    assert needs[1].startswith("dem and cfddem: the runs need") and "libwetbridge_liggghts.so" in needs[1]
+    cfg["dns"]["enabled"] = cfg["dem"]["enabled"] = cfg["cfddem"]["enabled"] = False
+    assert build_needs(cfg, build_dir=tmp_path) == []

@@ -9,7 +9,7 @@ set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 cd "$here"
 
-APT_PACKAGES="openfoam liggghts libliggghts-dev liggghts-doc libopenmpi-dev openmpi-bin python3-venv cmake g++ make binutils slurm-wlm munge"
+APT_PACKAGES="openfoam liggghts libliggghts-dev liggghts-doc libopenmpi-dev openmpi-bin python3-venv cmake g++ make binutils slurm-wlm munge slurmdbd mariadb-server"
 
 system() {
   local missing=""

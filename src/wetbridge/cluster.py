@@ -20,9 +20,10 @@ import math
 MARGIN_MIN = 5
 #: MB of a job before its mesh or particles: Python with numpy/matplotlib and the solver binary
 BASE_MB = 1000
-#: interFoam on the axisymmetric wedge meshes (graded body-fitted, 2 cores shared with other jobs):
-#: CPU microseconds per cell and time step, measured on the demo cases (README, Cluster runs)
-DNS_US_PER_CELL_STEP = 10.0
+#: interFoam on the axisymmetric wedge meshes: CPU microseconds per cell and time step, from its
+#: ExecutionTime on two demo cases (graded body-fitted, 600 steps; 2026-12-17, loaded 2-core VM):
+#: 14.0 (mono_S0.01_sym, 1684 cells) and 10.9 (mono_h0.07-0.1_S0, 6696 cells); the larger one
+DNS_US_PER_CELL_STEP = 15.0
 #: MB per DNS cell (interFoam's fields, the sampled alpha history)
 DNS_MB_PER_CELL = 0.004
 #: LIGGGHTS with fix wet/bridge, CPU s per particle-step (bench_dem.py: ~0.3-0.5 us on bridged beds)

@@ -238,9 +238,43 @@ def validate(config: dict, schema: dict | None = None, stage_checks: bool = True
             check = getattr(mod, func_name, None)
             if check is not None:
                 problems += [f"{section}.{m}" if not m.startswith(section) else m for m in check(cfg[section])]
+    if not problems and stage_checks:
+        problems += cross_stage_problems(cfg)
     if problems:
         raise ConfigError(problems)
     return cfg
+
+
+def dns_case_names(cfg: dict) -> list[str]:
+    """The DNS cases of the study's dns section (its `cases` table and `sweeps` grids), whether or
+    not that stage runs (a closures stage may fit the results of an earlier one)."""
+    from .dns.scene import expand_cases
+
+    dns = cfg.get("dns") or {}
+    return [s.name for s in expand_cases(dns)] if dns.get("cases") or dns.get("sweeps") else []
+
+
+def cross_stage_problems(cfg: dict) -> list[str]:
+    """What one stage needs of another (after each section's own checks): the closures stage needs
+    DNS cases; the convergence stage runs its levels as DNS cases of this study, fitted by the
+    closures stage for every quantity but V_b."""
+    out = []
+    clo = cfg.get("closures") or {}
+    if clo.get("enabled") and not (clo.get("cases") or dns_case_names(cfg)):
+        out.append("closures.enabled is true but there are no DNS cases: list them in dns (cases) or closures.cases")
+    conv = cfg.get("convergence") or {}
+    if conv.get("enabled"):
+        from .convergence import check_cases, settings_with_defaults
+        from .dns.scene import expand_cases
+
+        s = settings_with_defaults(conv)
+        if not (cfg.get("dns") or {}).get("enabled"):
+            return out + ["convergence.enabled is true but dns.enabled is false: the study runs its grid levels as dns cases"]
+        out += check_cases(s, {sc.name: sc.to_dict() for sc in expand_cases(cfg["dns"])})
+        fitted = [q for q in s["quantities"] if q != "V_b"]
+        if fitted and not clo.get("enabled"):
+            out.append(f"convergence.quantities {fitted} come from the closures fits: set closures.enabled: true")
+    return out
 
 
 def load(path: str | Path) -> dict:

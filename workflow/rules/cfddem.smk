@@ -8,13 +8,10 @@
 #   cfddem_summary  results/cfddem/summary.csv, one row per run
 # Stage module: wetbridge.cfddem (run_stage, summary_table).
 from wetbridge.cfddem import OUTPUTS as CFDDEM_OUTPUTS
-from wetbridge.cfddem import expand_runs
 from wetbridge.cfddem import resources as cfddem_resources
 
-C = config.get("cfddem", {"enabled": False})
-CFDDEM_DIR = f"{RESULTS}/cfddem"
-CFDDEM_RUNS = {r.name: r for r in expand_runs(C)} if C.get("enabled") else {}
-CFDDEM_COST = C.get("cost_per_particle_step", 5.0e-7)  # CPU s per particle-step (measured: study header)
+S_CFDDEM = config.get("cfddem", {"enabled": False})
+CFDDEM_COST = S_CFDDEM.get("cost_per_particle_step", 5.0e-7)  # CPU s per particle-step (measured: study header)
 CFDDEM_RES = {n: cfddem_resources(r, CFDDEM_COST) for n, r in CFDDEM_RUNS.items()}
 CFDDEM_EXT = NATIVE_EXT
 
@@ -25,16 +22,9 @@ if CFDDEM_RUNS:
     ALL.append(f"{CFDDEM_DIR}/summary.csv")
 
 
-def _cfddem_run_json(name):
-    d = CFDDEM_RUNS[name].to_dict()
-    if d["closure"] == "fitted":
-        d["closure"] = f"{RESULTS}/closures/closures.yaml"
-    return canonical(d)
-
-
 def _cfddem_closure_input(w):
     r = CFDDEM_RUNS[w.run]
-    return [f"{RESULTS}/closures/closures.yaml"] if r.closure == "fitted" and r.model in ("B", "C") else []
+    return closure_inputs(r.closure) if r.model in ("B", "C") else []
 
 
 rule cfddem_run:
@@ -47,7 +37,7 @@ rule cfddem_run:
     wildcard_constraints:
         run=NAME,
     params:
-        run=lambda w: _cfddem_run_json(w.run),
+        run=lambda w: with_closure_file(CFDDEM_RUNS[w.run].to_dict()),
     threads: lambda w: CFDDEM_RUNS[w.run].nprocs
     resources:
         mem_mb=lambda w: CFDDEM_RES[w.run]["mem_mb"],

@@ -4,41 +4,13 @@
 #                       models B and C), comparison.csv, collapse figures (4.8-4.9, 4.15-4.17, 5.6-5.7, 5.10-5.11)
 from wetbridge.fitting import case_outputs, closure_outputs
 
-C = config["closures"]
-CLOSURES_DIR = f"{RESULTS}/closures"
-CLOSURES_DNS_DIR = under_results(f"{RESULTS}/{C['dns_dir']}")
-# what the fits use of the section (the case list and the folder are the rules' inputs)
-CLOSURE_SETTINGS = canonical({k: v for k, v in C.items() if k not in ("enabled", "cases", "dns_dir")})
+S_CLOSURES = config["closures"]
+CLOSURES_DNS_DIR = under_results(f"{RESULTS}/{S_CLOSURES['dns_dir']}")
+# what the fits use of the section (the case list (CLOSURE_CASES, common.smk) and the folder are the rules' inputs)
+CLOSURE_SETTINGS = canonical({k: v for k, v in S_CLOSURES.items() if k not in ("enabled", "cases", "dns_dir")})
 
-
-def _dns_config_cases(dns):
-    """Case names from config['dns'] when dns.smk exposes no DNS_CASES: the scenes of its
-    `cases` table and `sweeps` grids (wetbridge.dns.scene.expand_cases names them)."""
-    dns = dns or {}
-    if not (dns.get("cases") or dns.get("sweeps")):
-        return []
-    from wetbridge.dns.scene import expand_cases
-
-    return [s.name for s in expand_cases(dns)]
-
-
-def closure_cases():
-    """The DNS cases this study fits: closures.cases if given, else all cases of the dns stage
-    (DNS_SCENES of dns.smk, or the scenes of config['dns'] when that stage is disabled)."""
-    if C["cases"]:
-        return list(C["cases"])
-    names = globals().get("DNS_CASES") or list(globals().get("DNS_SCENES") or [])
-    if not names:
-        names = _dns_config_cases(config.get("dns"))
-    return list(names)
-
-
-CLOSURE_CASES = closure_cases()
-
-if C["enabled"]:
-    if not CLOSURE_CASES:
-        raise WorkflowError("closures.enabled is true but there are no DNS cases: list them in dns (cases) or closures.cases")
-    ALL.extend(f"{CLOSURES_DIR}/{f}" for f in case_outputs(C["kind"], CLOSURE_CASES) + closure_outputs(C["kind"]))
+if S_CLOSURES["enabled"]:
+    ALL.extend(f"{CLOSURES_DIR}/{f}" for f in case_outputs(S_CLOSURES["kind"], CLOSURE_CASES) + closure_outputs(S_CLOSURES["kind"]))
 
     rule closures_fit_cases:
         input:
@@ -46,7 +18,7 @@ if C["enabled"]:
             meta=expand(f"{CLOSURES_DNS_DIR}/{{case}}/case.json", case=CLOSURE_CASES),
             code=code("closures_fit_cases.py"),
         output:
-            reported([f"{CLOSURES_DIR}/{f}" for f in case_outputs(C["kind"], CLOSURE_CASES)], "closures_fits.rst",
+            reported([f"{CLOSURES_DIR}/{f}" for f in case_outputs(S_CLOSURES["kind"], CLOSURE_CASES)], "closures_fits.rst",
                      "closures", "fits"),
         params:
             settings=CLOSURE_SETTINGS,
@@ -64,7 +36,7 @@ if C["enabled"]:
             fits=f"{CLOSURES_DIR}/case_fits.csv",
             code=code("closures_fit_sweep.py"),
         output:
-            reported([f"{CLOSURES_DIR}/{f}" for f in closure_outputs(C["kind"])], "closures_sweep.rst", "closures",
+            reported([f"{CLOSURES_DIR}/{f}" for f in closure_outputs(S_CLOSURES["kind"])], "closures_sweep.rst", "closures",
                      "closures"),
         params:
             settings=CLOSURE_SETTINGS,

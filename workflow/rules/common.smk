@@ -20,9 +20,17 @@
 #                               job of seconds; an MPI run's tasks and launcher, passed to the run as
 #                               WETBRIDGE_MPI (wetbridge.dem.runner.mpi_launcher). The solver runs
 #                               size theirs from their scenes (wetbridge.cluster)
-#   NATIVE_EXT, PATCHED_INTERFOAM_BIN
-#                               the native build: the LIGGGHTS extension (rule dem_build) and the
-#                               patched interFoam (rule dns_solver); a dry run needs neither
+#   NATIVE_EXT                  the LIGGGHTS extension (rule dem_build; the patched interFoam: rule
+#                               dns_solver); a dry run needs neither
+# The names more than one rule file uses (no rule file reads another's globals):
+#   DNS_DIR, DNS_WORK, DNS_SCENES   the dns stage's folders and its scenes (name -> Scene; {} when off)
+#   CLOSURES_DIR, CLOSURES_FILE     the closures stage's folder and closures.yaml (DEM models B, C)
+#   CLOSURE_CASES                   the DNS cases the closures stage fits
+#   CFDDEM_DIR, CFDDEM_RUNS         the cfddem stage's folder and runs (name -> Run; {} when off)
+#   closure_inputs(closure), with_closure_file(settings)
+#                                   a DEM/CFD-DEM run's input and settings for `closure: fitted`
+# Cross-stage config checks (closures need DNS cases, convergence needs dns and closures) are
+# wetbridge.config.cross_stage_problems, run with the other checks before any job starts.
 import ast
 import functools
 import json
@@ -32,7 +40,9 @@ from pathlib import Path
 
 from snakemake.exceptions import WorkflowError
 from wetbridge.cluster import MARGIN_MIN
-from wetbridge.config import NAME_PATTERN, NATIVE_EXTENSION
+from wetbridge.cfddem import expand_runs
+from wetbridge.config import NAME_PATTERN, NATIVE_EXTENSION, dns_case_names
+from wetbridge.dns.scene import expand_cases
 
 REPO = Path(workflow.basedir)
 SRC = REPO / "src"
@@ -177,3 +187,26 @@ def mpi_resources(ranks):
     n = ranks if callable(ranks) else (lambda w: ranks)
     return {"tasks": lambda w: max(1, int(n(w))), "cpus_per_task": 1,
             "mpi": lambda w: MPI_LAUNCHER if int(n(w)) > 1 else ""}
+
+
+DNS_DIR = f"{RESULTS}/dns"
+DNS_WORK = f"{DNS_DIR}/work"
+DNS_SCENES = {s.name: s for s in expand_cases(config["dns"])} if config["dns"]["enabled"] else {}
+CLOSURES_DIR = f"{RESULTS}/closures"
+CLOSURES_FILE = f"{CLOSURES_DIR}/closures.yaml"
+CLOSURE_CASES = list(config["closures"]["cases"]) or dns_case_names(config)
+CFDDEM_DIR = f"{RESULTS}/cfddem"
+CFDDEM_RUNS = {r.name: r for r in expand_runs(config["cfddem"])} if config.get("cfddem", {}).get("enabled") else {}
+
+
+def closure_inputs(closure):
+    """closures.yaml as an input when a run's ``closure`` is "fitted" (the closures stage's result)."""
+    return [CLOSURES_FILE] if closure == "fitted" else []
+
+
+def with_closure_file(settings):
+    """A run's settings as canonical JSON, `closure: fitted` replaced by the path of closures.yaml."""
+    d = dict(settings)
+    if d.get("closure") == "fitted":
+        d["closure"] = CLOSURES_FILE
+    return canonical(d)

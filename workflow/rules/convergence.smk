@@ -1,23 +1,18 @@
-# convergence stage: run time against error. Module: wetbridge.convergence.
+# convergence stage: run time against error. Module: wetbridge.convergence. Uses the dns stage's
+# DNS_DIR, DNS_WORK and the closures stage's CLOSURES_DIR (common.smk).
 #   convergence_study: the grid levels and dt variants of one scene (dns cases, fitted by the
 #   closures stage) -> Richardson extrapolation per quantity, errors, Pareto table, the
 #   recommended setting and the speed-up against the thesis's setup ->
 #   <results>/convergence/{convergence.csv, pareto.csv, pareto.png, recommended.json}
-from wetbridge.convergence import check_cases, output_files, settings_with_defaults
+from wetbridge.convergence import output_files, settings_with_defaults
 
 S_CONVERGENCE = config["convergence"]
 CONV_DIR = f"{RESULTS}/convergence"
 
 if S_CONVERGENCE["enabled"]:
+    # its checks against the dns and closures stages: wetbridge.config.cross_stage_problems
     _conv = settings_with_defaults(S_CONVERGENCE)
-    if not config["dns"]["enabled"]:
-        raise WorkflowError("convergence.enabled is true but dns.enabled is false: the study runs its grid levels as dns cases")
-    _problems = check_cases(_conv, {n: s.to_dict() for n, s in DNS_SCENES.items()})
     _fitted = [q for q in _conv["quantities"] if q != "V_b"]
-    if _fitted and not config["closures"]["enabled"]:
-        _problems.append(f"convergence.quantities {_fitted} come from the closures fits: set closures.enabled: true")
-    if _problems:
-        raise WorkflowError("invalid configuration:\n  - " + "\n  - ".join(_problems))
     _conv_cases = list(dict.fromkeys(_conv["levels"] + _conv["dt_variants"] + [
         n for n in (_conv["thesis"]["case"], _conv["thesis"]["graded_case"], _conv["grading_check"]["graded"],
                     _conv["grading_check"]["uniform"]) if n]))

@@ -7,10 +7,10 @@
 from wetbridge.cluster import dem_job
 from wetbridge.dem.study import BED_OUTPUTS, binary_outputs
 
-D = config["dem"]
+S_DEM = config["dem"]
 DEM_DIR = f"{RESULTS}/dem"
-DEM_BIN = D.get("binary", {})
-DEM_BED = D.get("bed", {})
+DEM_BIN = S_DEM.get("binary", {})
+DEM_BED = S_DEM.get("bed", {})
 DEM_SRC = Path(workflow.basedir) / "src" / "liggghts"
 DEM_EXT = NATIVE_EXT
 DEM_BED_RANKS = max(1, int(DEM_BED.get("nprocs", 1)))
@@ -18,18 +18,7 @@ DEM_BED_RANKS = max(1, int(DEM_BED.get("nprocs", 1)))
 DEM_BED_JOB = dem_job(int(DEM_BED.get("n_side", 10)) ** 3, int(DEM_BED.get("steps", 5000)), DEM_BED_RANKS)
 
 
-def _dem_closure_inputs(section):
-    return [f"{RESULTS}/closures/closures.yaml"] if section.get("closure") == "fitted" else []
-
-
-def _dem_settings(section):
-    s = dict(section)
-    if s.get("closure") == "fitted":
-        s["closure"] = f"{RESULTS}/closures/closures.yaml"
-    return canonical(s)
-
-
-if D["enabled"]:
+if S_DEM["enabled"]:
     ALL.extend(f"{DEM_DIR}/binary/{f}" for f in binary_outputs(DEM_BIN["models"]))
     if DEM_BED.get("enabled"):
         ALL.extend(f"{DEM_DIR}/bed/{f}" for f in BED_OUTPUTS)
@@ -50,13 +39,13 @@ rule dem_build:
 rule dem_binary:
     input:
         DEM_EXT,
-        _dem_closure_inputs(DEM_BIN),
+        closure_inputs(DEM_BIN.get("closure")),
         code("dem_binary.py"),
     output:
         reported([f"{DEM_DIR}/binary/{f}" for f in binary_outputs(DEM_BIN.get("models", ["A", "B", "C"]))],
                  "dem_binary.rst", "dem"),
     params:
-        settings=_dem_settings(DEM_BIN),
+        settings=with_closure_file(DEM_BIN),
     resources:
         runtime=SMALL_JOB_MIN,
     log:
@@ -68,12 +57,12 @@ rule dem_binary:
 rule dem_bed:
     input:
         DEM_EXT,
-        _dem_closure_inputs(DEM_BED),
+        closure_inputs(DEM_BED.get("closure")),
         code("dem_bed.py"),
     output:
         [f"{DEM_DIR}/bed/{f}" for f in BED_OUTPUTS],
     params:
-        settings=_dem_settings(DEM_BED),
+        settings=with_closure_file(DEM_BED),
     threads: DEM_BED_RANKS
     resources:
         runtime=DEM_BED_JOB["runtime"],

@@ -12,25 +12,21 @@
 from wetbridge.cluster import dns_job
 from wetbridge.dns.mesh import layout, mesh_cell_count
 from wetbridge.dns.run import PATCHED_INTERFOAM
-from wetbridge.dns.scene import expand_cases
 
-D = config["dns"]
-DNS_DIR = f"{RESULTS}/dns"
-DNS_WORK = f"{DNS_DIR}/work"
+S_DNS = config["dns"]
 DNS_MESH = f"{DNS_DIR}/meshes"
-DNS_SCENES = {s.name: s for s in expand_cases(D)} if D["enabled"] else {}
 for _c in DNS_SCENES:  # each case's folders stay under the results (names: wetbridge.config.NAME_PATTERN)
     under_results(f"{DNS_DIR}/{_c}")
-DNS_RUN_SETTINGS = canonical(D.get("run", {}))
+DNS_RUN_SETTINGS = canonical(S_DNS.get("run", {}))
 DNS_PREPARE = code("dns_prepare.py")
 # cluster resources of each case's run (wetbridge.cluster.dns_job: its wall limit + margin, memory per cell)
-DNS_JOBS = {n: dns_job(mesh_cell_count(layout(s)), s.t_end, s.dt, D["run"]["wall_limit"]) for n, s in DNS_SCENES.items()}
+DNS_JOBS = {n: dns_job(mesh_cell_count(layout(s)), s.t_end, s.dt, S_DNS["run"]["wall_limit"]) for n, s in DNS_SCENES.items()}
 
 if DNS_SCENES:
     ALL.extend(f"{DNS_DIR}/{c}/{f}" for c in DNS_SCENES for f in ("bridge.csv", "case.json", "bridge.png"))
     ALL.append(f"{DNS_DIR}/failures.csv")
-DNS_VERIFY = D.get("verification", {})
-if D["enabled"] and DNS_VERIFY.get("dx_over_h"):
+DNS_VERIFY = S_DNS.get("verification", {})
+if S_DNS["enabled"] and DNS_VERIFY.get("dx_over_h"):
     ALL.append(f"{DNS_DIR}/verification/verification_single_sphere.csv")
 
 wildcard_constraints:

@@ -6,7 +6,7 @@
 REGIME_DIR = f"{RESULTS}/regime"
 REGIME_OUTPUTS = ["runs.csv", "regime_map.csv", "regime_map.png", "slip_vs_Bo.png", "slip_vs_BoCa.png",
                   "impacts.csv", "regime.json"]
-REGIME_ON = bool(CFDDEM_RUNS) and C.get("regime_map", True)
+REGIME_ON = bool(CFDDEM_RUNS) and config.get("cfddem", {}).get("regime_map", True)
 
 if REGIME_ON:
     ALL.extend(f"{REGIME_DIR}/{f}" for f in REGIME_OUTPUTS)

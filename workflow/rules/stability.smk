@@ -10,7 +10,7 @@ STABILITY_THRESHOLDS = canonical(pick(S_STABILITY, ("u_stable_max", "liquid_drif
 
 def _stability_inputs(wildcards):
     """This study's DNS cases when dns_dirs has the dns stage's folder (other folders are read as they are)."""
-    if "dns" in S_STABILITY["dns_dirs"] and globals().get("DNS_SCENES"):
+    if "dns" in S_STABILITY["dns_dirs"]:
         return [f"{DNS_DIR}/{c}/status.json" for c in DNS_SCENES]
     return []
 
