@@ -3,11 +3,11 @@
 # wetbridge.<module>.analysis_P (PRODUCT_MODULE), which is what its job depends on.
 from wetbridge.analysis import PRODUCT_MODULE, PRODUCT_OUTPUTS
 
-A = config["analysis"]
+S_ANALYSIS = config["analysis"]
 ANALYSIS_DIR = f"{RESULTS}/analysis"
 
-if A["enabled"]:
-    for _p in A["products"]:
+if S_ANALYSIS["enabled"]:
+    for _p in S_ANALYSIS["products"]:
         ALL.extend(f"{ANALYSIS_DIR}/{f}" for f in PRODUCT_OUTPUTS[_p])
 
 for _product, _files in PRODUCT_OUTPUTS.items():
@@ -22,7 +22,7 @@ for _product, _files in PRODUCT_OUTPUTS.items():
             reported([f"{ANALYSIS_DIR}/{f}" for f in _files], "analysis.rst", "analysis", _product),
         params:
             product=_product,
-            settings=canonical(A.get(_product, {})),
+            settings=canonical(S_ANALYSIS.get(_product, {})),
         log:
             f"{RESULTS}/logs/analysis/{_product}.log",
         shell:
