@@ -13,7 +13,10 @@ output folder :data:`RELPATH_PATTERN`; the schema files refer to them as ``#/$de
 ``#/$defs/name_or_null`` and ``#/$defs/relpath`` (:func:`load_schema` puts them there).
 
 All problems are collected and raised together as one :class:`ConfigError` before any job
-starts.
+starts. What a run needs of the native build (the patched interFoam, the LIGGGHTS extension) is
+not a configuration problem: :func:`build_needs` lists what is missing, so that a checkout without
+``build/`` (a login node, a fresh clone) still validates and plans a study; the workflow builds it
+(rules dns_solver, dem_build) before the first job that uses it.
 """
 from __future__ import annotations
 
@@ -41,6 +44,12 @@ STAGE_CHECKS = {
     "cfddem": "wetbridge.cfddem:check_config",
     "sandbox": "wetbridge.sandbox:check_config",
 }
+
+#: stage section -> "module:function" returning what a run of that section needs of the native
+#: build and is missing (messages; see :func:`build_needs`)
+STAGE_NEEDS = {"dns": "wetbridge.dns:build_needs"}
+#: the LIGGGHTS extension (workflow/install.sh native) that the DEM and CFD-DEM runs load
+NATIVE_EXTENSION = ("libwetbridge_liggghts.so", "wetbridge-liggghts")
 
 
 #: the one pattern for a name that becomes a file or folder name or enters a solver dictionary:
@@ -230,11 +239,63 @@ def validate(config: dict, schema: dict | None = None, stage_checks: bool = True
             check = getattr(mod, func_name, None)
             if check is not None:
                 problems += [f"{section}.{m}" if not m.startswith(section) else m for m in check(cfg[section])]
+    if not problems and stage_checks:
+        problems += cross_stage_problems(cfg)
     if problems:
         raise ConfigError(problems)
     return cfg
 
 
+def dns_case_names(cfg: dict) -> list[str]:
+    """The DNS cases of the study's dns section (its `cases` table and `sweeps` grids), whether or
+    not that stage runs (a closures stage may fit the results of an earlier one)."""
+    from .dns.scene import expand_cases
+
+    dns = cfg.get("dns") or {}
+    return [s.name for s in expand_cases(dns)] if dns.get("cases") or dns.get("sweeps") else []
+
+
+def cross_stage_problems(cfg: dict) -> list[str]:
+    """What one stage needs of another (after each section's own checks): the closures stage needs
+    DNS cases; the convergence stage runs its levels as DNS cases of this study, fitted by the
+    closures stage for every quantity but V_b."""
+    out = []
+    clo = cfg.get("closures") or {}
+    if clo.get("enabled") and not (clo.get("cases") or dns_case_names(cfg)):
+        out.append("closures.enabled is true but there are no DNS cases: list them in dns (cases) or closures.cases")
+    conv = cfg.get("convergence") or {}
+    if conv.get("enabled"):
+        from .convergence import check_cases, settings_with_defaults
+        from .dns.scene import expand_cases
+
+        s = settings_with_defaults(conv)
+        if not (cfg.get("dns") or {}).get("enabled"):
+            return out + ["convergence.enabled is true but dns.enabled is false: the study runs its grid levels as dns cases"]
+        out += check_cases(s, {sc.name: sc.to_dict() for sc in expand_cases(cfg["dns"])})
+        fitted = [q for q in s["quantities"] if q != "V_b"]
+        if fitted and not clo.get("enabled"):
+            out.append(f"convergence.quantities {fitted} come from the closures fits: set closures.enabled: true")
+    return out
+
+
 def load(path: str | Path) -> dict:
     """Read a YAML config file and validate it."""
     return validate(read_study(path))
+
+
+def build_needs(cfg: dict, build_dir: str | Path | None = None) -> list[str]:
+    """What a run of the validated study ``cfg`` needs of the native build and is missing, one
+    message per stage (empty when everything is built). ``build_dir``: the LIGGGHTS extension's
+    folder (default: the repository's build/)."""
+    out = []
+    for section, target in STAGE_NEEDS.items():
+        if cfg.get(section, {}).get("enabled"):
+            mod_name, func_name = target.split(":")
+            out += getattr(importlib.import_module(mod_name), func_name)(cfg[section])
+    build = Path(build_dir) if build_dir is not None else REPO / "build"
+    missing = [f for f in NATIVE_EXTENSION if not (build / f).is_file()]
+    users = [s for s in ("dem", "cfddem") if cfg.get(s, {}).get("enabled")]
+    if missing and users:
+        out.append(f"{' and '.join(users)}: the runs need {', '.join(str(build / f) for f in missing)} "
+                   f"(the LIGGGHTS extension: rule dem_build, or `bash workflow/install.sh native`)")
+    return out

@@ -9,12 +9,15 @@
 # Stage module: wetbridge.sandbox (run_stage).
 from wetbridge.sandbox import OUTPUTS as SANDBOX_OUTPUTS
 from wetbridge.sandbox import SURFACE_OUTPUTS as SANDBOX_SURFACE_OUTPUTS
+from wetbridge.sandbox import job_size as sandbox_job_size
 
-SB = config.get("sandbox", {"enabled": False})
-SANDBOX_DIR = under_results(f"{RESULTS}/sandbox/{SB.get('name', 'demo')}")
-SANDBOX_EXT = [str(Path(workflow.basedir) / "build" / f) for f in ("libwetbridge_liggghts.so", "wetbridge-liggghts")]
+S_SANDBOX = config.get("sandbox", {"enabled": False})
+SANDBOX_DIR = under_results(f"{RESULTS}/sandbox/{S_SANDBOX.get('name', 'demo')}")
+SANDBOX_RANKS = max(1, int(S_SANDBOX.get("nprocs", 1)))
+# cluster resources (wetbridge.cluster.dem_job): particles x (settle t_max + spreading) steps
+SANDBOX_JOB = sandbox_job_size(S_SANDBOX) if S_SANDBOX.get("enabled") else {"runtime": SMALL_JOB_MIN, "mem_mb": 1000}
 
-if SB.get("enabled"):
+if S_SANDBOX.get("enabled"):
     ALL.extend(f"{SANDBOX_DIR}/{f}" for f in SANDBOX_OUTPUTS)
 
 
@@ -24,7 +27,9 @@ rule sandbox_surface:
     output:
         reported([f"{SANDBOX_DIR}/surface/{f}" for f in SANDBOX_SURFACE_OUTPUTS], "sandbox_surface.rst", "sandbox"),
     params:
-        settings=canonical(SB.get("surface", {})),
+        settings=canonical(S_SANDBOX.get("surface", {})),
+    resources:
+        runtime=SMALL_JOB_MIN,
     log:
         f"{RESULTS}/logs/sandbox/surface.log",
     shell:
@@ -33,15 +38,19 @@ rule sandbox_surface:
 
 rule sandbox_dem:
     input:
-        SANDBOX_EXT,
+        NATIVE_EXT,
         f"{SANDBOX_DIR}/surface/surface.stl",
         code("sandbox_dem.py"),
     output:
         reported([f"{SANDBOX_DIR}/{f}" for f in SANDBOX_OUTPUTS], "sandbox_dem.rst", "sandbox"),
     params:
-        section=canonical({k: v for k, v in SB.items() if k not in ("enabled", "surface")}),
-    threads: max(1, int(SB.get("nprocs", 1)))
+        section=canonical({k: v for k, v in S_SANDBOX.items() if k not in ("enabled", "surface")}),
+    threads: SANDBOX_RANKS
+    resources:
+        runtime=SANDBOX_JOB["runtime"],
+        mem_mb=SANDBOX_JOB["mem_mb"],
+        **mpi_resources(SANDBOX_RANKS),
     log:
         f"{RESULTS}/logs/sandbox/dem.log",
     shell:
-        "{PY:q} -u {SCRIPTS}/sandbox_dem.py {SANDBOX_DIR:q} {params.section:q} > {log:q} 2>&1"
+        MPI_ENV + "{PY:q} -u {SCRIPTS}/sandbox_dem.py {SANDBOX_DIR:q} {params.section:q} > {log:q} 2>&1"

@@ -61,11 +61,6 @@ def check_config(section: dict) -> list[str]:
     if section.get("enabled", False) and not scenes:
         problems.append("dns: enabled but no cases: give dns.cases (a table) or dns.sweeps (grids)")
     for s in scenes:
-        if s.mesh_layout.solver == "patched":
-            try:
-                interfoam_binary(s.mesh_type)
-            except SolverUnavailable as exc:
-                problems.append(f"dns: case {s.name!r}: {exc}")
         try:
             n = cell_count(layout(s))
         except (MeshError, ValueError, ArithmeticError) as exc:
@@ -78,3 +73,23 @@ def check_config(section: dict) -> list[str]:
                 f"{s.h:g} over spheres R1 = {s.R1:g}, R2 = {s.R2:g} and domain = {s.domain:g}; raise dx_over_h "
                 f"(at most 0.5) or the films h1, h2, or lower R1, R2 (lengths are over R2)")
     return problems
+
+
+def build_needs(section: dict) -> list[str]:
+    """What a run of the section needs of the native build and is missing: the patched interFoam
+    of its body-fitted cases (not a configuration error: a dry run plans without it, and the
+    workflow's rule dns_solver builds it before the first such run)."""
+    if not section or not section.get("enabled", False):
+        return []
+    try:
+        scenes = expand_cases(section)
+    except (SceneError, TypeError):
+        return []
+    patched = [s for s in scenes if s.mesh_layout.solver == "patched"]
+    if not patched:
+        return []
+    try:
+        interfoam_binary(patched[0].mesh_type)
+    except SolverUnavailable as exc:
+        return [f"dns: cases {', '.join(s.name for s in patched)}: {exc}"]
+    return []

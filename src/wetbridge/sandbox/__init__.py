@@ -20,7 +20,7 @@ OUTPUTS = ["summary.json", "bed.json", "front.csv", "saturation.png", "front.png
 #: outputs of build_surface under results/sandbox/<name>/surface/
 SURFACE_OUTPUTS = ["surface.stl", "surface.vtk", "surface.json", "contours.png"]
 
-__all__ = ["OUTPUTS", "SURFACE_OUTPUTS", "check_config", "run_stage", "settings"]
+__all__ = ["OUTPUTS", "SURFACE_OUTPUTS", "check_config", "job_size", "run_stage", "settings"]
 
 
 def settings(section: dict) -> dict:
@@ -62,22 +62,25 @@ def check_config(section: dict) -> list[str]:
 def _surface_problems(surface: dict) -> list[str]:
     """The surface settings checked by the surface module itself (its settings_with_defaults),
     before any job starts."""
-    import importlib
+    from .surface import settings_with_defaults
 
     try:
-        surface_mod = importlib.import_module(f"{__name__}.surface")
-    except ModuleNotFoundError as exc:
-        if exc.name == f"{__name__}.surface":
-            return []        # the surface module is not on this branch: its job checks them
-        raise
-    check = getattr(surface_mod, "settings_with_defaults", None)
-    if check is None:
-        return []
-    try:
-        check(surface)
+        settings_with_defaults(surface)
     except ValueError as exc:
         return [f"sandbox.surface: {exc}"]
     return []
+
+
+def job_size(section: dict) -> dict:
+    """Cluster resources of the sandbox_dem job (``runtime`` min, ``mem_mb``): its particles over
+    the steps of the longest settling (settle.t_max) plus the spreading (spread.t_end)."""
+    from ..cluster import dem_job
+    from .case import steps
+
+    s = settings(section)
+    n = int(s["particles"]["count"])
+    return dem_job(n, steps(s, float(s["settle"]["t_max"]) + float(s["spread"]["t_end"])),
+                   ranks=int(s.get("nprocs", 1)))
 
 
 def run_stage(section: dict, outdir, out=None) -> dict:
