@@ -11,7 +11,7 @@
 # has resumed and finished it. Each job also depends on its code (common.smk: code()).
 from wetbridge.cluster import dns_job
 from wetbridge.dns.mesh import layout, mesh_cell_count
-from wetbridge.dns.run import PATCHED_INTERFOAM
+from wetbridge.dns.solver import PATCHED_INTERFOAM
 
 S_DNS = config["dns"]
 DNS_MESH = f"{DNS_DIR}/meshes"
