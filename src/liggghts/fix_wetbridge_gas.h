@@ -60,7 +60,7 @@ class FixWetbridgeGas : public Fix {
   // work
   std::vector<double> dep;                    // deposit buffer (allreduced), 5 per cell + totals
   std::vector<double> gath;                   // gas values per cell, interleaved for the particle passes
-  std::vector<double> epsn, acoef, dinv, ustar[3], cf[3], bvec, dp, pv, qv, gpd[3];
+  std::vector<double> epsn, acoef, ustar[3], cf[3], bvec, dp, pv, qv, gpd[3];
   std::vector<double> Kp;                     // drag coefficient per owned atom (one coupling)
   std::vector<int> wcell;                     // its 8 cells and trilinear weights (one coupling)
   std::vector<double> wwt;
@@ -82,17 +82,18 @@ class FixWetbridgeGas : public Fix {
   void apply_held();
   void remove_half_step_offset();
   int cg_solve(double dtg);
-  struct MGLevel {
-    int n[3], nc, f[3];                       // cells per direction, count, aggregation to the next
-    std::vector<double> cf[3], dinv, x, b, r;
-    std::vector<int> agg;                     // cell -> aggregate on the next level
-    MGLevel() : nc(0) { n[0] = n[1] = n[2] = 1; f[0] = f[1] = f[2] = 1; }
-  };
-  std::vector<MGLevel> mg;
-  void mg_build();
-  void mg_setup();
-  void mg_apply(const MGLevel &l, const std::vector<double> &x, std::vector<double> &y) const;
-  double mg_vcycle(size_t lev);
+  // spectral preconditioner of the pressure CG (see fix_wetbridge_gas.cpp)
+  int st, sa, sb;                             // line-solve direction, the two transformed ones
+  double scbar[3];                            // mean face coefficient per direction
+  std::vector<double> sQa, sQb, smua, smub;   // Fourier bases and eigenvalues along a, b
+  std::vector<double> sG;                     // pseudo-inverse of 2 - S - S^-1 along t
+  std::vector<double> salpha, sscale, sden;   // per mode pair (a, b)
+  std::vector<double> sw, zv;                 // work
+  mutable std::vector<double> sline;          // one line
+  void spec_build();
+  void spec_setup();
+  void spec_transform(int d, const std::vector<double> &Q, bool inverse, const double *x, double *y) const;
+  void spec_apply(const double *r, double *z);
   double apply_A(const std::vector<double> &x, std::vector<double> &y) const;
   void grad_c(const std::vector<double> &q, int c, double *g) const;
   void weights(const double *x, int *cell, double *w) const;
