@@ -607,8 +607,22 @@ void FixWetbridgeGas::spec_build() {
   for (int d = 1; d >= 0; --d) if (n[d] > n[st]) st = d;
   sa = st == 0 ? 1 : 0;
   sb = st == 2 ? 1 : 2;
-  fourier_basis(n[sa], sQa, smua);
-  fourier_basis(n[sb], sQb, smub);
+  std::vector<double> Qa, Qb;
+  fourier_basis(n[sa], Qa, smua);
+  fourier_basis(n[sb], Qb, smub);
+  // transform coefficients P[j * m + k] of x_j in y_k: forward Q[k][j], inverse Q[j][k]; P2 doubled
+  auto coeffs = [](const std::vector<double> &Q, int m, std::vector<double> &Pf, std::vector<double> &Pi,
+                   std::vector<double> &Pf2, std::vector<double> &Pi2) {
+    Pf.resize((size_t)m * m); Pi.resize((size_t)m * m); Pf2.resize(2 * (size_t)m * m); Pi2.resize(2 * (size_t)m * m);
+    for (int j = 0; j < m; ++j)
+      for (int k = 0; k < m; ++k) {
+        const size_t e = (size_t)j * m + k;
+        Pf[e] = Q[(size_t)k * m + j]; Pi[e] = Q[e];
+        Pf2[2 * e] = Pf2[2 * e + 1] = Pf[e]; Pi2[2 * e] = Pi2[2 * e + 1] = Pi[e];
+      }
+  };
+  coeffs(Qa, n[sa], sPfa, sPia, sPfa2, sPia2);
+  coeffs(Qb, n[sb], sPfb, sPib, sPfb2, sPib2);
   std::vector<double> Qt, mut;
   fourier_basis(n[st], Qt, mut);
   const int m = n[st];
@@ -650,41 +664,74 @@ void FixWetbridgeGas::spec_setup() {
     }
 }
 
-/* y = Q x along direction d (Q n_d x n_d, mode-major), or its transpose (the inverse) */
-void FixWetbridgeGas::spec_transform(int d, const std::vector<double> &Q, bool inverse, const double *x, double *y) const {
+/* y = Q x along direction d (Q n_d x n_d, mode-major), or Q^T x (the inverse). P[j * m + k]: the
+   coefficient of x_j in y_k, P2 the same with each entry twice (an SSE2 broadcast by one load).
+   Every y_k is summed over j in order from 0.0, whichever path (same result bitwise). */
+void FixWetbridgeGas::spec_transform(int d, bool inverse, const double *x, double *y) const {
   const int n[3] = {nx, ny, nz};
   const int m = n[d];
   if (m == 1) { if (x != y) std::copy(x, x + nc, y); return; }
   const int L = d == 0 ? 1 : d == 1 ? nx : nx * ny;   // stride of d
   const int outer = nc / (m * L);
-  const double *q = Q.data();
+  const double *P = (d == sa ? (inverse ? sPia : sPfa) : (inverse ? sPib : sPfb)).data();
   if (d == 0) {
-    // per row: y[k] = sum_j Q[k][j] x[j] (inverse: Q[j][k]); summed over j in order
-    double *row = sline.data();
+    // rows: y[k], two k per SSE2 lane pair, eight k per block held in registers
     for (int o = 0; o < outer; ++o) {
       const double *xr = x + (size_t)o * m;
       double *yr = y + (size_t)o * m;
-      for (int k = 0; k < m; ++k) row[k] = 0.0;
-      for (int j = 0; j < m; ++j) {
-        const double xj = xr[j];
-        if (inverse) { const double *qj = q + (size_t)j * m; for (int k = 0; k < m; ++k) row[k] += qj[k] * xj; }
-        else for (int k = 0; k < m; ++k) row[k] += q[(size_t)k * m + j] * xj;
+      int k = 0;
+      for (; k + 8 <= m; k += 8) {
+        v2d a0 = {0.0, 0.0}, a1 = a0, a2 = a0, a3 = a0;
+        for (int j = 0; j < m; ++j) {
+          const v2d xb = {xr[j], xr[j]};
+          const double *pj = P + (size_t)j * m + k;
+          a0 += *(const v2du *)(pj) * xb; a1 += *(const v2du *)(pj + 2) * xb;
+          a2 += *(const v2du *)(pj + 4) * xb; a3 += *(const v2du *)(pj + 6) * xb;
+        }
+        *(v2du *)(yr + k) = a0; *(v2du *)(yr + k + 2) = a1; *(v2du *)(yr + k + 4) = a2; *(v2du *)(yr + k + 6) = a3;
       }
-      std::copy(row, row + m, yr);
+      for (; k < m; ++k) {
+        double s = 0.0;
+        for (int j = 0; j < m; ++j) s += P[(size_t)j * m + k] * xr[j];
+        sline[k] = s;
+      }
+      for (int kk = m - m % 8; kk < m; ++kk) yr[kk] = sline[kk];
     }
     return;
   }
-  // lines across contiguous lanes: y[o][k][:] = sum_j Q[k][j] x[o][j][:]
+  // lines across contiguous lanes: y[o][k][l] = sum_j P[j][k] x[o][j][l]; 4 k x 2 lanes per block
+  const double *P2 = (d == sa ? (inverse ? sPia2 : sPfa2) : (inverse ? sPib2 : sPfb2)).data();
   for (int o = 0; o < outer; ++o) {
     const double *xo = x + (size_t)o * m * L;
     double *yo = y + (size_t)o * m * L;
-    for (int k = 0; k < m; ++k) {
+    int k = 0;
+    for (; k + 4 <= m; k += 4) {
+      int l = 0;
+      for (; l + 2 <= L; l += 2) {
+        v2d a0 = {0.0, 0.0}, a1 = a0, a2 = a0, a3 = a0;
+        for (int j = 0; j < m; ++j) {
+          const v2d xv = *(const v2du *)(xo + (size_t)j * L + l);
+          const double *pj = P2 + 2 * ((size_t)j * m + k);
+          a0 += *(const v2du *)(pj) * xv; a1 += *(const v2du *)(pj + 2) * xv;
+          a2 += *(const v2du *)(pj + 4) * xv; a3 += *(const v2du *)(pj + 6) * xv;
+        }
+        *(v2du *)(yo + (size_t)k * L + l) = a0; *(v2du *)(yo + (size_t)(k + 1) * L + l) = a1;
+        *(v2du *)(yo + (size_t)(k + 2) * L + l) = a2; *(v2du *)(yo + (size_t)(k + 3) * L + l) = a3;
+      }
+      for (; l < L; ++l)
+        for (int kk = k; kk < k + 4; ++kk) {
+          double s = 0.0;
+          for (int j = 0; j < m; ++j) s += P[(size_t)j * m + kk] * xo[(size_t)j * L + l];
+          yo[(size_t)kk * L + l] = s;
+        }
+    }
+    for (; k < m; ++k) {
       double *yk = yo + (size_t)k * L;
       for (int l = 0; l < L; ++l) yk[l] = 0.0;
       for (int j = 0; j < m; ++j) {
-        const double qkj = inverse ? q[(size_t)j * m + k] : q[(size_t)k * m + j];
+        const double pjk = P[(size_t)j * m + k];
         const double *xj = xo + (size_t)j * L;
-        for (int l = 0; l < L; ++l) yk[l] += qkj * xj[l];
+        for (int l = 0; l < L; ++l) yk[l] += pjk * xj[l];
       }
     }
   }
@@ -695,8 +742,8 @@ void FixWetbridgeGas::spec_apply(const double *r, double *z) {
   const int n[3] = {nx, ny, nz};
   double *w = sw.data();
   // forward along a then b (r -> w -> z), the line solves in z, back along b then a (z -> w -> z)
-  spec_transform(sa, sQa, false, r, w);
-  spec_transform(sb, sQb, false, w, z);
+  spec_transform(sa, false, r, w);
+  spec_transform(sb, false, w, z);
   const int m = n[st];
   const int strd[3] = {1, nx, nx * ny};
   const int L = strd[st] == 1 ? 1 : strd[st];        // lanes side by side (t = x: one lane per line)
@@ -737,8 +784,8 @@ void FixWetbridgeGas::spec_apply(const double *r, double *z) {
       for (int j = 1; j < m; ++j) { prev = ln[(size_t)j * L] + al * prev; ln[(size_t)j * L] = prev * sc; }
     }
   }
-  spec_transform(sb, sQb, true, z, w);
-  spec_transform(sa, sQa, true, w, z);
+  spec_transform(sb, true, z, w);
+  spec_transform(sa, true, w, z);
 }
 
 /* spectrally preconditioned CG for A dp = b, started from the previous step's dp; returns the

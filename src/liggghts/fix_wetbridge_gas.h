@@ -85,14 +85,16 @@ class FixWetbridgeGas : public Fix {
   // spectral preconditioner of the pressure CG (see fix_wetbridge_gas.cpp)
   int st, sa, sb;                             // line-solve direction, the two transformed ones
   double scbar[3];                            // mean face coefficient per direction
-  std::vector<double> sQa, sQb, smua, smub;   // Fourier bases and eigenvalues along a, b
+  std::vector<double> smua, smub;             // Fourier eigenvalues along a, b
+  std::vector<double> sPfa, sPia, sPfb, sPib; // transform coefficients (forward, inverse) along a, b
+  std::vector<double> sPfa2, sPia2, sPfb2, sPib2;   // the same, each entry twice
   std::vector<double> sG;                     // pseudo-inverse of 2 - S - S^-1 along t
   std::vector<double> salpha, sscale, sden;   // per mode pair (a, b)
   std::vector<double> sw, zv;                 // work
   mutable std::vector<double> sline;          // one line
   void spec_build();
   void spec_setup();
-  void spec_transform(int d, const std::vector<double> &Q, bool inverse, const double *x, double *y) const;
+  void spec_transform(int d, bool inverse, const double *x, double *y) const;
   void spec_apply(const double *r, double *z);
   double apply_A(const std::vector<double> &x, std::vector<double> &y) const;
   void grad_c(const std::vector<double> &q, int c, double *g) const;
