@@ -92,8 +92,24 @@ def test_drag_vectors_cxx_kernel():
     wb.wetbridge_k_beetstra.restype = ctypes.c_double
     pts = json.loads((REPO / "tests" / "vectors" / "drag.json").read_text())["points"]
     cxx = [wb.wetbridge_k_beetstra(p["phi"], p["Re"]) for p in pts]
-    # glibc pow against the vector file: a few ulp, 1e-13 relative
+    # one log and two exp (glibc) against numpy's pow in the vector file: a few ulp, 1e-13 relative
     np.testing.assert_allclose(cxx, [p["F"] for p in pts], rtol=1e-13, atol=0)
+    # the fix's batched path (libmvec's vector log/exp, within 4 ulp of glibc's), an odd count so
+    # that the padded last lane is exercised, and each point the same in any place of the batch
+    dbl = ctypes.POINTER(ctypes.c_double)
+    wb.wetbridge_k_beetstra_batch.argtypes = [ctypes.c_int, dbl, dbl, dbl]
+    wb.wetbridge_k_beetstra_batch.restype = None
+    odd = pts[: len(pts) - 1 + len(pts) % 2]
+    for order in (slice(None), slice(None, None, -1)):
+        phi = np.ascontiguousarray([p["phi"] for p in odd][order])
+        Re = np.ascontiguousarray([p["Re"] for p in odd][order])
+        F = np.zeros_like(phi)
+        wb.wetbridge_k_beetstra_batch(len(phi), phi.ctypes.data_as(dbl), Re.ctypes.data_as(dbl), F.ctypes.data_as(dbl))
+        np.testing.assert_allclose(F, [p["F"] for p in odd][order], rtol=1e-13, atol=0)
+        if order == slice(None):
+            first = F.copy()
+        else:
+            np.testing.assert_array_equal(F[::-1], first)
 
 
 # ---------------------------------------------------------------- settling particle

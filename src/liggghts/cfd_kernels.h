@@ -1,34 +1,78 @@
-/* Pure kernels of the CFD-DEM gas phase (fix wetbridge/gas): the Beetstra drag law and the
-   trilinear (cloud-in-cell) weights on a periodic cell-centred grid. The Python reference of
-   the drag law is wetbridge.cfddem.drag; both are held equal by tests/vectors/drag.json. */
+/* Pure kernels of the CFD-DEM gas phase (fix wetbridge/gas): the Beetstra drag law (scalar, and
+   two points per SSE2 operation) and the trilinear (cloud-in-cell) weights on a periodic
+   cell-centred grid. The Python reference of the drag law is wetbridge.cfddem.drag; both are held
+   equal by tests/vectors/drag.json. */
 #ifndef WETBRIDGE_CFD_KERNELS_H
 #define WETBRIDGE_CFD_KERNELS_H
 
 #include <cmath>
+#include <emmintrin.h>
+
+// glibc libmvec (x86-64 vector ABI, SSE2 variants: any x86-64 CPU; linked as -lmvec)
+extern "C" __m128d _ZGVbN2v_exp(__m128d);
+extern "C" __m128d _ZGVbN2v_log(__m128d);
 
 namespace wetbridge {
+
+/* two doubles in one SSE2 register (baseline x86-64; GCC/Clang vector extension): +, -, *, / act
+   per lane, rounding as the scalar operations (no FMA contraction without -mfma) */
+typedef double v2d __attribute__((vector_size(16)));
+
+inline double wb_sqrt(double x) { return std::sqrt(x); }
+inline double wb_log(double x) { return std::log(x); }
+inline double wb_exp(double x) { return std::exp(x); }
+inline v2d wb_sqrt(v2d x) { return _mm_sqrt_pd(x); }
+inline v2d wb_log(v2d x) { return _ZGVbN2v_log(x); }
+inline v2d wb_exp(v2d x) { return _ZGVbN2v_exp(x); }
 
 /* Beetstra, van der Hoef & Kuipers (AIChE J. 53 (2007) 489), thesis Table 6.1:
    F = f_drag / (3 pi mu_g d_p U), U = (1 - phi)|u - v| the superficial slip, the drag
    WITHOUT the pressure-gradient (buoyancy) part; Re = (1 - phi) rho_g d_p |u - v| / mu_g.
-   The inertial term is written with Re^b, b = (1 + 4 phi)/2, multiplied into numerator and
-   denominator, so that Re = 0 gives its limit 0 (no 0 * inf). */
-inline double beetstra_F(double phi, double Re) {
-  const double e = 1.0 - phi;
-  const double F0 = 10.0 * phi / (e * e) + e * e * (1.0 + 1.5 * std::sqrt(phi));
-  if (!(Re > 0.0)) return F0;
-  // powers through one log and three exp (cheaper than three pow; within a few ulp of them)
-  const double b = 0.5 * (1.0 + 4.0 * phi), lnRe = std::log(Re);
-  const double Reb = std::exp(b * lnRe);
-  const double num = (1.0 / e + 3.0 * phi * e) * Re + 8.4 * std::exp(0.657 * lnRe);
-  const double F1 = 0.413 / (24.0 * e * e) * num * Reb / (Reb + std::exp(3.0 * phi * 2.302585092994045684));
-  return F0 + F1;
+     F = 10 phi/e^2 + e^2 (1 + 1.5 sqrt(phi))
+         + 0.413 Re / (24 e^2) (1/e + 3 phi e + 8.4 Re^-0.343) / (1 + 10^(3 phi) Re^-b),
+   e = 1 - phi, b = (1 + 4 phi)/2, written with one log and two exp:
+     Re^0.657 = exp(0.657 ln Re), 10^(3 phi) Re^-b = exp(3 phi ln 10 - b ln Re).
+   Re = 0 gives its limit F0 without a branch (ln 0 = -inf: exp(-inf) = 0 in the numerator,
+   1 / (1 + exp(+inf)) = 0), so the same code runs per lane on vectors (T = v2d). */
+template <class T>
+inline T beetstra_F_t(T phi, T Re) {
+  const T e = 1.0 - phi, e2 = e * e;
+  const T F0 = 10.0 * phi / e2 + e2 * (1.0 + 1.5 * wb_sqrt(phi));
+  const T lnRe = wb_log(Re);
+  const T num = (1.0 / e + 3.0 * phi * e) * Re + 8.4 * wb_exp(0.657 * lnRe);
+  const T den = 1.0 + wb_exp(3.0 * 2.302585092994045684 * phi - 0.5 * (1.0 + 4.0 * phi) * lnRe);
+  return F0 + 0.413 / (24.0 * e2) * num / den;
 }
 
-/* drag coefficient K of one particle: f_drag = K (u - v), K = 3 pi mu d (1 - phi) F(phi, Re) */
+/* scalar: glibc's log and exp */
+inline double beetstra_F(double phi, double Re) { return beetstra_F_t<double>(phi, Re); }
+
+/* F[i] for i < n, two points per SSE2 operation: glibc's vector log and exp (libmvec, within 4
+   ulp of the scalar ones); each lane on its own (a point's F does not depend on its neighbours
+   in the batch), an odd last point in a padded lane */
+inline void beetstra_F_batch(int n, const double *phi, const double *Re, double *F) {
+  int i = 0;
+  for (; i + 2 <= n; i += 2) {
+    const v2d p = {phi[i], phi[i + 1]}, r = {Re[i], Re[i + 1]};
+    const v2d f = beetstra_F_t<v2d>(p, r);
+    F[i] = f[0]; F[i + 1] = f[1];
+  }
+  if (i < n) {
+    const v2d p = {phi[i], 0.0}, r = {Re[i], 0.0};
+    F[i] = beetstra_F_t<v2d>(p, r)[0];
+  }
+}
+
+/* particle Reynolds number and drag coefficient K of one particle, f_drag = K (u - v),
+   K = 3 pi mu d (1 - phi) F(phi, Re) */
+inline double beetstra_Re(double phi, double slip, double d, double rho_g, double mu_g) {
+  return (1.0 - phi) * rho_g * d * slip / mu_g;
+}
+inline double beetstra_K_of_F(double phi, double d, double mu_g, double F) {
+  return 3.0 * M_PI * mu_g * d * (1.0 - phi) * F;
+}
 inline double beetstra_K(double phi, double slip, double d, double rho_g, double mu_g) {
-  const double Re = (1.0 - phi) * rho_g * d * slip / mu_g;
-  return 3.0 * M_PI * mu_g * d * (1.0 - phi) * beetstra_F(phi, Re);
+  return beetstra_K_of_F(phi, d, mu_g, beetstra_F(phi, beetstra_Re(phi, slip, d, rho_g, mu_g)));
 }
 
 /* trilinear weights of a point on a periodic cell-centred grid (one direction): the two

@@ -63,7 +63,7 @@ namespace {
    to other targets): the particle passes gather and deposit two grid values per operation with
    the same per-lane arithmetic as the scalar code (bitwise the same results; no FMA contraction
    without -mfma). v2du: the same at 8-byte alignment (the deposit's 5 doubles per cell). */
-typedef double v2d __attribute__((vector_size(16)));
+using wetbridge::v2d;
 typedef double v2du __attribute__((vector_size(16), aligned(8)));
 double cpu_now() {
   timespec t;
@@ -151,7 +151,7 @@ FixWetbridgeGas::FixWetbridgeGas(LAMMPS *lmp, int narg, char **arg)
   nc = nx * ny * nz;
   for (int d = 0; d < 3; ++d) lo[d] = domain->boxlo[d];
   h[0] = domain->prd[0] / nx; h[1] = domain->prd[1] / ny; h[2] = domain->prd[2] / nz;
-  eps.assign(nc, 1.0); p.assign(nc, 0.0); epsn.assign(nc, 1.0); acoef.assign(nc, 0.0);
+  eps.assign(nc, 1.0); p.assign(nc, 0.0); epsn.assign(nc, 1.0); acoef.assign(nc, 0.0); bcoef.assign(nc, 0.0);
   bvec.assign(nc, 0.0); zv.assign(nc, 0.0); dp.assign(nc, 0.0); pv.assign(nc, 0.0); qv.assign(nc, 0.0);
   for (int d = 0; d < 3; ++d) {
     u[d].assign(nc, 0.0); flux[d].assign(nc, 0.0); ustar[d].assign(nc, 0.0); cf[d].assign(nc, 0.0); gpd[d].assign(nc, 0.0);
@@ -331,39 +331,57 @@ void FixWetbridgeGas::couple() {
   double *dc = dep.data(), *tail = dc + 5 * (size_t)nc;
   double *gc4 = gath.data();
   for (int c = 0; c < nc; ++c) { gc4[4 * c] = eps[c]; gc4[4 * c + 1] = u[0][c]; gc4[4 * c + 2] = u[1][c]; gc4[4 * c + 3] = u[2][c]; }
-  for (int i = 0; i < nlocal; ++i) {
-    if (!(mask[i] & groupbit)) { Kp[i] = 0.0; continue; }
-    const double d = 2.0 * radius[i], Vp = M_PI / 6.0 * d * d * d;
-    int *cell = &wcell[8 * (size_t)i];      // weights kept for the force pass (same positions)
-    double *w = &wwt[8 * (size_t)i];
-    weights(x[i], cell, w);
-    const double *vi = v[i];
-    v2d eu = {0.0, 0.0}, uyz = {0.0, 0.0};           // (eps, ux), (uy, uz) at the particle
-    for (int q = 0; q < 8; ++q) {
-      const v2d *g = (const v2d *)(gc4 + 4 * cell[q]);
-      const v2d wq = {w[q], w[q]};
-      eu += wq * g[0];
-      uyz += wq * g[1];
+  // blocks of particles: gather and Re per particle, the drag law two particles per SSE2
+  // operation (wetbridge::beetstra_F_batch), then the deposit
+  const int B = 128;
+  double bphi[B], bRe[B], bF[B];
+  for (int i0 = 0; i0 < nlocal; i0 += B) {
+    const int nb = std::min(B, nlocal - i0);
+    for (int b = 0; b < nb; ++b) {
+      const int i = i0 + b;
+      if (!(mask[i] & groupbit)) { bphi[b] = 0.0; bRe[b] = 0.0; continue; }
+      int *cell = &wcell[8 * (size_t)i];      // weights kept for the force pass (same positions)
+      double *w = &wwt[8 * (size_t)i];
+      weights(x[i], cell, w);
+      const double *vi = v[i];
+      v2d eu = {0.0, 0.0}, uyz = {0.0, 0.0};           // (eps, ux), (uy, uz) at the particle
+      for (int q = 0; q < 8; ++q) {
+        const v2d *g = (const v2d *)(gc4 + 4 * cell[q]);
+        const v2d wq = {w[q], w[q]};
+        eu += wq * g[0];
+        uyz += wq * g[1];
+      }
+      const double sx = eu[1] - vi[0], sy = uyz[0] - vi[1], sz = uyz[1] - vi[2];
+      const double slip = std::sqrt(sx * sx + sy * sy + sz * sz);
+      const double phi = std::min(std::max(1.0 - eu[0], 0.0), 0.95);
+      bphi[b] = phi;
+      bRe[b] = wetbridge::beetstra_Re(phi, slip, 2.0 * radius[i], rho_g, mu_g);
     }
-    const double sx = eu[1] - vi[0], sy = uyz[0] - vi[1], sz = uyz[1] - vi[2];
-    const double slip = std::sqrt(sx * sx + sy * sy + sz * sz);
-    const double phi = std::min(std::max(1.0 - eu[0], 0.0), 0.95);
-    const double K = wetbridge::beetstra_K(phi, slip, d, rho_g, mu_g);
-    Kp[i] = K;
-    const v2d VK = {Vp, K}, vxy = {vi[0], vi[1]};
-    for (int q = 0; q < 8; ++q) {
-      double *o = dc + 5 * cell[q];
-      const v2d wq = {w[q], w[q]};
-      const v2d wVK = wq * VK;                        // (w Vp, w K)
-      *(v2du *)o += wVK;
-      *(v2du *)(o + 2) += wVK[1] * vxy;
-      o[4] += wVK[1] * vi[2];
+    wetbridge::beetstra_F_batch(nb, bphi, bRe, bF);
+    for (int b = 0; b < nb; ++b) {
+      const int i = i0 + b;
+      if (!(mask[i] & groupbit)) { Kp[i] = 0.0; continue; }
+      const int *cell = &wcell[8 * (size_t)i];
+      const double *w = &wwt[8 * (size_t)i];
+      const double *vi = v[i];
+      const double d = 2.0 * radius[i], Vp = M_PI / 6.0 * d * d * d;
+      const double K = wetbridge::beetstra_K_of_F(bphi[b], d, mu_g, bF[b]);
+      Kp[i] = K;
+      const v2d VK = {Vp, K}, vxy = {vi[0], vi[1]};
+      for (int q = 0; q < 8; ++q) {
+        double *o = dc + 5 * cell[q];
+        const v2d wq = {w[q], w[q]};
+        const v2d wVK = wq * VK;                        // (w Vp, w K)
+        *(v2du *)o += wVK;
+        *(v2du *)(o + 2) += wVK[1] * vxy;
+        o[4] += wVK[1] * vi[2];
+      }
+      const double m = rmass[i];
+      tail[0] += m; tail[1] += Vp;
+      tail[2] += m * vi[0]; tail[3] += m * vi[1]; tail[4] += m * vi[2];
+      tail[5] += m * std::sqrt(vi[0] * vi[0] + vi[1] * vi[1] + vi[2] * vi[2]);
+      tail[6] += 1.0;
     }
-    const double m = rmass[i];
-    tail[0] += m; tail[1] += Vp;
-    tail[2] += m * v[i][0]; tail[3] += m * v[i][1]; tail[4] += m * v[i][2];
-    tail[5] += m * std::sqrt(v[i][0] * v[i][0] + v[i][1] * v[i][1] + v[i][2] * v[i][2]);
-    tail[6] += 1.0;
   }
   MPI_Allreduce(MPI_IN_PLACE, dep.data(), (int)dep.size(), MPI_DOUBLE, MPI_SUM, world);
   const double t1 = cpu_now();
@@ -446,21 +464,30 @@ void FixWetbridgeGas::gas_step(double vol_p, double mass_p) {
     for (int d = 0; d < 3; ++d) G[d] = gfix[d];
   }
   // predictor with the old pressure: a u* = rho eps u / dt - adv + visc + eps'(rho g - G - grad p') + K v / V
-  for (int c = 0; c < nc; ++c) acoef[c] = rho_g * epsn[c] / dt + dc[5 * c + 1] / Vc;
+  for (int c = 0; c < nc; ++c) {
+    acoef[c] = rho_g * epsn[c] / dt + dc[5 * c + 1] / Vc;
+    bcoef[c] = epsn[c] / acoef[c];   // eps'/a: the pressure-gradient response of the cell
+  }
   double gc[3];
   for (int c = 0; c < nc; ++c) {
     gc[0] = gpd[0][c]; gc[1] = gpd[1][c]; gc[2] = gpd[2][c];   // grad p' of the old pressure
+    int cp[3], cm[3];
+    double Fp[3], Fm[3], ep[3], em[3];                         // per face direction, for the 3 components
+    for (int e = 0; e < 3; ++e) {
+      cp[e] = nbr[2 * e][c]; cm[e] = nbr[2 * e + 1][c];
+      Fp[e] = flux[e][c]; Fm[e] = flux[e][cm[e]];
+      ep[e] = 0.5 * (epsn[c] + epsn[cp[e]]); em[e] = 0.5 * (epsn[c] + epsn[cm[e]]);
+    }
     for (int d = 0; d < 3; ++d) {
-      const std::vector<double> &ud = u[d];
+      const double *ud = u[d].data();
+      const double uc = ud[c];
       double adv = 0.0, vis = 0.0;
       for (int e = 0; e < 3; ++e) {
-        const int cp = nbr[2 * e][c], cm = nbr[2 * e + 1][c];
-        const double Fp = flux[e][c], Fm = flux[e][cm];
-        adv += rho_g * ((Fp > 0.0 ? Fp * ud[c] : Fp * ud[cp]) - (Fm > 0.0 ? Fm * ud[cm] : Fm * ud[c])) / h[e];
-        const double ep = 0.5 * (epsn[c] + epsn[cp]), em = 0.5 * (epsn[c] + epsn[cm]);
-        vis += mu_g * (ep * (ud[cp] - ud[c]) - em * (ud[c] - ud[cm])) / (h[e] * h[e]);
+        const double up = ud[cp[e]], um = ud[cm[e]];
+        adv += rho_g * ((Fp[e] > 0.0 ? Fp[e] * uc : Fp[e] * up) - (Fm[e] > 0.0 ? Fm[e] * um : Fm[e] * uc)) / h[e];
+        vis += mu_g * (ep[e] * (up - uc) - em[e] * (uc - um)) / (h[e] * h[e]);
       }
-      const double rhs = rho_g * eps[c] * ud[c] / dt - adv + vis + epsn[c] * (rho_g * grav[d] - G[d] - gc[d]) + dc[5 * c + 2 + d] / Vc;
+      const double rhs = rho_g * eps[c] * uc / dt - adv + vis + epsn[c] * (rho_g * grav[d] - G[d] - gc[d]) + dc[5 * c + 2 + d] / Vc;
       ustar[d][c] = rhs / acoef[c];
     }
   }
@@ -468,7 +495,7 @@ void FixWetbridgeGas::gas_step(double vol_p, double mass_p) {
   for (int d = 0; d < 3; ++d) {
     for (int c = 0; c < nc; ++c) {
       const int cp = nbr[2 * d][c];
-      const double bc = epsn[c] / acoef[c], bp = epsn[cp] / acoef[cp], bf = 0.5 * (bc + bp);
+      const double bc = bcoef[c], bp = bcoef[cp], bf = 0.5 * (bc + bp);
       const double Uf = 0.5 * (ustar[d][c] + bc * gpd[d][c] + ustar[d][cp] + bp * gpd[d][cp]) - bf * (p[cp] - p[c]) / h[d];
       const double ef = 0.5 * (epsn[c] + epsn[cp]);
       flux[d][c] = ef * Uf;           // predicted eps U on the face (corrected below)
@@ -493,13 +520,13 @@ void FixWetbridgeGas::gas_step(double vol_p, double mass_p) {
   for (int d = 0; d < 3; ++d)
     for (int c = 0; c < nc; ++c) {
       const int cp = nbr[2 * d][c];
-      const double bf = 0.5 * (epsn[c] / acoef[c] + epsn[cp] / acoef[cp]);
+      const double bf = 0.5 * (bcoef[c] + bcoef[cp]);
       const double ef = 0.5 * (epsn[c] + epsn[cp]);
       flux[d][c] -= ef * bf * (dp[cp] - dp[c]) / h[d];
     }
   for (int c = 0; c < nc; ++c) {
     grad_c(dp, c, gc);
-    const double bc = epsn[c] / acoef[c];
+    const double bc = bcoef[c];
     for (int d = 0; d < 3; ++d) u[d][c] = ustar[d][c] - bc * gc[d];
   }
   // continuity residual after the projection: max |div(eps U) + (eps' - eps)/dt| dt (a void fraction)

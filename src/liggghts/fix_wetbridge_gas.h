@@ -60,7 +60,7 @@ class FixWetbridgeGas : public Fix {
   // work
   std::vector<double> dep;                    // deposit buffer (allreduced), 5 per cell + totals
   std::vector<double> gath;                   // gas values per cell, interleaved for the particle passes
-  std::vector<double> epsn, acoef, ustar[3], cf[3], bvec, dp, pv, qv, gpd[3];
+  std::vector<double> epsn, acoef, bcoef, ustar[3], cf[3], bvec, dp, pv, qv, gpd[3];
   std::vector<double> Kp;                     // drag coefficient per owned atom (one coupling)
   std::vector<int> wcell;                     // its 8 cells and trilinear weights (one coupling)
   std::vector<double> wwt;

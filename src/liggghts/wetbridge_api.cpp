@@ -103,6 +103,10 @@ int wetbridge_gas_write_vtk(void *ptr, const char *id, const char *path) {
 
 /* drag kernel: Beetstra F(phi, Re) (cfd_kernels.h) */
 double wetbridge_k_beetstra(double phi, double Re) { return wetbridge::beetstra_F(phi, Re); }
+/* the same, n points through the fix's batched path (two per SSE2 operation, libmvec) */
+void wetbridge_k_beetstra_batch(int n, const double *phi, const double *Re, double *F) {
+  wetbridge::beetstra_F_batch(n, phi, Re, F);
+}
 
 /* this rank's bridges (tag_i < tag_j) and their volumes; returns the count (see bridge_pairs) */
 int wetbridge_bridge_pairs(void *ptr, const char *id, int *tags2, double *vol, int max) {
