@@ -151,6 +151,7 @@ FixWetbridgeGas::FixWetbridgeGas(LAMMPS *lmp, int narg, char **arg)
   nc = nx * ny * nz;
   for (int d = 0; d < 3; ++d) lo[d] = domain->boxlo[d];
   h[0] = domain->prd[0] / nx; h[1] = domain->prd[1] / ny; h[2] = domain->prd[2] / nz;
+  for (int d = 0; d < 3; ++d) ih[d] = 1.0 / h[d];   // multiplications instead of divisions in the loops
   eps.assign(nc, 1.0); p.assign(nc, 0.0); epsn.assign(nc, 1.0); acoef.assign(nc, 0.0); bcoef.assign(nc, 0.0);
   bvec.assign(nc, 0.0); zv.assign(nc, 0.0); dp.assign(nc, 0.0); pv.assign(nc, 0.0); qv.assign(nc, 0.0);
   for (int d = 0; d < 3; ++d) {
@@ -201,9 +202,9 @@ void FixWetbridgeGas::init() {
 inline void FixWetbridgeGas::weights(const double *x, int *cell, double *w) const {
   int i0, i1, j0, j1, k0, k1;
   double wx, wy, wz;
-  wetbridge::cic_1d((x[0] - lo[0]) / h[0], nx, i0, i1, wx);
-  wetbridge::cic_1d((x[1] - lo[1]) / h[1], ny, j0, j1, wy);
-  wetbridge::cic_1d((x[2] - lo[2]) / h[2], nz, k0, k1, wz);
+  wetbridge::cic_1d((x[0] - lo[0]) * ih[0], nx, i0, i1, wx);
+  wetbridge::cic_1d((x[1] - lo[1]) * ih[1], ny, j0, j1, wy);
+  wetbridge::cic_1d((x[2] - lo[2]) * ih[2], nz, k0, k1, wz);
   // corner q = a + 2 b + 4 c: cell (i_a, j_b, k_c), weight (WX[a] WY[b]) WZ[c]; the x pair of
   // weights in one SSE2 product (same operations and order per lane)
   const int r[4] = {nx * (j0 + ny * k0), nx * (j1 + ny * k0), nx * (j0 + ny * k1), nx * (j1 + ny * k1)};
@@ -217,9 +218,9 @@ inline void FixWetbridgeGas::weights(const double *x, int *cell, double *w) cons
 
 /* cell-centred gradient (central differences; sums to zero over the periodic grid) */
 void FixWetbridgeGas::grad_c(const std::vector<double> &q, int c, double *g) const {
-  g[0] = (q[nbr[0][c]] - q[nbr[1][c]]) / (2.0 * h[0]);
-  g[1] = (q[nbr[2][c]] - q[nbr[3][c]]) / (2.0 * h[1]);
-  g[2] = (q[nbr[4][c]] - q[nbr[5][c]]) / (2.0 * h[2]);
+  g[0] = (q[nbr[0][c]] - q[nbr[1][c]]) * (0.5 * ih[0]);
+  g[1] = (q[nbr[2][c]] - q[nbr[3][c]]) * (0.5 * ih[1]);
+  g[2] = (q[nbr[4][c]] - q[nbr[5][c]]) * (0.5 * ih[2]);
 }
 
 double *FixWetbridgeGas::field(const char *name) {
@@ -463,19 +464,22 @@ void FixWetbridgeGas::gas_step(double vol_p, double mass_p) {
   } else {
     for (int d = 0; d < 3; ++d) G[d] = gfix[d];
   }
+  const double idt = 1.0 / dt, iVc = 1.0 / Vc;
   // predictor with the old pressure: a u* = rho eps u / dt - adv + visc + eps'(rho g - G - grad p') + K v / V
   for (int c = 0; c < nc; ++c) {
-    acoef[c] = rho_g * epsn[c] / dt + dc[5 * c + 1] / Vc;
+    acoef[c] = rho_g * epsn[c] * idt + dc[5 * c + 1] * iVc;
     bcoef[c] = epsn[c] / acoef[c];   // eps'/a: the pressure-gradient response of the cell
   }
   double gc[3];
+  const double ih2[3] = {ih[0] * ih[0], ih[1] * ih[1], ih[2] * ih[2]};
   for (int c = 0; c < nc; ++c) {
     gc[0] = gpd[0][c]; gc[1] = gpd[1][c]; gc[2] = gpd[2][c];   // grad p' of the old pressure
     int cp[3], cm[3];
-    double Fp[3], Fm[3], ep[3], em[3];                         // per face direction, for the 3 components
+    double Fpp[3], Fpm[3], Fmp[3], Fmm[3], ep[3], em[3];       // per face direction, for the 3 components
     for (int e = 0; e < 3; ++e) {
       cp[e] = nbr[2 * e][c]; cm[e] = nbr[2 * e + 1][c];
-      Fp[e] = flux[e][c]; Fm[e] = flux[e][cm[e]];
+      const double Fp = flux[e][c], Fm = flux[e][cm[e]];
+      Fpp[e] = std::max(Fp, 0.0); Fpm[e] = std::min(Fp, 0.0); Fmp[e] = std::max(Fm, 0.0); Fmm[e] = std::min(Fm, 0.0);
       ep[e] = 0.5 * (epsn[c] + epsn[cp[e]]); em[e] = 0.5 * (epsn[c] + epsn[cm[e]]);
     }
     for (int d = 0; d < 3; ++d) {
@@ -483,11 +487,12 @@ void FixWetbridgeGas::gas_step(double vol_p, double mass_p) {
       const double uc = ud[c];
       double adv = 0.0, vis = 0.0;
       for (int e = 0; e < 3; ++e) {
+        // first-order upwind without a branch: max(F, 0) u_upstream-of-+ + min(F, 0) u_other
         const double up = ud[cp[e]], um = ud[cm[e]];
-        adv += rho_g * ((Fp[e] > 0.0 ? Fp[e] * uc : Fp[e] * up) - (Fm[e] > 0.0 ? Fm[e] * um : Fm[e] * uc)) / h[e];
-        vis += mu_g * (ep[e] * (up - uc) - em[e] * (uc - um)) / (h[e] * h[e]);
+        adv += rho_g * ((Fpp[e] * uc + Fpm[e] * up) - (Fmp[e] * um + Fmm[e] * uc)) * ih[e];
+        vis += mu_g * (ep[e] * (up - uc) - em[e] * (uc - um)) * ih2[e];
       }
-      const double rhs = rho_g * eps[c] * uc / dt - adv + vis + epsn[c] * (rho_g * grav[d] - G[d] - gc[d]) + dc[5 * c + 2 + d] / Vc;
+      const double rhs = rho_g * eps[c] * uc * idt - adv + vis + epsn[c] * (rho_g * grav[d] - G[d] - gc[d]) + dc[5 * c + 2 + d] * iVc;
       ustar[d][c] = rhs / acoef[c];
     }
   }
@@ -496,7 +501,7 @@ void FixWetbridgeGas::gas_step(double vol_p, double mass_p) {
     for (int c = 0; c < nc; ++c) {
       const int cp = nbr[2 * d][c];
       const double bc = bcoef[c], bp = bcoef[cp], bf = 0.5 * (bc + bp);
-      const double Uf = 0.5 * (ustar[d][c] + bc * gpd[d][c] + ustar[d][cp] + bp * gpd[d][cp]) - bf * (p[cp] - p[c]) / h[d];
+      const double Uf = 0.5 * (ustar[d][c] + bc * gpd[d][c] + ustar[d][cp] + bp * gpd[d][cp]) - bf * (p[cp] - p[c]) * ih[d];
       const double ef = 0.5 * (epsn[c] + epsn[cp]);
       flux[d][c] = ef * Uf;           // predicted eps U on the face (corrected below)
       cf[d][c] = ef * bf / (h[d] * h[d]);
@@ -506,8 +511,8 @@ void FixWetbridgeGas::gas_step(double vol_p, double mass_p) {
   double bmean = 0.0;
   for (int c = 0; c < nc; ++c) {
     double div = 0.0;
-    for (int d = 0; d < 3; ++d) div += (flux[d][c] - flux[d][nbr[2 * d + 1][c]]) / h[d];
-    bvec[c] = -(div + (epsn[c] - eps[c]) / dt);
+    for (int d = 0; d < 3; ++d) div += (flux[d][c] - flux[d][nbr[2 * d + 1][c]]) * ih[d];
+    bvec[c] = -(div + (epsn[c] - eps[c]) * idt);
     bmean += bvec[c];
   }
   bmean /= nc;
@@ -522,7 +527,7 @@ void FixWetbridgeGas::gas_step(double vol_p, double mass_p) {
       const int cp = nbr[2 * d][c];
       const double bf = 0.5 * (bcoef[c] + bcoef[cp]);
       const double ef = 0.5 * (epsn[c] + epsn[cp]);
-      flux[d][c] -= ef * bf * (dp[cp] - dp[c]) / h[d];
+      flux[d][c] -= ef * bf * (dp[cp] - dp[c]) * ih[d];
     }
   for (int c = 0; c < nc; ++c) {
     grad_c(dp, c, gc);
@@ -533,8 +538,8 @@ void FixWetbridgeGas::gas_step(double vol_p, double mass_p) {
   double res = 0.0;
   for (int c = 0; c < nc; ++c) {
     double div = 0.0;
-    for (int d = 0; d < 3; ++d) div += (flux[d][c] - flux[d][nbr[2 * d + 1][c]]) / h[d];
-    res = std::max(res, std::fabs(div + (epsn[c] - eps[c]) / dt));
+    for (int d = 0; d < 3; ++d) div += (flux[d][c] - flux[d][nbr[2 * d + 1][c]]) * ih[d];
+    res = std::max(res, std::fabs(div + (epsn[c] - eps[c]) * idt));
   }
   vec[19] = res * dt;
   for (int c = 0; c < nc; ++c) p[c] += dp[c] - pm;

@@ -36,7 +36,7 @@ class FixWetbridgeGas : public Fix {
 
   // for the C API: grid and the replicated fields (x fastest, then y, then z)
   int nx, ny, nz, nc;
-  double lo[3], h[3];
+  double lo[3], h[3], ih[3];
   double *field(const char *name);
   void write_vtk(const char *path);
 
