@@ -14,7 +14,7 @@
        frozen yes|no          yes: the gas sees the particles, no force is added to them
        init_gas zero_momentum|rest   initial uniform gas velocity (default zero_momentum)
        vtk N prefix           legacy VTK of the gas field every N steps: prefix_<step>.vtk
-       tol t                  pressure solve: max |continuity residual| * dt_g <= t (1e-8)
+       tol t                  pressure solve: max |continuity residual| * dt_g <= t (1e-6)
 
    Model (docs/physics.md §10, "CFD-DEM gas phase (implementation)"):
    * Gas: volume-averaged continuity and momentum of unresolved CFD-DEM in the form where the
@@ -75,7 +75,7 @@ const int RESTART_VERSION = 2;
 
 FixWetbridgeGas::FixWetbridgeGas(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg), nx(0), ny(0), nz(0), nc(0), rho_g(-1.0), mu_g(-1.0), couple_every(0),
-      balance(true), frozen(false), zero_momentum(true), vtk_every(0), tol(1e-8), maxiter(2000),
+      balance(true), frozen(false), zero_momentum(true), vtk_every(0), tol(1e-6), maxiter(2000),
       fheld(NULL), nmax(0), initialised(false), last_couple(-1), ncouple(0), nsteps(0),
       cpu_gas(0.0), cpu_cpl(0.0), cg_last(0) {
   grav[0] = grav[1] = grav[2] = 0.0;
