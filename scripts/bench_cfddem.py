@@ -131,7 +131,7 @@ def run_one(case, scene, steps, nprocs=1, libdir=None):
 
 
 def _callgrind_counts(case, nprocs, libdir):
-    """instructions of one valgrind run: (process total, couple() incl., gas_step() incl.), summed over ranks"""
+    """instructions of one valgrind run (see parse_callgrind), summed over the ranks"""
     for f in case.glob("callgrind.out.*"):
         f.unlink()
     cmd = ["valgrind", "--tool=callgrind", "--callgrind-out-file=callgrind.out.%p", str(DRIVER), "-in", "in.case", "-log", "none"]
@@ -141,6 +141,11 @@ def _callgrind_counts(case, nprocs, libdir):
     if libdir is not None:
         env["LD_LIBRARY_PATH"] = str(Path(libdir).resolve())
     subprocess.run(cmd, cwd=case, env=env, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=3600)
+    return parse_callgrind(case)
+
+
+def parse_callgrind(case):
+    """(process total, couple() incl., gas_step() incl.) of the callgrind.out.* files in case"""
     tot = [0, 0, 0]
     for f in sorted(case.glob("callgrind.out.*")):
         text = subprocess.run(["callgrind_annotate", "--inclusive=yes", "--threshold=100", str(f)],
@@ -150,6 +155,10 @@ def _callgrind_counts(case, nprocs, libdir):
             if not m or "=>" in line:
                 continue
             n, what = int(m.group(1).replace(",", "")), m.group(2)
+            # a function's own entry names its object ([...so]) and includes its code inlined from
+            # headers, which callgrind also lists on its own without the object: not counted twice
+            if not what.startswith("PROGRAM TOTALS") and " [" not in what:
+                continue
             if what.startswith("PROGRAM TOTALS"):
                 tot[0] += n
             elif what.split(" [")[0].endswith("FixWetbridgeGas::couple()"):
