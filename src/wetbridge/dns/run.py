@@ -47,6 +47,7 @@ from pathlib import Path
 import pandas as pd
 
 from .. import procs
+from ..contracts import RUN_FAILED, RUN_INTERRUPTED, RUN_OK, RUN_RUNNING
 from ..io import write_json, write_text
 from . import foam, layouts
 from .case import initialise_case, render_case, render_mesh_case
@@ -296,7 +297,7 @@ def _run_locked(case_dir: Path, lock, *, wall_alpha_dry, growth_tol, growth_wind
     _reset_stop(case_dir)
     _ensure_write_now_signal(case_dir)
     _align_writes(case_dir, scene, resumed_from or 0.0)
-    status = {"case": scene.get("name"), "status": "running", "reason": "", "resumed_from_t_plus":
+    status = {"case": scene.get("name"), "status": RUN_RUNNING, "reason": "", "resumed_from_t_plus":
               (resumed_from / t_ref if resumed_from else None), "stop": None}
     try:
         binary = Path(solver) if solver else interfoam_binary(layouts.of(scene).name)
@@ -337,7 +338,7 @@ def _run_locked(case_dir: Path, lock, *, wall_alpha_dry, growth_tol, growth_wind
                 t_now = t_log if t_log is not None else t_now
                 cpu = cpu_log if cpu_log is not None else cpu  # ExecutionTime: as the earlier runs are counted
                 if cpu_budget and cpu_before + cpu > cpu_budget and stop is None:
-                    stop = ("failed", f"CPU budget {cpu_budget:.0f} s exceeded ({cpu_before + cpu:.0f} CPU s over "
+                    stop = (RUN_FAILED, f"CPU budget {cpu_budget:.0f} s exceeded ({cpu_before + cpu:.0f} CPU s over "
                                       f"all runs of the case, at t+ = {t_now / t_ref:.4g})")
                     _stop_and_wait(proc, case_dir, stop_grace)
                     break
@@ -347,7 +348,7 @@ def _run_locked(case_dir: Path, lock, *, wall_alpha_dry, growth_tol, growth_wind
                         os.kill(proc.pid, RESTART_SIGNAL)
                 if stop is not None:
                     # a change made while the solver was still starting may be missed: repeat it
-                    if stop[0] == "ok" and time.time() - stop_set_at > 2.0:
+                    if stop[0] == RUN_OK and time.time() - stop_set_at > 2.0:
                         _set_stop(case_dir)
                         stop_set_at = time.time()
                     continue
@@ -363,7 +364,7 @@ def _run_locked(case_dir: Path, lock, *, wall_alpha_dry, growth_tol, growth_wind
                 if bad:
                     procs.kill_group(proc)
                     proc.wait()
-                    stop = ("failed", "interFoam diverged (" + "; ".join(bad) + ")")
+                    stop = (RUN_FAILED, "interFoam diverged (" + "; ".join(bad) + ")")
                     break
                 # a wall dry within the first steps was dry in the initial field: a fault, not a rupture
                 if not init_checked and resumed_from is None:
@@ -372,13 +373,13 @@ def _run_locked(case_dir: Path, lock, *, wall_alpha_dry, growth_tol, growth_wind
                         patch, t, a = dry0
                         procs.kill_group(proc)
                         proc.wait()
-                        stop = ("failed", f"initial field: dry wall on {patch} within the first steps "
+                        stop = (RUN_FAILED, f"initial field: dry wall on {patch} within the first steps "
                                           f"(t+ = {t / t_ref:.4g}, min alpha {a:.3g}); not a rupture")
                         break
                 # a dry wall cell anywhere (robust on stair-stepped walls only for a low threshold)
                 for patch, (t, a) in wall_alpha_min(case_dir).items():
                     if a < wall_alpha_dry and t > 0:
-                        stop = ("ok", f"film rupture on {patch} at t+ = {t / t_ref:.4g} (dry wall, min alpha {a:.3g})")
+                        stop = (RUN_OK, f"film rupture on {patch} at t+ = {t / t_ref:.4g} (dry wall, min alpha {a:.3g})")
                         status["stop"] = "rupture"
                         status["rupture_t_plus"] = t / t_ref
                         _set_stop(case_dir)
@@ -398,7 +399,7 @@ def _run_locked(case_dir: Path, lock, *, wall_alpha_dry, growth_tol, growth_wind
                         continue
                     if det.get("rupture_time_plus") is not None:
                         tr = det["rupture_time_plus"]
-                        stop = ("ok", f"film rupture on particle {det.get('ruptured_particle')} at t+ = {tr:.4g}")
+                        stop = (RUN_OK, f"film rupture on particle {det.get('ruptured_particle')} at t+ = {tr:.4g}")
                         status.update(stop="rupture", rupture_t_plus=tr)
                         _set_stop(case_dir)
                         stop_set_at = time.time()
@@ -407,13 +408,13 @@ def _run_locked(case_dir: Path, lock, *, wall_alpha_dry, growth_tol, growth_wind
                         rate = (late["V_b_plus"].iloc[-1] - late["V_b_plus"].iloc[0]) / (
                             late["t_plus"].iloc[-1] - late["t_plus"].iloc[0])
                         if abs(rate) < growth_tol:
-                            stop = ("ok", f"bridge growth {rate:.3g} < {growth_tol} per t+")
+                            stop = (RUN_OK, f"bridge growth {rate:.3g} < {growth_tol} per t+")
                             status["stop"] = "growth"
                             status["growth_stop_t_plus"] = float(df["t_plus"].iloc[-1])
                             _set_stop(case_dir)
                             stop_set_at = time.time()
     except procs.Interrupted as exc:
-        stop = ("interrupted", exc.reason)
+        stop = (RUN_INTERRUPTED, exc.reason)
         print(f"{status['case']}: {exc.reason}; stopping interFoam (PID {proc.pid}) with its fields written",
               flush=True)
         _stop_and_wait(proc, case_dir, stop_grace)
@@ -434,31 +435,31 @@ def _run_locked(case_dir: Path, lock, *, wall_alpha_dry, growth_tol, growth_wind
     m = re.findall(r"^Time = ([\d.eE+-]+)", tail, flags=re.M)
     status["t_reached_plus"] = float(m[-1]) / t_ref if m else 0.0
     where = f"at t+ = {status['t_reached_plus']:.4g}, fields written at t+ = {status['t_last_written_plus']:.4g}"
-    if stop and stop[0] == "interrupted":
-        status.update(status="interrupted", reason=f"{stop[1]} ({where}); run again to resume")
-    elif stop and stop[0] == "failed":
-        status.update(status="failed", reason=stop[1])
+    if stop and stop[0] == RUN_INTERRUPTED:
+        status.update(status=RUN_INTERRUPTED, reason=f"{stop[1]} ({where}); run again to resume")
+    elif stop and stop[0] == RUN_FAILED:
+        status.update(status=RUN_FAILED, reason=stop[1])
     elif procs.is_interruption(rc) and "sigFpe::sigHandler" not in tail:
-        status.update(status="interrupted", reason=f"interFoam stopped by {procs.signal_name(rc)} ({where}; killed "
+        status.update(status=RUN_INTERRUPTED, reason=f"interFoam stopped by {procs.signal_name(rc)} ({where}; killed "
                       "from outside: not a divergence); run again to resume")
     elif rc is not None and rc < 0 and "sigFpe::sigHandler" not in tail:
-        status.update(status="failed", reason=f"interFoam crashed ({procs.signal_name(rc)}) at t+ = {status['t_reached_plus']:.4g}")
+        status.update(status=RUN_FAILED, reason=f"interFoam crashed ({procs.signal_name(rc)}) at t+ = {status['t_reached_plus']:.4g}")
     elif rc != 0 and "FOAM FATAL" in tail and "sigFpe::sigHandler" not in tail:
         # an input/setup error (e.g. a field file of another mesh), not a blow-up of the solution
         fatal = tail[tail.rindex("FOAM FATAL"):].splitlines()
         msg = " ".join(x.strip() for x in fatal[1:4] if x.strip())[:300]
-        status.update(status="failed", reason=f"interFoam error at t+ = {status['t_reached_plus']:.4g}: {msg}")
+        status.update(status=RUN_FAILED, reason=f"interFoam error at t+ = {status['t_reached_plus']:.4g}: {msg}")
     elif rc != 0 or "sigFpe::sigHandler" in tail or re.search(r"^Courant Number mean: nan", tail, flags=re.M | re.I):
         why = "floating point exception" if "sigFpe::sigHandler" in tail else f"exit code {rc}"
         cou = re.findall(r"^Courant Number mean: \S+ max: (\S+)", tail, flags=re.M)
-        status.update(status="failed", reason=f"interFoam diverged ({why}) at t+ = {status['t_reached_plus']:.4g}"
+        status.update(status=RUN_FAILED, reason=f"interFoam diverged ({why}) at t+ = {status['t_reached_plus']:.4g}"
                       + (f", last max Courant {cou[-1]}" if cou else ""))
     else:
-        status["status"] = "ok"
+        status["status"] = RUN_OK
         status["reason"] = stop[1] if stop else "end time reached"
         if not stop:
             status["stop"] = "end"
-    if status["status"] == "interrupted":
+    if status["status"] == RUN_INTERRUPTED:
         with contextlib.suppress(FileNotFoundError):
             (case_dir / "run_status.json").unlink()
         write_json(case_dir / INTERRUPTED_RECORD, status)
@@ -471,7 +472,7 @@ def _run_locked(case_dir: Path, lock, *, wall_alpha_dry, growth_tol, growth_wind
 
 
 def failed_status(case_dir: str | Path, reason: str) -> dict:
-    st = {"case": Path(case_dir).name, "status": "failed", "reason": reason}
+    st = {"case": Path(case_dir).name, "status": RUN_FAILED, "reason": reason}
     write_json(Path(case_dir) / "run_status.json", st)
     return st
 
