@@ -110,8 +110,12 @@ def test_too_few_levels_and_bad_keys_give_clear_messages():
         validate(_cfg(levels=["a", "b", "c"], dt_variants=["c"], order_range=[4.0, 1.0]))
     msg = str(e.value)
     assert "convergence.dt_variants" in msg and "also grid levels" in msg and "convergence.order_range" in msg
-    # a valid section passes, defaults filled in
-    ok = validate(_cfg(levels=["a", "b", "c"]))["convergence"]
+    # the study needs the DNS stage that runs its levels, named in the message
+    with pytest.raises(ConfigError) as e:
+        validate(_cfg(levels=["a", "b", "c"]))
+    assert "convergence.enabled is true but dns.enabled is false" in str(e.value)
+    # a valid section passes the schema, defaults filled in
+    ok = validate(_cfg(levels=["a", "b", "c"]), stage_checks=False)["convergence"]
     assert ok["tolerance"] == 0.02 and ok["times"] == [1.0, 10.0, 20.0]
 
 

@@ -59,7 +59,7 @@ def test_thesis_ch6_dry_run_lists_every_run():
     for r in runs:
         assert f"results/thesis-ch6/cfddem/{r.name}/summary.json" in proc.stdout
     # per-run SLURM resources from the scene: 64150 particles x 5.1e6 steps
-    assert re.search(r"runtime=\d{4,}, mem_mb=\d+", proc.stdout)
+    assert re.search(r"runtime=\d{4,}, .*mem_mb=\d+", proc.stdout)
 
 
 @pytest.mark.parametrize("sweep, key", [

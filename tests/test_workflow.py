@@ -282,10 +282,10 @@ def test_a_checkout_without_the_build_validates_and_plans(tmp_path):
     plan = _planned(proc)
     out = proc.stdout + proc.stderr
     assert "not built yet: dns: cases mono_S0.01_sym, mono_h0.07-0.1_S0, poly_Rr0.65" in out, out[-3000:]
-    assert "not built yet: dem and cfddem: the runs need" in out
+    assert "not built yet: dem, cfddem and sandbox: the runs need" in out
     assert plan["dns_solver"] == 1 and plan["dem_build"] == 1, plan
-    # the same jobs as with the build (config.yaml's 40) plus the two that make it
-    assert sum(plan.values()) - plan["dns_solver"] - plan["dem_build"] == 40, plan
+    # the same jobs as with the build (config.yaml's 42) plus the two that make it
+    assert sum(plan.values()) - plan["dns_solver"] - plan["dem_build"] == 42, plan
     # the DAG: the body-fitted runs wait for dns_solver, the DEM runs for dem_build
     dag = subprocess.run([sys.executable, "-m", "snakemake", "--rulegraph", "-d", str(tmp_path / "work")],
                          cwd=checkout, env=env, capture_output=True, text=True, timeout=600)

@@ -294,8 +294,8 @@ def build_needs(cfg: dict, build_dir: str | Path | None = None) -> list[str]:
             out += getattr(importlib.import_module(mod_name), func_name)(cfg[section])
     build = Path(build_dir) if build_dir is not None else REPO / "build"
     missing = [f for f in NATIVE_EXTENSION if not (build / f).is_file()]
-    users = [s for s in ("dem", "cfddem") if cfg.get(s, {}).get("enabled")]
+    users = [s for s in ("dem", "cfddem", "sandbox") if cfg.get(s, {}).get("enabled")]
     if missing and users:
-        out.append(f"{' and '.join(users)}: the runs need {', '.join(str(build / f) for f in missing)} "
+        out.append(f"{', '.join(users[:-1]) + ' and ' if len(users) > 1 else ''}{users[-1]}: the runs need {', '.join(str(build / f) for f in missing)} "
                    f"(the LIGGGHTS extension: rule dem_build, or `bash workflow/install.sh native`)")
     return out
