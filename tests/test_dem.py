@@ -427,6 +427,35 @@ def test_restart_keeps_bridges(tmp_path):
     assert _close(b[:, 2:4], a[:, 2:4], rtol=1e-9, atol=1e-25)
 
 
+@pytest.mark.parametrize("atom_map", ["", "atom_modify map array\n"])
+def test_restart_write_then_run_pre_no_continues(tmp_path, atom_map):
+    """A resumed run that writes a restart file and goes on with "run N pre no post no" (LIGGGHTS
+    3.8 does no setup then, while write_restart exchanged the atoms and rebuilt the ghosts): the
+    same bridges and, to round-off, the same positions and liquid as without the restart write.
+    Without an atom map the fix widens pair gran's list (bridge partners cannot be found by tag),
+    with it the list stays narrow: both modes."""
+    first = tmp_path / "first"
+    inp = _bed(first, "C", n=6, extra="run 200\nwrite_restart state.restart\n")
+    runner.run_driver(inp.name, cwd=first)
+    keep = ("neighbor", "neigh_modify", "include", "fix ", "timestep")
+    body = [l for l in inp.read_text().splitlines() if l.startswith(keep)]
+    dump = ("dump fin all custom 150 final.dump id x y z f_wb[1] f_wb[2] f_wb[3]\n"
+            'dump_modify fin sort id format "%d %.17g %.17g %.17g %.17g %.17g %.17g"\n')
+    out = {}
+    for name, mid in (("ref", ""), ("written", "write_restart again.restart\n")):
+        (first / f"in.{name}").write_text(
+            "newton off\ncommunicate single vel yes\nunits si\n" + atom_map + "read_restart state.restart\n"
+            + "\n".join(body) + "\nthermo_style custom step atoms ke\n" + dump
+            + "run 100\n" + mid + "run 50 pre no post no\n")
+        runner.run_driver(f"in.{name}", cwd=first)
+        out[name] = _dump(first / "final.dump")[-216:]
+    a, b = out["written"], out["ref"]
+    assert b[:, 6].sum() > 100                                 # bridges through the restart write
+    assert np.array_equal(a[:, 6], b[:, 6])
+    assert _close(a[:, 1:4], b[:, 1:4], rtol=1e-10)
+    assert _close(a[:, 4:6], b[:, 4:6], rtol=1e-9, atol=1e-25)
+
+
 # ------------------------------------------------------------------ Python access, VTK
 def test_python_scatter_liquid_and_read_arrays(tmp_path, monkeypatch):
     """Scatter per-atom liquid from numpy; model A then uses exactly those values (6.5)."""

@@ -208,6 +208,7 @@ FixWetBridge::FixWetBridge(LAMMPS *lmp, int narg, char **arg)
   vector_flag = 1; size_vector = 6; global_freq = 1; extvector = 0;
   restart_peratom = 1; create_attribute = 1;
   comm_forward = model == MODEL_C ? 3 : 2;   // liquid, bridge count (, model C: share)
+  force_reneighbor = 1; next_reneighbor = -1;   // see setup_pre_exchange
 
   scan_all = true;
   grow_arrays(atom->nmax);
@@ -225,6 +226,18 @@ FixWetBridge::~FixWetBridge() {
 }
 
 int FixWetBridge::setmask() { return PRE_EXCHANGE | POST_FORCE; }
+
+/* before the atoms move (exchange, sort): the records written back from the entries */
+void FixWetBridge::pre_exchange() { sync_records(); }
+
+/* the same before a run's setup and before write_restart, which exchanges the atoms and rebuilds
+   the ghosts without a neighbour build. A "run N pre no" after it (no setup in LIGGGHTS 3.8) would
+   step with neighbour lists (pair gran's and the entries here) that index atoms no longer there:
+   outside a run, the first step of the next run is made a neighbour-build step */
+void FixWetBridge::setup_pre_exchange() {
+  sync_records();
+  next_reneighbor = update->whichflag == 0 ? update->ntimestep + 1 : -1;
+}
 
 double FixWetBridge::default_cutoff_factor() const {
   // largest initial film among the types; bound the bridge volume by the model

@@ -17,8 +17,8 @@ class FixWetBridge : public Fix {
   void init();
   void init_list(int, class NeighList *);
   void setup(int);
-  void setup_pre_exchange() { sync_records(); }
-  void pre_exchange() { sync_records(); }
+  void setup_pre_exchange();
+  void pre_exchange();
   void post_force(int);
   void end_of_step() {}
 
