@@ -504,7 +504,8 @@ def test_fix_line_errors():
     with pytest.raises(runner.DemError, match="model C needs"):
         inputs.fix_line("C", 0.07, 0.0)
     line = inputs.fix_line("C", 0.07, 1e-3, film=[0.05, 0.08], closure=closures.published("mono"))
-    assert "film_type 0.05 0.08" in line and "closure mono 0.025" in line
+    assert "film_type 0.05 0.08" in line and "closure mono a 0.025 stage1_m 0.0" in line
+    assert line.split("closure mono ")[1].split()[::2][:len(CLOSURE_KEYS)] == list(CLOSURE_KEYS)
 
 
 # ------------------------------------------------------------------ configuration

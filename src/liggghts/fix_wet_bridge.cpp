@@ -122,17 +122,17 @@ static bool yesno(const char *s, Error *error) {
 
 FixWetBridge::FixWetBridge(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg),
-      liquid(NULL), model(MODEL_A), maxb(8), sigma(0.0), mu(0.0), theta(0.0),
+      liquid(NULL), ops(NULL), nb(0), maxb(8), sigma(0.0), mu(0.0), theta(0.0),
       roughness(0.05), cutoff_factor(-1.0), form_gap(0.0), capillary(true), viscous(true),
       film_all(-1.0), nbridge(NULL), rec(NULL), recblk(NULL), btag(NULL), out(NULL),
       touched(NULL), hot(NULL), moved(true), nmax(0), ncomm_max(0), list(NULL), es(NULL), es_cap(0), stale(false), pairs_ncalls(-1),
       nfbuf(0), simd(true), nformed(0), nruptured(0), nlost(0), last_vector_step(-1) {
-  clo = wb::published_mono();
+  memset(&clo, 0, sizeof clo);
   if (!atom->radius_flag) error->all(FLERR, "fix wet/bridge requires atom_style granular (radius)");
   int capset = -1, visset = -1;
   film_type.assign(atom->ntypes, -1.0);
   int iarg = 3;
-  bool have_model = false;
+  bool have_closure = false;
   while (iarg < narg) {
     const char *k = arg[iarg];
     auto need = [&](int n) {
@@ -140,11 +140,12 @@ FixWetBridge::FixWetBridge(LAMMPS *lmp, int narg, char **arg)
     };
     if (strcmp(k, "model") == 0) {
       need(1);
-      if (strcmp(arg[iarg + 1], "A") == 0) model = MODEL_A;
-      else if (strcmp(arg[iarg + 1], "B") == 0) model = MODEL_B;
-      else if (strcmp(arg[iarg + 1], "C") == 0) model = MODEL_C;
-      else error->all(FLERR, "fix wet/bridge: model must be A, B or C");
-      have_model = true; iarg += 2;
+      int nm = 0;
+      const ModelOps *all = models(nm);
+      for (int q = 0; q < nm; ++q)
+        if (strcmp(arg[iarg + 1], all[q].name) == 0) ops = all + q;
+      if (!ops) error->all(FLERR, "fix wet/bridge: model must be A, B or C");
+      iarg += 2;
     } else if (strcmp(k, "surface_tension") == 0) { need(1); sigma = atof(arg[iarg + 1]); iarg += 2;
     } else if (strcmp(k, "viscosity") == 0) { need(1); mu = atof(arg[iarg + 1]); iarg += 2;
     } else if (strcmp(k, "contact_angle") == 0) { need(1); theta = atof(arg[iarg + 1]); iarg += 2;
@@ -160,40 +161,57 @@ FixWetBridge::FixWetBridge(LAMMPS *lmp, int narg, char **arg)
     } else if (strcmp(k, "max_bridges") == 0) { need(1); maxb = atoi(arg[iarg + 1]); iarg += 2;
     } else if (strcmp(k, "form_gap") == 0) { need(1); form_gap = atof(arg[iarg + 1]); iarg += 2;
     } else if (strcmp(k, "cutoff_factor") == 0) { need(1); cutoff_factor = atof(arg[iarg + 1]); iarg += 2;
-    } else if (strcmp(k, "closure") == 0) {
-      need(17);
+    } else if (strcmp(k, "closure") == 0) {   // closure mono|poly NAME VALUE ... (closure_keys.def, all of them)
+      need(1);
       const char *kind = arg[iarg + 1];
       if (strcmp(kind, "mono") == 0) clo.poly = 0;
       else if (strcmp(kind, "poly") == 0) clo.poly = 1;
       else error->all(FLERR, "fix wet/bridge: closure kind must be mono or poly");
-      double v[16];
-      for (int q = 0; q < 16; ++q) v[q] = atof(arg[iarg + 2 + q]);
-      clo.a = v[0]; clo.s1_m = v[1]; clo.s1_n = v[2]; clo.c0 = v[3]; clo.c1 = v[4]; clo.c2 = v[5];
-      for (int p = 0; p < 2; ++p) {
-        clo.coeff[p] = v[6 + 5 * p]; clo.m[p] = v[7 + 5 * p]; clo.n[p] = v[8 + 5 * p];
-        clo.k[p] = v[9 + 5 * p]; clo.dh[p] = v[10 + 5 * p];
+      iarg += 2;
+      int nk = 0;
+      const wb::ClosureKey *keys = wb::closure_keys(nk);
+      std::vector<char> got(nk, 0);
+      for (bool more = true; more && iarg < narg;) {
+        more = false;
+        for (int q = 0; q < nk; ++q)
+          if (strcmp(arg[iarg], keys[q].name) == 0) {
+            need(1);
+            clo.*(keys[q].member) = atof(arg[iarg + 1]);
+            got[q] = 1; more = true; iarg += 2;
+            break;
+          }
       }
-      iarg += 18;
+      for (int q = 0; q < nk; ++q)
+        if (!got[q]) {
+          char msg[256];
+          snprintf(msg, sizeof msg, "fix wet/bridge: closure constant %s missing (closure mono|poly then every name of closure_keys.def with its value)", keys[q].name);
+          error->all(FLERR, msg);
+        }
+      have_closure = true;
     } else {
       char msg[256];
       snprintf(msg, sizeof msg, "fix wet/bridge: unknown keyword %s", k);
       error->all(FLERR, msg);
     }
   }
-  if (!have_model) error->all(FLERR, "fix wet/bridge: keyword model A|B|C is required");
+  if (!ops) error->all(FLERR, "fix wet/bridge: keyword model A|B|C is required");
+  if (ops->needs_closure && !have_closure)
+    error->all(FLERR, "fix wet/bridge: models B and C need the closure keyword (wetbridge.dem.inputs.fix_line writes the published one)");
   if (sigma < 0.0) error->all(FLERR, "fix wet/bridge: surface_tension must be >= 0");
   if (mu < 0.0) error->all(FLERR, "fix wet/bridge: viscosity must be >= 0");
   if (theta < 0.0 || theta > 0.5 * wb::PI) error->all(FLERR, "fix wet/bridge: contact_angle must be in [0, pi/2] rad");
   if (roughness <= 0.0 || roughness >= 1.0) error->all(FLERR, "fix wet/bridge: roughness (h_eps/d_p) must be in (0, 1)");
   if (form_gap < 0.0) error->all(FLERR, "fix wet/bridge: form_gap must be >= 0");
   if (maxb < 1 || maxb > 64) error->all(FLERR, "fix wet/bridge: max_bridges must be in [1, 64]");
-  if (model == MODEL_C && (sigma <= 0.0 || mu <= 0.0 || clo.a <= 0.0))
-    error->all(FLERR, "fix wet/bridge: model C needs surface_tension > 0, viscosity > 0 (t_ref = R mu/sigma) and closure a > 0");
-  nb = model == MODEL_C ? NB_C : NB_AB;
+  nb = ops->nb;
   __builtin_cpu_init();
   simd = simd && __builtin_cpu_supports("avx2");
   capillary = (capset < 0 ? true : capset) && sigma > 0.0;
   viscous = (visset < 0 ? true : visset) && mu > 0.0;
+  par.sigma = sigma; par.mu = mu; par.theta = theta; par.roughness = roughness; par.dt = 0.0;
+  par.k3 = wb::rupture_distance_cubed(1.0, theta);
+  par.capillary = capillary; par.viscous = viscous; par.clo = clo;
+  if (const char *msg = ops->check(par)) error->all(FLERR, msg);
   // reach of a bridge: the contact distance factor (2R + 1.1 D_rup)/(2R) of the largest bridge
   reach_factor = default_cutoff_factor();
   // narrow mode (default with form_gap 0 and an atom map): pair gran's list is not widened (bridges
@@ -207,7 +225,7 @@ FixWetBridge::FixWetBridge(LAMMPS *lmp, int narg, char **arg)
   peratom_flag = 1; size_peratom_cols = 3; peratom_freq = 1;
   vector_flag = 1; size_vector = 6; global_freq = 1; extvector = 0;
   restart_peratom = 1; create_attribute = 1;
-  comm_forward = model == MODEL_C ? 3 : 2;   // liquid, bridge count (, model C: share)
+  comm_forward = ops->shares ? 3 : 2;   // liquid, bridge count (, the share L/n the model reads)
   force_reneighbor = 1; next_reneighbor = -1;   // see setup_pre_exchange
 
   scan_all = true;
@@ -223,6 +241,27 @@ FixWetBridge::~FixWetBridge() {
   memory->destroy(liquid); memory->destroy(nbridge); free(recblk); memory->sfree(rec); memory->destroy(btag);
   memory->destroy(out); free(hot); free(es);
   memory->sfree(touched);
+}
+
+/* ---------------- the bridge models (wet_bridge_models.h) ---------------- */
+
+template <class M>
+FixWetBridge::ModelOps FixWetBridge::ops_of() {
+  ModelOps o;
+  o.name = M::name(); o.nb = M::NB; o.shares = M::shares; o.needs_closure = M::needs_closure;
+  o.step = &FixWetBridge::step_pairs<M>;
+  o.swap_view = &M::swap_view; o.save = &M::save; o.load = &M::load; o.reset_dt = &M::reset_dt;
+  o.volume_bound = &M::volume_bound; o.check = &M::check;
+  static_assert((int)M::NB <= (int)wb::REC_MAX, "a bridge record has at most REC_MAX doubles");
+  return o;
+}
+
+const FixWetBridge::ModelOps *FixWetBridge::models(int &n) {
+#define WB_MODEL_OPS(M) ops_of<wb::M>(),
+  static const ModelOps all[] = {WB_MODELS(WB_MODEL_OPS)};
+#undef WB_MODEL_OPS
+  n = (int)(sizeof all / sizeof all[0]);
+  return all;
 }
 
 int FixWetBridge::setmask() { return PRE_EXCHANGE | POST_FORCE; }
@@ -244,16 +283,7 @@ double FixWetBridge::default_cutoff_factor() const {
   double h = film_all;
   for (double v : film_type) h = std::max(h, v);
   if (h <= 0.0) return 1.0;
-  const double Lp = wb::film_to_liquid(h, 1.0);           // L/R^3
-  double Vp;                                              // V_b/R^3
-  if (model == MODEL_A) { double ci, cj; wb::shi_mccarthy(Lp, Lp, 1.0, 1.0, ci, cj); Vp = ci + cj; }
-  else if (model == MODEL_B) Vp = std::min(wb::stage1_volume(clo, h, 0.0, 1.0), Lp);
-  else {                                                  // model C: fixed point of (6.11), D.3,
-    double phi1, phi2;                                    // for two equal films, T = 2 L
-    wb::mobilities(clo, h, h, 0.0, 1.0, phi1, phi2);
-    const double phi = std::max(phi1, phi2);
-    Vp = 2.0 * Lp * phi / (1.0 + phi);
-  }
+  const double Vp = ops->volume_bound(h, clo);           // V_b/R^3 of the largest bridge
   return 1.0 + 0.5 * 1.1 * wb::rupture_distance(Vp, theta);  // (2R + 1.1 D_rup)/(2R)
 }
 
@@ -303,7 +333,7 @@ void FixWetBridge::append_record(int i, const double *s, int tagj, bool swap) {
   double *r = rec[i] + k * nb;
   for (int q = 0; q < nb; ++q) r[q] = s[q];
   r[R_TAG] = tagj;
-  if (swap && model == MODEL_C) { r[R_PHIS] = s[R_PHIO]; r[R_PHIO] = s[R_PHIS]; }
+  if (swap) ops->swap_view(r);
   btag[i][k] = tagj;
   nbridge[i] = k + 1;
 }
@@ -318,22 +348,11 @@ void FixWetBridge::remove_bridge(int i, int k) {
   nbridge[i] = last;
 }
 
-/* force cache of one bridge for volume V: cube of the rupture distance (6.13), Mikami
-   coefficients (6.14).
-   Refreshed whenever V changed (models A, B: once); both copies of a bridge therefore hold
-   identical caches on any number of processes. */
-
-void FixWetBridge::refresh(double *r, double V, double Reff) const {
-  r[R_D3] = wb::rupture_distance_cubed(V, theta);   // rupture test without cbrt (wb::ruptured)
-  if (capillary) wb::mikami_coefficients(V, Reff, sigma, theta, r[R_A], r[R_P], r[R_Q]);
-}
-
-/* the time step changed: model C's step constants are recomputed at the next step */
+/* the time step changed: the models' step constants are recomputed at the next step */
 void FixWetBridge::reset_dt() {
-  if (model != MODEL_C) return;
   for (int i = 0; i < atom->nlocal; ++i)
-    for (int k = 0; k < nbridge[i]; ++k) rec[i][k * nb + R_LS] = NAN;
-  for (size_t q = 0; q < pnbr.size(); ++q) es[q * ES + R_LS] = NAN;
+    for (int k = 0; k < nbridge[i]; ++k) ops->reset_dt(rec[i] + k * nb);
+  for (size_t q = 0; q < pnbr.size(); ++q) ops->reset_dt(es + q * ES);
 }
 
 /* step-start state of every owned atom: liquid, bridge count, share (model C: the liquid each of
@@ -396,10 +415,6 @@ void FixWetBridge::setup(int) {
 }
 
 void FixWetBridge::post_force(int) {
-  double **x = atom->x, **v = atom->v, **f = atom->f;
-  const int cap = maxb + 2;
-  double *const x0 = x[0], *const v0 = v[0], *const f0 = f[0], *const o0 = out[0];
-  Hot *const H = hot;
   // step-start state of the owned atoms (hot): kept by the previous step's updates; written
   // afresh after a neighbour build at which atoms moved in memory (exchange, sort: moved), new
   // atoms (set_arrays) or a write access to the liquid (liquid_for_write)
@@ -410,10 +425,19 @@ void FixWetBridge::post_force(int) {
   comm->forward_comm_fix(this);  // liquid, bridge count, share at step start, for ghosts
   if (rebuild) build_pairs();     // the entries and their bridges from the records
   stale = true;
+  par.dt = update->dt;
+  (this->*ops->step)();           // the pair loop of this model (step_pairs<M>)
+}
 
-  const double dt = update->dt;
+/* one step of every entry and bridge, for the model M (wet_bridge_models.h) */
+template <class M>
+void FixWetBridge::step_pairs() {
+  double **x = atom->x, **v = atom->v, **f = atom->f;
+  const int cap = maxb + 2;
+  double *const x0 = x[0], *const v0 = v[0], *const f0 = f[0], *const o0 = out[0];
+  Hot *const H = hot;
+  const wb::Params &P = par;
   const bool forces = capillary || viscous;
-  const double k3 = wb::rupture_distance_cubed(1.0, theta);   // D_rup^3 / V (6.13)
   // One entry (i, j), i owned, with its bridge state s (partner tag 0: no bridge). two: j is owned
   // too and the pair is done once, here, for both atoms (its one bridge); otherwise (j a ghost, or
   // a bridge partner found by tag) only i's side: i updates its own copy of the bridge, its liquid
@@ -436,8 +460,7 @@ void FixWetBridge::post_force(int) {
     double V;
     if (has) {
       V = s[R_V];
-      if (model != MODEL_C && s[R_D3] < 0.0) refresh(s, V, Reff);
-      if (wb::ruptured(D, model == MODEL_C ? k3 * V : s[R_D3])) {   // rupture (6.13): halves back
+      if (wb::ruptured(D, M::rupture_d3(s, V, Reff, P))) {   // rupture (6.13): halves back
         hi.dl += 0.5 * V;
         --nbridge[i];
         s[R_TAG] = 0.0;
@@ -445,48 +468,20 @@ void FixWetBridge::post_force(int) {
         if (ifirst || two) ++nruptured;
         return;
       }
-      if (model == MODEL_C) {
-        const double phis = s[R_PHIS], phio = s[R_PHIO];
-        if (std::isnan(s[R_LS])) {             // step constants of (6.11) for this dt, in tag order
-          const double dtp = dt * sigma / (Reff * mu);
-          if (ifirst) wb::filling_coefficients(clo.a, clo.a, phis, phio, dtp, s[R_LS], s[R_E], s[R_G]);
-          else wb::filling_coefficients(clo.a, clo.a, phio, phis, dtp, s[R_LS], s[R_E], s[R_G]);
-          s[R_EM1] = std::expm1(s[R_LS] * dtp);
-        }
-        const double si = hi.share, sj = hj.share;   // = liquid / bridges at step start
+      if (M::fills) {
         double di, dj;
-        if (ifirst) wb::filling_transfer(si, sj, V, clo.a, clo.a, phis, phio, s[R_LS], s[R_E], s[R_EM1], s[R_G], di, dj);
-        else wb::filling_transfer(sj, si, V, clo.a, clo.a, phio, phis, s[R_LS], s[R_E], s[R_EM1], s[R_G], dj, di);
+        M::evolve(s, V, Reff, ifirst, hi.share, hj.share, P, di, dj);   // shares: liquid / bridges at step start
         hi.dl += di;
-        V = ifirst ? V - (di + dj) : V - (dj + di);
-        s[R_V] = V;
         if (two) hj.dl += dj;
       }
     } else {
       // formation at contact; decisions use step-start data known to both processes
       if (hi.n0 >= maxb || hj.n0 >= maxb) return;
-      const Hot &hp = ifirst ? hi : hj, &ho = ifirst ? hj : hi;
-      const double Lp = hp.L0, Lo = ho.L0, Rp = hp.R, Ro = ho.R;
-      double cp = 0.0, co = 0.0, phip = 0.0, phio = 0.0;
-      if (model == MODEL_A) {
-        wb::shi_mccarthy(Lp, Lo, Rp, Ro, cp, co);
-      } else {
-        const double hgp = wb::film_height(Lp, Rp), hgo = wb::film_height(Lo, Ro);
-        const double Rlen = std::max(Rp, Ro), Rr = std::min(Rp, Ro) / Rlen;
-        const double Reffpo = 2.0 * Rp * Ro / (Rp + Ro);
-        const double Sp = 0.0;   // S = 0 at formation (see the header comment)
-        const double V0 = wb::stage1_volume(clo, 0.5 * (hgp + hgo) / Rlen, Sp, Rr) * Reffpo * Reffpo * Reffpo;
-        cp = std::min(0.5 * V0, Lp / (hp.n0 + 1.0));
-        co = std::min(0.5 * V0, Lo / (ho.n0 + 1.0));
-        if (model == MODEL_C) {
-          bool pfirst;   // is p "particle 1" of the closure?
-          if (clo.poly && Rp != Ro) pfirst = Rp < Ro;
-          else pfirst = hgp <= hgo;
-          double phi1, phi2;
-          if (pfirst) { wb::mobilities(clo, hgp / Rlen, hgo / Rlen, Sp, Rr, phi1, phi2); phip = phi1; phio = phi2; }
-          else { wb::mobilities(clo, hgo / Rlen, hgp / Rlen, Sp, Rr, phi1, phi2); phio = phi1; phip = phi2; }
-        }
-      }
+      const Hot &hp = ifirst ? hi : hj, &ho = ifirst ? hj : hi;   // p: the smaller tag
+      const wb::Side sp = {hp.L0, hp.R, hp.n0}, so = {ho.L0, ho.R, ho.n0};
+      double cp = 0.0, co = 0.0;
+      typename M::Formed fm;
+      M::form(P, sp, so, cp, co, fm);
       if (cp < 0.0) cp = 0.0;
       if (co < 0.0) co = 0.0;
       V = cp + co;
@@ -494,8 +489,7 @@ void FixWetBridge::post_force(int) {
       if (nbridge[i] >= cap || (two && nbridge[j] >= cap))
         error->one(FLERR, "fix wet/bridge: bridge capacity (max_bridges + 2) exceeded on one particle; raise max_bridges");
       s[R_TAG] = tagj; s[R_V] = V;
-      if (model == MODEL_C) { s[R_PHIS] = ifirst ? phip : phio; s[R_PHIO] = ifirst ? phio : phip; s[R_LS] = NAN; }
-      else refresh(s, V, Reff);
+      M::init(s, V, Reff, ifirst, fm, P);
       hi.dl -= ifirst ? cp : co;
       ++nbridge[i];
       if (two) { hj.dl -= ifirst ? co : cp; ++nbridge[j]; }
@@ -509,17 +503,14 @@ void FixWetBridge::post_force(int) {
         const double *vi = v0 + 3 * i, *vj = v0 + 3 * j;
         vn = -((vi[0] - vj[0]) * dx + (vi[1] - vj[1]) * dy + (vi[2] - vj[2]) * dz) / r;
       }
-      if (model == MODEL_C) {   // V changes every step: the force in the batch (see flush_forces)
+      if (M::batched) {         // the force in the batch (see flush_forces)
         const int b = nfbuf;
         fi_[b] = i; fj_[b] = two ? j : -1; fdx[b] = dx; fdy[b] = dy; fdz[b] = dz; fr[b] = r;
         fV[b] = V; fD[b] = D; fR[b] = Reff; fvn[b] = vn;
         if (++nfbuf == FBATCH) flush_forces(f0);
         return;
       }
-      double Fn = 0.0;                                  // > 0 pushes i away from j
-      if (capillary) Fn -= wb::mikami_gap(s[R_A], s[R_P], s[R_Q], D, Reff);   // A, B: cached coefficients
-      if (viscous) Fn += wb::pitois_force(V, D, Reff, mu, vn, roughness * 2.0 * Reff);
-      const double sc = Fn / r;
+      const double sc = M::force(s, V, D, Reff, vn, P) / r;   // Fn > 0 pushes i away from j
       double *fi = f0 + 3 * i;
       fi[0] += sc * dx; fi[1] += sc * dy; fi[2] += sc * dz;
       if (two) { double *fj = f0 + 3 * j; fj[0] -= sc * dx; fj[1] -= sc * dy; fj[2] -= sc * dz; }   // = j's side exactly
@@ -935,8 +926,9 @@ int FixWetBridge::pack_restart(int i, double *buf) {
   for (int k = 0; k < nbridge[i]; ++k)
   {
     const double *r = rec[i] + k * nb;
-    buf[m++] = r[R_TAG]; buf[m++] = r[R_V];
-    buf[m++] = model == MODEL_C ? r[R_PHIS] : 0.0; buf[m++] = model == MODEL_C ? r[R_PHIO] : 0.0;
+    double two[2];
+    ops->save(r, two);
+    buf[m++] = r[R_TAG]; buf[m++] = r[R_V]; buf[m++] = two[0]; buf[m++] = two[1];
   }
   buf[0] = m;
   return m;
@@ -952,9 +944,8 @@ void FixWetBridge::unpack_restart(int nlocal, int nth) {
   for (int k = 0; k < nbridge[nlocal]; ++k) {
     double *r = rec[nlocal] + k * nb;
     r[R_TAG] = extra[nlocal][m++]; r[R_V] = extra[nlocal][m++];
-    const double phis = extra[nlocal][m++], phio = extra[nlocal][m++];
-    if (model == MODEL_C) { r[R_PHIS] = phis; r[R_PHIO] = phio; r[R_LS] = NAN; }   // caches invalid:
-    else r[R_D3] = -1.0;                                                          // refreshed at the next step
+    ops->load(r, extra[nlocal] + m);   // the model's two values; its caches invalid (refreshed at the next step)
+    m += 2;
     btag[nlocal][k] = (int)r[R_TAG];
   }
   reset_step_state(nlocal);
@@ -969,7 +960,7 @@ int FixWetBridge::pack_comm(int n, int *lst, double *buf, int, int *) {
     const int j = lst[q];
     buf[m++] = hot[j].L0;
     buf[m++] = hot[j].n0;
-    if (model == MODEL_C) buf[m++] = hot[j].share;
+    if (ops->shares) buf[m++] = hot[j].share;
   }
   return comm_forward;   // LIGGGHTS 3.8: values per atom
 }
@@ -979,7 +970,7 @@ void FixWetBridge::unpack_comm(int n, int first, double *buf) {
   for (int i = first; i < first + n; ++i) {
     hot[i].L0 = buf[m++];
     hot[i].n0 = buf[m++];
-    if (model == MODEL_C) hot[i].share = buf[m++];
+    if (ops->shares) hot[i].share = buf[m++];
   }
 }
 

@@ -4,7 +4,7 @@
 #define WETBRIDGE_FIX_WET_BRIDGE_H
 
 #include "fix.h"
-#include "wet_bridge_kernels.h"
+#include "wet_bridge_models.h"
 #include <vector>
 
 namespace LAMMPS_NS {
@@ -47,21 +47,32 @@ class FixWetBridge : public Fix {
   double *liquid_for_write() { scan_all = true; return liquid; }
 
  private:
-  enum { MODEL_A = 0, MODEL_B = 1, MODEL_C = 2 };
-  enum { NREC = 4 };          // restart record per bridge: partner tag, V_b, phi_self, phi_other
-  // one bridge in rec (stride nb): partner tag, V_b, then per model
-  //   A, B: force cache: D_rup^3 (< 0: invalid), Mikami A P Q (V_b is constant)
-  //   C:    phi_self, phi_other, step constants of (6.11) for the current dt: ls (NaN: to be
-  //         computed), e, g, e - 1 (8 values: one cache line); forces from V_b every step
-  enum { R_TAG = 0, R_V = 1, R_D3 = 2, R_A = 3, R_P = 4, R_Q = 5 };
-  enum { R_PHIS = 2, R_PHIO = 3, R_LS = 4, R_E = 5, R_G = 6, R_EM1 = 7 };
-  enum { NB_AB = 6, NB_C = 8 };
-  int nb;                     // stride of one bridge in rec (NB_AB for models A, B; NB_C for C)
-  int model;
+  // a bridge model's entry points that are not per pair (restart, copies, set-up) and its pair
+  // loop (step_pairs<M>), from the registry WB_MODELS of wet_bridge_models.h
+  struct ModelOps {
+    const char *name;
+    int nb;                         // doubles per bridge record
+    bool shares, needs_closure;
+    void (FixWetBridge::*step)();
+    void (*swap_view)(double *);
+    void (*save)(const double *, double *);
+    void (*load)(double *, const double *);
+    void (*reset_dt)(double *);
+    double (*volume_bound)(double, const wetbridge::Closure &);
+    const char *(*check)(const wetbridge::Params &);
+  };
+  template <class M> static ModelOps ops_of();
+  template <class M> void step_pairs();
+  static const ModelOps *models(int &n);
+  const ModelOps *ops;        // the model of this fix
+  enum { NREC = 4 };          // restart record per bridge: partner tag, V_b, the model's two values (save)
+  enum { R_TAG = wetbridge::REC_TAG, R_V = wetbridge::REC_V };   // every record; the rest: the model's
+  int nb;                     // stride of one bridge in rec (the model's NB)
   int maxb;                   // bridges per particle
   double sigma, mu, theta, roughness, cutoff_factor, form_gap;
   bool capillary, viscous;
   wetbridge::Closure clo;
+  wetbridge::Params par;      // what the model reads (set in the constructor; dt each step)
   std::vector<double> film_type;   // h0+ per atom type (index type-1); -1: none
   double film_all;
 
@@ -87,7 +98,7 @@ class FixWetBridge : public Fix {
   std::vector<double> etouch;      // per entry: (R_i + R_j + form_gap)^2, the touching test
   // the state of each entry's bridge (ES doubles per entry, layout of rec; partner tag 0: none):
   // a pair of two owned atoms holds its one bridge here; a one-sided entry its own copy
-  enum { ES = 8 };
+  enum { ES = wetbridge::REC_MAX };
   double *es;
   size_t es_cap;
   bool stale;                 // the entries hold bridge states newer than rec
@@ -122,7 +133,6 @@ class FixWetBridge : public Fix {
   void remove_bridge(int i, int k);
   void init_liquid(int i);
   void update_output();
-  void refresh(double *c, double V, double Reff) const;
   void reset_dt();
   double default_cutoff_factor() const;
 };

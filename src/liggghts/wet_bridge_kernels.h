@@ -18,24 +18,28 @@
 
 namespace wetbridge {
 
-/* Closure constants as rendered by Python from Closure.dem_constants().
-   With s = S+/h0+, R_r = R1/R2 (particle 1: less liquid (mono) / smaller (poly)):
-     V_b0+  = R_r^s1_m (h0+)^s1_n (c0 + c1 s + c2 s^2)
-     phi_mi = coeff_i R_r^m_i (h0+)^n_i (1 + k_i s) + dh_i (h2+ - h1+)             */
+/* Closure constants, by the names of closure_keys.def (the fix's closure keyword; values from
+   Python's Closure.dem_constants()). With s = S+/h0+, R_r = R1/R2 (particle 1: less liquid (mono)
+   / smaller (poly)):
+     V_b0+  = R_r^stage1_m (h0+)^stage1_n (stage1_c0 + stage1_c1 s + stage1_c2 s^2)
+     phi_mi = mobi_coeff R_r^mobi_m (h0+)^mobi_n (1 + mobi_k s) + mobi_dh_coeff (h2+ - h1+)   */
 struct Closure {
   int poly;                 // 0 mono (particle 1 = less liquid), 1 poly (particle 1 = smaller)
-  double a;                 // filling rate a_i of (4.6)
-  double s1_m, s1_n, c0, c1, c2;
-  double coeff[2], m[2], n[2], k[2], dh[2];
+#define WB_CLOSURE_KEY(name) double name;
+#include "closure_keys.def"
+#undef WB_CLOSURE_KEY
 };
 
-inline Closure published_mono() {
-  Closure c;
-  c.poly = 0; c.a = 0.025;
-  c.s1_m = 0.0; c.s1_n = 1.5; c.c0 = 10.5; c.c1 = -8.0; c.c2 = 0.0;
-  for (int p = 0; p < 2; ++p) { c.coeff[p] = 5.0; c.m[p] = 0.0; c.n[p] = 1.0; c.k[p] = -0.32; }
-  c.dh[0] = 1.45; c.dh[1] = -1.45;
-  return c;
+/* the constants by name, in the order of closure_keys.def */
+struct ClosureKey { const char *name; double Closure::*member; };
+inline const ClosureKey *closure_keys(int &n) {
+  static const ClosureKey keys[] = {
+#define WB_CLOSURE_KEY(name) {#name, &Closure::name},
+#include "closure_keys.def"
+#undef WB_CLOSURE_KEY
+  };
+  n = (int)(sizeof keys / sizeof keys[0]);
+  return keys;
 }
 
 const double PI = 3.14159265358979323846;
@@ -63,7 +67,7 @@ inline void shi_mccarthy(double Li, double Lj, double Ri, double Rj, double &ci,
 inline double stage1_volume(const Closure &c, double h0p, double Sp, double Rr) {
   if (h0p <= 0.0) return 0.0;
   const double s = Sp / h0p;
-  const double v = std::pow(Rr, c.s1_m) * std::pow(h0p, c.s1_n) * (c.c0 + c.c1 * s + c.c2 * s * s);
+  const double v = std::pow(Rr, c.stage1_m) * std::pow(h0p, c.stage1_n) * (c.stage1_c0 + c.stage1_c1 * s + c.stage1_c2 * s * s);
   return v > 0.0 ? v : 0.0;
 }
 
@@ -73,12 +77,10 @@ inline void mobilities(const Closure &c, double h1p, double h2p, double Sp, doub
   const double h0p = 0.5 * (h1p + h2p);
   const double s = h0p > 0.0 ? Sp / h0p : 0.0;
   const double dh = h2p - h1p;   // >= 0 when particle 1 has the thinner film
-  double phi[2];
-  for (int p = 0; p < 2; ++p) {
-    phi[p] = c.coeff[p] * std::pow(Rr, c.m[p]) * std::pow(h0p, c.n[p]) * (1.0 + c.k[p] * s) + c.dh[p] * dh;
-    if (phi[p] < 0.0) phi[p] = 0.0;
-  }
-  phi1 = phi[0]; phi2 = phi[1];
+  phi1 = c.mob1_coeff * std::pow(Rr, c.mob1_m) * std::pow(h0p, c.mob1_n) * (1.0 + c.mob1_k * s) + c.mob1_dh_coeff * dh;
+  phi2 = c.mob2_coeff * std::pow(Rr, c.mob2_m) * std::pow(h0p, c.mob2_n) * (1.0 + c.mob2_k * s) + c.mob2_dh_coeff * dh;
+  if (phi1 < 0.0) phi1 = 0.0;
+  if (phi2 < 0.0) phi2 = 0.0;
 }
 
 /* exact solution of the filling ODE (6.11) over a dimensionless time dtp:

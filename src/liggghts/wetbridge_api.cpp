@@ -127,13 +127,13 @@ void wetbridge_k_filling_step(double L1, double L2, double V, double a1, double 
                               double phi2, double dtp, double *out3) {
   wetbridge::filling_step(L1, L2, V, a1, a2, phi1, phi2, dtp, out3[0], out3[1], out3[2]);
 }
-/* closure: c[17] = poly a s1_m s1_n c0 c1 c2 coeff1 m1 n1 k1 dh1 coeff2 m2 n2 k2 dh2 */
+/* closure: c[0] = poly (0/1), c[1..] the constants in the order of closure_keys.def */
 static wetbridge::Closure closure_from(const double *c) {
   wetbridge::Closure k;
-  k.poly = c[0] != 0.0; k.a = c[1]; k.s1_m = c[2]; k.s1_n = c[3]; k.c0 = c[4]; k.c1 = c[5]; k.c2 = c[6];
-  for (int p = 0; p < 2; ++p) {
-    k.coeff[p] = c[7 + 5 * p]; k.m[p] = c[8 + 5 * p]; k.n[p] = c[9 + 5 * p]; k.k[p] = c[10 + 5 * p]; k.dh[p] = c[11 + 5 * p];
-  }
+  k.poly = c[0] != 0.0;
+  int n = 0;
+  const wetbridge::ClosureKey *keys = wetbridge::closure_keys(n);
+  for (int q = 0; q < n; ++q) k.*(keys[q].member) = c[1 + q];
   return k;
 }
 double wetbridge_k_stage1(const double *c, double h0p, double Sp, double Rr) {

@@ -8,23 +8,24 @@ damping, Table 6.2 values by default); no rolling friction.
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
+from .. import closures
 from ..templating import TEMPLATES, fmt, render_file
 from .runner import DemError
 
 TEMPLATE_DIR = TEMPLATES / "liggghts"
 
-#: order of the 16 numbers after the kind in the fix's ``closure`` keyword
-CLOSURE_KEYS = (
-    ["a", "stage1_m", "stage1_n", "stage1_c0", "stage1_c1", "stage1_c2"]
-    + [f"mob1_{k}" for k in ("coeff", "m", "n", "k", "dh_coeff")]
-    + [f"mob2_{k}" for k in ("coeff", "m", "n", "k", "dh_coeff")]
-)
+#: the one list of the closure constants' names (keys of ``Closure.dem_constants()``), shared with
+#: the C++ fix: src/liggghts/closure_keys.def, which the fix's keyword parser and its kernels'
+#: ``Closure`` struct include as an X-macro
+CLOSURE_KEYS_FILE = Path(__file__).resolve().parents[2] / "liggghts" / "closure_keys.def"
+CLOSURE_KEYS = re.findall(r"^WB_CLOSURE_KEY\((\w+)\)", CLOSURE_KEYS_FILE.read_text(), re.M)
 
 
 def closure_values(closure) -> list:
-    """[kind, a, stage-I m n c0 c1 c2, particle-1 coeff m n k dh, particle-2 ...] from a
+    """[kind, then the values in the order of CLOSURE_KEYS] from a
     :class:`wetbridge.closures.Closure` (via ``dem_constants()``) or from a dict with the keys
     of ``dem_constants()`` plus ``kind``."""
     if hasattr(closure, "dem_constants"):
@@ -57,7 +58,8 @@ def fix_line(
     group: str = "all",
 ) -> str:
     """The ``fix ... wet/bridge`` command. ``film``: h0+ for all atoms, or a list (one per type).
-    ``closure``: Closure or dem_constants dict (models B and C; default: published mono)."""
+    ``closure``: Closure or dem_constants dict (models B and C; default: the published mono closure,
+    data/published_closures.yaml), written as ``closure KIND NAME VALUE ...`` by CLOSURE_KEYS."""
     if model not in ("A", "B", "C"):
         raise DemError(f"dem model must be A, B or C, got {model!r}")
     if surface_tension < 0 or viscosity < 0:
@@ -76,9 +78,9 @@ def fix_line(
             parts.append("film_type " + " ".join(fmt(float(h)) for h in film))
         else:
             parts.append(f"film {fmt(float(film))}")
-    if closure is not None and model in ("B", "C"):
-        vals = closure_values(closure)
-        parts.append("closure " + vals[0] + " " + " ".join(fmt(v) for v in vals[1:]))
+    if model in ("B", "C"):
+        vals = closure_values(closure if closure is not None else closures.published("mono"))
+        parts.append("closure " + vals[0] + " " + " ".join(f"{k} {fmt(v)}" for k, v in zip(CLOSURE_KEYS, vals[1:])))
     if cutoff_factor is not None:
         parts.append(f"cutoff_factor {fmt(float(cutoff_factor))}")
     return " ".join(parts)

@@ -219,7 +219,7 @@ def cxx_kernels():
         from .inputs import closure_values
 
         vals = closure_values(c)
-        return (ctypes.c_double * 17)(*([1.0 if vals[0] == "poly" else 0.0] + [float(v) for v in vals[1:]]))
+        return (ctypes.c_double * len(vals))(*([1.0 if vals[0] == "poly" else 0.0] + [float(v) for v in vals[1:]]))
 
     def filling_step(L1, L2, V, a1, a2, phi1, phi2, dtp):
         out = (ctypes.c_double * 3)()
