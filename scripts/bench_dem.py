@@ -40,7 +40,9 @@ D_rup. fix wet/bridge at its default keeps pair gran's list narrow (F = 1, as pl
 bridge partners beyond it by tag among the ghosts, whose cutoff it raises to 2 R_max F + skin (the
 same ghost shell as easo's). ``--cutoff wide``: wet/bridge also widens the list to F (cutoff_factor
 F, the behaviour before the narrow mode). ``--cutoff own``: easo ratio 1.1, wet/bridge default. ``--before LIBDIR``: also runs A and C with another build of
-libwetbridge_liggghts.so (e.g. an older commit), for a before/after comparison in the same run.
+libwetbridge_liggghts.so (e.g. an older commit), for a before/after comparison in the same run
+(their closure keyword written without the constants' names, as libraries before the named
+closure keywords read it).
 
 ``--callgrind``: also counts the instructions of each variant's timed steps (valgrind callgrind,
 1 rank, collection only inside the timed input, LAMMPS_NS::Input::file(char const*)):
@@ -174,6 +176,10 @@ def case(root: Path, scene, variant, steps, warm, factor=None, wet_factor=None, 
     text = inp.read_text()
     if scene.endswith("_clustered"):
         text = clustered_input(text, d, scene)
+    if variant.endswith("_before"):   # a library from before the closure keywords: the values only
+        names = "|".join(inputs.CLOSURE_KEYS)
+        text = re.sub(rf"closure (mono|poly)((?: (?:{names}) \S+)+)",
+                      lambda m: "closure " + m.group(1) + " " + " ".join(m.group(2).split()[1::2]), text)
     if base == "C_scalar":     # model C's forces one pair at a time (the scalar kernels)
         assert "wet/bridge model C" in text
         text = text.replace("wet/bridge model C", "wet/bridge simd no model C")

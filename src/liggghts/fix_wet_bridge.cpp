@@ -1,87 +1,14 @@
 /* ----------------------------------------------------------------------
-   fix wet/bridge: liquid bridges between wet particles inside LIGGGHTS 3.8
-   (wetbridge project; physics of M. Wu, PhD thesis TU Graz 2017, ch. 6, App. D, E).
+   fix wet/bridge: liquid bridges between wet particles inside LIGGGHTS 3.8, models A, B, C of
+   M. Wu, PhD thesis TU Graz 2017, ch. 6, App. D, E. Syntax, keywords, defaults, output and
+   restrictions: docs/fix_wet_bridge.md; physics: docs/physics.md §5-§7, §9.
 
-   Syntax
-     fix ID group wet/bridge model A|B|C keyword value ...
-       surface_tension sigma   N/m (default 0: capillary force off)
-       viscosity mu            Pa s (default 0: viscous force off)
-       contact_angle theta     radians (default 0), in (6.13) and (6.14)
-       roughness r             h_eps / d_p (default 0.05, Table 6.2), d_p = 2 R_eff
-       film h0+                initial film height of every particle (6.6), or
-       film_type h1+ h2+ ...   one per atom type
-       capillary yes|no        switch the Mikami force (default yes if sigma > 0)
-       viscous yes|no          switch the Pitois force (default yes if mu > 0)
-       closure mono|poly a s1_m s1_n c0 c1 c2  coeff1 m1 n1 k1 dh1  coeff2 m2 n2 k2 dh2
-                               constants of Closure.dem_constants() (default: published mono)
-       simd yes|no             model C forces 4 pairs at a time with glibc's vector exp/log (AVX2;
-                               default yes where the CPU has it); no: the scalar kernels, bitwise
-       max_bridges n           bridges per particle (default 8); a particle forms no new bridge
-                               when it has n at step start (hard capacity n + 2 per step)
-       cutoff_factor f         widen pair gran's list by this contact distance factor (default:
-                               not widened when form_gap is 0 and atom_modify map is set, see MPI
-                               below; otherwise (2R + 1.1 D_rup)/(2R) of the largest bridge)
-       form_gap g              bridges form when D <= g (length, default 0: solid contact;
-                               g > 0 e.g. for a collision that starts at the rupture distance)
-
-   Model (see docs/physics.md §5-§7, §9):
-   * Each particle carries surface liquid L (volume). A bridge forms when two solid
-     surfaces touch (D = r - R_i - R_j <= 0) and lives until D exceeds the Lian rupture
-     distance (6.13); its liquid then goes back to the two particles in equal halves.
-     The closures are evaluated with S = 0 at formation (the thesis neglects the
-     separation in model B, 6.2.2 ii, and bridges form at contact).
-   * Model A (6.5): V_b = Shi & McCarthy, each particle giving its own term.
-     Model B (6.10 / 4.15 / 5.12): V_b = stage-I closure V_b0+ R_eff^3, half from each
-     particle, each half capped at L_p/(n_p+1) (n_p bridges at step start).
-     Model C: stage I as model B, then (6.11) for every bridge, advanced every step by
-     its exact exponential solution, t_ref = R_eff mu/sigma (6.12): the solution of
-     wetbridge.filling.step_two_particle, applied as transfers (filling_transfer) so that
-     no rounding drift of the total liquid builds up at the fixed point.
-     Mobilities phi_m1, phi_m2 from the closure at formation (film heights then), kept
-     per bridge. Mono closures: particle 1 is the one with less liquid; poly: the smaller.
-     Lengths over R2 = max(R_i, R_j), volumes over R_eff^3 = (2 R_i R_j/(R_i+R_j))^3.
-   * Several bridges per particle (our reading of 6.2.2 / (6.11)): the thesis writes the
-     ODE for one particle pair and does not say how a particle's liquid is split. We read
-     L_p,i in (6.11) as the liquid of particle i available to that bridge: during a step
-     each of its n_i bridges sees the share L_i/n_i, the pairs are advanced exactly and
-     independently, and L_i changes by the sum of the changes of its shares. With one
-     bridge per particle this is the exact two-particle solution (App. E); with several
-     it conserves liquid exactly and keeps every share non-negative.
-   * Forces on the line of centres with R = R_eff: Mikami (6.14, ln erratum), attractive,
-     D+ = 0 when touching; Pitois (6.15-6.16) opposing the normal relative velocity with
-     D >= h_eps. Each is skipped when its coefficient is zero or switched off.
-   * MPI: requires newton off. The fix uses (a copy of) pair gran's neighbour list. By default
-     (form_gap 0, atom map) the list is not widened: bridges form at contact, which the plain
-     list holds, and partners of bridges beyond it are found by tag (atom map, closest image)
-     among the ghosts, whose cutoff the fix raises to 2 R_max (2R + 1.1 D_rup)/(2R) + skin;
-     otherwise the list is widened by register_contact_dist_factor. At each neighbour build the
-     list is filtered to the pairs that can touch before the next build (R_i + R_j + form_gap +
-     skin, builds with delay 0 every 1 check yes) or carry a bridge, and regrouped per owned
-     atom in memory order: a pair of two owned atoms under the smaller index, done once for
-     both; a ghost partner under the owned atom (its side only). Each step visits only the
-     atoms with such entries or bridges. Every atom keeps its own copy of each of its bridges
-     in its records (partner tag, V_b; models A, B a force cache; model C phi_self, phi_other and
-     the step constants); with a ghost partner only the own copy, liquid and force change here,
-     the partner's process does its side. All pair kernels are evaluated in tag order from
-     step-start data, so both copies stay bit-identical however the pair is split.
-     Between two neighbour builds the bridges live in the entries instead (one state per entry,
-     in entry order: a pair of two owned atoms holds its one bridge once), and what a pair reads
-     of its partner (radius, tag, step-start liquid, bridge count, share) sits in one cache line
-     per atom (Hot); the records are written back from the entries (sync_records) before the
-     atoms move (pre_exchange) and before anything else reads them (restart, totals, copies);
-     the write-back visits only the atoms seen at the last build (entries or bridges), and the
-     owned atoms' hot state is read anew at a build only when atoms moved in memory (exchange, sort).
-     Records travel with their atom (pack_exchange) and are written to restart files (pack_restart).
-     Per step and ghost the fix communicates the step-start liquid and bridge count (model C also
-     the share liquid/count each bridge sees); no per-bridge state is communicated per step.
-   * Cost (model C): the share is divided once per atom, not per bridge; the forces (log + 2 exp of
-     the Mikami force, Pitois) are evaluated in batches of independent pairs (flush_forces) and added
-     in the order of the pairs. simd no: the scalar kernels, bitwise the inline result; simd yes
-     (default on CPUs with AVX2): the same kernel templates 4 pairs at a time with glibc's vector
-     exp and log (wet_bridge_simd.cpp; within a few ulp of the scalar ones).
-   * Output: per-atom array f_ID[1] surface liquid, f_ID[2] bridge liquid (half of each of
-     its bridges), f_ID[3] number of bridges; global vector f_ID[1..6]: total surface
-     liquid, total bridge liquid, bridges, formed, ruptured, lost (pair left the list).
+   This file is the machinery every model shares: the pair entries filtered from pair gran's
+   list at each neighbour build (build_pairs), the per-atom bridge records and their write-back
+   from the entries (sync_records), the step-start state per atom (Hot) and its forward
+   communication, exchange and restart. The models themselves (formation volume, evolution,
+   rupture, force, record layout) are the policy structs of wet_bridge_models.h; the per-step
+   pair loop step_pairs<M> is instantiated once per model.
 ------------------------------------------------------------------------- */
 #include "fix_wet_bridge.h"
 

@@ -1,5 +1,5 @@
 /* fix wet/bridge: liquid bridges between wet particles, models A, B and C of
-   M. Wu, PhD thesis TU Graz 2017, chapter 6 (see fix_wet_bridge.cpp for the syntax). */
+   M. Wu, PhD thesis TU Graz 2017, chapter 6 (syntax: docs/fix_wet_bridge.md). */
 #ifndef WETBRIDGE_FIX_WET_BRIDGE_H
 #define WETBRIDGE_FIX_WET_BRIDGE_H
 
