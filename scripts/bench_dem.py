@@ -45,7 +45,7 @@ libwetbridge_liggghts.so (e.g. an older commit), for a before/after comparison i
 closure keywords read it).
 
 ``--callgrind``: also counts the instructions of each variant's timed steps (valgrind callgrind,
-1 rank, collection only inside the timed input, LAMMPS_NS::Input::file(char const*)):
+1 rank, collection only inside the driver's wetbridge_timed_input, which runs timed_cg.in):
 repeatable on a loaded machine, unlike its CPU time. bench.md then gives the instructions and their
 ratio to plain. The CPU tables give the median over the repeats (and bench.csv the best and all).
 
@@ -252,7 +252,7 @@ def callgrind_instructions(inp: Path, before=None) -> int:
     out = inp.parent / "callgrind.out"
     driver = runner.DRIVER
     cmd = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", "--collect-atstart=no",
-           "--toggle-collect=LAMMPS_NS::Input::file(char const*)", str(driver), "-in", inp.name, "-log", "log.callgrind"]
+           "--toggle-collect=wetbridge_timed_input", str(driver), "-in", inp.name, "-log", "log.callgrind"]
     subprocess.run(cmd, cwd=inp.parent, env=env, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     m = re.search(r"^summary:\s+(\d+)", out.read_text(errors="replace"), re.M)
     if not m:

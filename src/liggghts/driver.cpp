@@ -14,6 +14,12 @@
 
 extern "C" int wetbridge_register(void *);
 
+/* the timed input, in a function of its own: valgrind --toggle-collect=wetbridge_timed_input counts
+   its instructions only (scripts/bench_dem.py --callgrind) */
+extern "C" __attribute__((noinline)) void wetbridge_timed_input(LAMMPS_NS::LAMMPS *lmp, const char *file) {
+  lmp->input->file(file);
+}
+
 static double cpu_seconds() {
   timespec t;
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
@@ -29,7 +35,7 @@ int main(int argc, char **argv) {
   if (timed && *timed) {
     MPI_Barrier(MPI_COMM_WORLD);
     const double c0 = cpu_seconds(), w0 = MPI_Wtime();
-    lmp->input->file(timed);
+    wetbridge_timed_input(lmp, timed);
     const double c = cpu_seconds() - c0, w = MPI_Wtime() - w0;
     double cmax = 0.0, csum = 0.0;
     MPI_Reduce(&c, &cmax, 1, MPI_DOUBLE, MPI_MAX, 0, MPI_COMM_WORLD);
