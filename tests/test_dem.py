@@ -508,6 +508,24 @@ def test_fix_line_errors():
     assert line.split("closure mono ")[1].split()[::2][:len(CLOSURE_KEYS)] == list(CLOSURE_KEYS)
 
 
+@pytest.mark.parametrize("edit,message", [
+    (lambda l: l.replace(" mob2_k -0.32", ""), "closure constant mob2_k missing"),
+    (lambda l: l.split(" closure ")[0], "models B and C need the closure keyword"),
+])
+def test_fix_closure_keyword_errors_name_the_key(tmp_path, edit, message):
+    """The fix reads the closure constants by the names of closure_keys.def: a missing one, or no
+    closure for model C, stops LIGGGHTS before the run with a message naming it."""
+    inp = _bed(tmp_path, "C", n=2, steps=1)
+    lines = inp.read_text().splitlines()
+    k = next(i for i, l in enumerate(lines) if " wet/bridge " in l)
+    assert "mob2_k -0.32" in lines[k]
+    lines[k] = edit(lines[k])
+    inp.write_text("\n".join(lines) + "\n")
+    with pytest.raises(runner.DemError) as err:
+        runner.run_driver(inp.name, cwd=tmp_path)
+    assert message in str(err.value) + (tmp_path / "log.liggghts").read_text()
+
+
 # ------------------------------------------------------------------ configuration
 def test_dem_config_schema_and_checks():
     from wetbridge import config
