@@ -371,8 +371,9 @@ void FixWetBridge::step_pairs() {
   // (dl) and force, and j's process does j's side. Every value is computed from step-start data
   // (liquid, bridge counts, positions, velocities) with the kernels evaluated in tag order, so
   // both copies of a bridge stay bit-identical however the pair is split between processes.
+  // (inlined into the loop below: as a call it cost 3-4% more instructions on the bridged beds)
   auto pair = [&](const int i, const int j, const bool two, double *s, const double dx, const double dy,
-                  const double dz, const double rsq) {
+                  const double dz, const double rsq) __attribute__((always_inline)) {
     Hot &hi = H[i], &hj = H[j];
     const double Ri = hi.R, Rj = hj.R;
     const double radsum = Ri + Rj;
