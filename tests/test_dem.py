@@ -523,7 +523,7 @@ def test_fix_closure_keyword_errors_name_the_key(tmp_path, edit, message):
     inp.write_text("\n".join(lines) + "\n")
     with pytest.raises(runner.DemError) as err:
         runner.run_driver(inp.name, cwd=tmp_path)
-    assert message in str(err.value) + (tmp_path / "log.liggghts").read_text()
+    assert message in str(err.value) + (tmp_path / "log.liggghts").read_text(errors="replace")
 
 
 # ------------------------------------------------------------------ configuration
