@@ -427,6 +427,35 @@ def test_restart_keeps_bridges(tmp_path):
     assert _close(b[:, 2:4], a[:, 2:4], rtol=1e-9, atol=1e-25)
 
 
+@pytest.mark.parametrize("atom_map", ["", "atom_modify map array\n"])
+def test_restart_write_then_run_pre_no_continues(tmp_path, atom_map):
+    """A resumed run that writes a restart file and goes on with "run N pre no post no" (LIGGGHTS
+    3.8 does no setup then, while write_restart exchanged the atoms and rebuilt the ghosts): the
+    same bridges and, to round-off, the same positions and liquid as without the restart write.
+    Without an atom map the fix widens pair gran's list (bridge partners cannot be found by tag),
+    with it the list stays narrow: both modes."""
+    first = tmp_path / "first"
+    inp = _bed(first, "C", n=6, extra="run 200\nwrite_restart state.restart\n")
+    runner.run_driver(inp.name, cwd=first)
+    keep = ("neighbor", "neigh_modify", "include", "fix ", "timestep")
+    body = [l for l in inp.read_text().splitlines() if l.startswith(keep)]
+    dump = ("dump fin all custom 150 final.dump id x y z f_wb[1] f_wb[2] f_wb[3]\n"
+            'dump_modify fin sort id format "%d %.17g %.17g %.17g %.17g %.17g %.17g"\n')
+    out = {}
+    for name, mid in (("ref", ""), ("written", "write_restart again.restart\n")):
+        (first / f"in.{name}").write_text(
+            "newton off\ncommunicate single vel yes\nunits si\n" + atom_map + "read_restart state.restart\n"
+            + "\n".join(body) + "\nthermo_style custom step atoms ke\n" + dump
+            + "run 100\n" + mid + "run 50 pre no post no\n")
+        runner.run_driver(f"in.{name}", cwd=first)
+        out[name] = _dump(first / "final.dump")[-216:]
+    a, b = out["written"], out["ref"]
+    assert b[:, 6].sum() > 100                                 # bridges through the restart write
+    assert np.array_equal(a[:, 6], b[:, 6])
+    assert _close(a[:, 1:4], b[:, 1:4], rtol=1e-10)
+    assert _close(a[:, 4:6], b[:, 4:6], rtol=1e-9, atol=1e-25)
+
+
 # ------------------------------------------------------------------ Python access, VTK
 def test_python_scatter_liquid_and_read_arrays(tmp_path, monkeypatch):
     """Scatter per-atom liquid from numpy; model A then uses exactly those values (6.5)."""
@@ -475,7 +504,26 @@ def test_fix_line_errors():
     with pytest.raises(runner.DemError, match="model C needs"):
         inputs.fix_line("C", 0.07, 0.0)
     line = inputs.fix_line("C", 0.07, 1e-3, film=[0.05, 0.08], closure=closures.published("mono"))
-    assert "film_type 0.05 0.08" in line and "closure mono 0.025" in line
+    assert "film_type 0.05 0.08" in line and "closure mono a 0.025 stage1_m 0.0" in line
+    assert line.split("closure mono ")[1].split()[::2][:len(CLOSURE_KEYS)] == list(CLOSURE_KEYS)
+
+
+@pytest.mark.parametrize("edit,message", [
+    (lambda l: l.replace(" mob2_k -0.32", ""), "closure constant mob2_k missing"),
+    (lambda l: l.split(" closure ")[0], "models B and C need the closure keyword"),
+])
+def test_fix_closure_keyword_errors_name_the_key(tmp_path, edit, message):
+    """The fix reads the closure constants by the names of closure_keys.def: a missing one, or no
+    closure for model C, stops LIGGGHTS before the run with a message naming it."""
+    inp = _bed(tmp_path, "C", n=2, steps=1)
+    lines = inp.read_text().splitlines()
+    k = next(i for i, l in enumerate(lines) if " wet/bridge " in l)
+    assert "mob2_k -0.32" in lines[k]
+    lines[k] = edit(lines[k])
+    inp.write_text("\n".join(lines) + "\n")
+    with pytest.raises(runner.DemError) as err:
+        runner.run_driver(inp.name, cwd=tmp_path)
+    assert message in str(err.value) + (tmp_path / "log.liggghts").read_text(errors="replace")
 
 
 # ------------------------------------------------------------------ configuration

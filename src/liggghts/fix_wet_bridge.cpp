@@ -1,87 +1,14 @@
 /* ----------------------------------------------------------------------
-   fix wet/bridge: liquid bridges between wet particles inside LIGGGHTS 3.8
-   (wetbridge project; physics of M. Wu, PhD thesis TU Graz 2017, ch. 6, App. D, E).
+   fix wet/bridge: liquid bridges between wet particles inside LIGGGHTS 3.8, models A, B, C of
+   M. Wu, PhD thesis TU Graz 2017, ch. 6, App. D, E. Syntax, keywords, defaults, output and
+   restrictions: docs/fix_wet_bridge.md; physics: docs/physics.md §5-§7, §9.
 
-   Syntax
-     fix ID group wet/bridge model A|B|C keyword value ...
-       surface_tension sigma   N/m (default 0: capillary force off)
-       viscosity mu            Pa s (default 0: viscous force off)
-       contact_angle theta     radians (default 0), in (6.13) and (6.14)
-       roughness r             h_eps / d_p (default 0.05, Table 6.2), d_p = 2 R_eff
-       film h0+                initial film height of every particle (6.6), or
-       film_type h1+ h2+ ...   one per atom type
-       capillary yes|no        switch the Mikami force (default yes if sigma > 0)
-       viscous yes|no          switch the Pitois force (default yes if mu > 0)
-       closure mono|poly a s1_m s1_n c0 c1 c2  coeff1 m1 n1 k1 dh1  coeff2 m2 n2 k2 dh2
-                               constants of Closure.dem_constants() (default: published mono)
-       simd yes|no             model C forces 4 pairs at a time with glibc's vector exp/log (AVX2;
-                               default yes where the CPU has it); no: the scalar kernels, bitwise
-       max_bridges n           bridges per particle (default 8); a particle forms no new bridge
-                               when it has n at step start (hard capacity n + 2 per step)
-       cutoff_factor f         widen pair gran's list by this contact distance factor (default:
-                               not widened when form_gap is 0 and atom_modify map is set, see MPI
-                               below; otherwise (2R + 1.1 D_rup)/(2R) of the largest bridge)
-       form_gap g              bridges form when D <= g (length, default 0: solid contact;
-                               g > 0 e.g. for a collision that starts at the rupture distance)
-
-   Model (see docs/physics.md §5-§7, §9):
-   * Each particle carries surface liquid L (volume). A bridge forms when two solid
-     surfaces touch (D = r - R_i - R_j <= 0) and lives until D exceeds the Lian rupture
-     distance (6.13); its liquid then goes back to the two particles in equal halves.
-     The closures are evaluated with S = 0 at formation (the thesis neglects the
-     separation in model B, 6.2.2 ii, and bridges form at contact).
-   * Model A (6.5): V_b = Shi & McCarthy, each particle giving its own term.
-     Model B (6.10 / 4.15 / 5.12): V_b = stage-I closure V_b0+ R_eff^3, half from each
-     particle, each half capped at L_p/(n_p+1) (n_p bridges at step start).
-     Model C: stage I as model B, then (6.11) for every bridge, advanced every step by
-     its exact exponential solution, t_ref = R_eff mu/sigma (6.12): the solution of
-     wetbridge.filling.step_two_particle, applied as transfers (filling_transfer) so that
-     no rounding drift of the total liquid builds up at the fixed point.
-     Mobilities phi_m1, phi_m2 from the closure at formation (film heights then), kept
-     per bridge. Mono closures: particle 1 is the one with less liquid; poly: the smaller.
-     Lengths over R2 = max(R_i, R_j), volumes over R_eff^3 = (2 R_i R_j/(R_i+R_j))^3.
-   * Several bridges per particle (our reading of 6.2.2 / (6.11)): the thesis writes the
-     ODE for one particle pair and does not say how a particle's liquid is split. We read
-     L_p,i in (6.11) as the liquid of particle i available to that bridge: during a step
-     each of its n_i bridges sees the share L_i/n_i, the pairs are advanced exactly and
-     independently, and L_i changes by the sum of the changes of its shares. With one
-     bridge per particle this is the exact two-particle solution (App. E); with several
-     it conserves liquid exactly and keeps every share non-negative.
-   * Forces on the line of centres with R = R_eff: Mikami (6.14, ln erratum), attractive,
-     D+ = 0 when touching; Pitois (6.15-6.16) opposing the normal relative velocity with
-     D >= h_eps. Each is skipped when its coefficient is zero or switched off.
-   * MPI: requires newton off. The fix uses (a copy of) pair gran's neighbour list. By default
-     (form_gap 0, atom map) the list is not widened: bridges form at contact, which the plain
-     list holds, and partners of bridges beyond it are found by tag (atom map, closest image)
-     among the ghosts, whose cutoff the fix raises to 2 R_max (2R + 1.1 D_rup)/(2R) + skin;
-     otherwise the list is widened by register_contact_dist_factor. At each neighbour build the
-     list is filtered to the pairs that can touch before the next build (R_i + R_j + form_gap +
-     skin, builds with delay 0 every 1 check yes) or carry a bridge, and regrouped per owned
-     atom in memory order: a pair of two owned atoms under the smaller index, done once for
-     both; a ghost partner under the owned atom (its side only). Each step visits only the
-     atoms with such entries or bridges. Every atom keeps its own copy of each of its bridges
-     in its records (partner tag, V_b; models A, B a force cache; model C phi_self, phi_other and
-     the step constants); with a ghost partner only the own copy, liquid and force change here,
-     the partner's process does its side. All pair kernels are evaluated in tag order from
-     step-start data, so both copies stay bit-identical however the pair is split.
-     Between two neighbour builds the bridges live in the entries instead (one state per entry,
-     in entry order: a pair of two owned atoms holds its one bridge once), and what a pair reads
-     of its partner (radius, tag, step-start liquid, bridge count, share) sits in one cache line
-     per atom (Hot); the records are written back from the entries (sync_records) before the
-     atoms move (pre_exchange) and before anything else reads them (restart, totals, copies);
-     the write-back visits only the atoms seen at the last build (entries or bridges), and the
-     owned atoms' hot state is read anew at a build only when atoms moved in memory (exchange, sort).
-     Records travel with their atom (pack_exchange) and are written to restart files (pack_restart).
-     Per step and ghost the fix communicates the step-start liquid and bridge count (model C also
-     the share liquid/count each bridge sees); no per-bridge state is communicated per step.
-   * Cost (model C): the share is divided once per atom, not per bridge; the forces (log + 2 exp of
-     the Mikami force, Pitois) are evaluated in batches of independent pairs (flush_forces) and added
-     in the order of the pairs. simd no: the scalar kernels, bitwise the inline result; simd yes
-     (default on CPUs with AVX2): the same kernel templates 4 pairs at a time with glibc's vector
-     exp and log (wet_bridge_simd.cpp; within a few ulp of the scalar ones).
-   * Output: per-atom array f_ID[1] surface liquid, f_ID[2] bridge liquid (half of each of
-     its bridges), f_ID[3] number of bridges; global vector f_ID[1..6]: total surface
-     liquid, total bridge liquid, bridges, formed, ruptured, lost (pair left the list).
+   This file is the machinery every model shares: the pair entries filtered from pair gran's
+   list at each neighbour build (build_pairs), the per-atom bridge records and their write-back
+   from the entries (sync_records), the step-start state per atom (Hot) and its forward
+   communication, exchange and restart. The models themselves (formation volume, evolution,
+   rupture, force, record layout) are the policy structs of wet_bridge_models.h; the per-step
+   pair loop step_pairs<M> is instantiated once per model.
 ------------------------------------------------------------------------- */
 #include "fix_wet_bridge.h"
 
@@ -122,17 +49,17 @@ static bool yesno(const char *s, Error *error) {
 
 FixWetBridge::FixWetBridge(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg),
-      liquid(NULL), model(MODEL_A), maxb(8), sigma(0.0), mu(0.0), theta(0.0),
+      liquid(NULL), ops(NULL), nb(0), maxb(8), sigma(0.0), mu(0.0), theta(0.0),
       roughness(0.05), cutoff_factor(-1.0), form_gap(0.0), capillary(true), viscous(true),
       film_all(-1.0), nbridge(NULL), rec(NULL), recblk(NULL), btag(NULL), out(NULL),
       touched(NULL), hot(NULL), moved(true), nmax(0), ncomm_max(0), list(NULL), es(NULL), es_cap(0), stale(false), pairs_ncalls(-1),
       nfbuf(0), simd(true), nformed(0), nruptured(0), nlost(0), last_vector_step(-1) {
-  clo = wb::published_mono();
+  memset(&clo, 0, sizeof clo);
   if (!atom->radius_flag) error->all(FLERR, "fix wet/bridge requires atom_style granular (radius)");
   int capset = -1, visset = -1;
   film_type.assign(atom->ntypes, -1.0);
   int iarg = 3;
-  bool have_model = false;
+  bool have_closure = false;
   while (iarg < narg) {
     const char *k = arg[iarg];
     auto need = [&](int n) {
@@ -140,11 +67,12 @@ FixWetBridge::FixWetBridge(LAMMPS *lmp, int narg, char **arg)
     };
     if (strcmp(k, "model") == 0) {
       need(1);
-      if (strcmp(arg[iarg + 1], "A") == 0) model = MODEL_A;
-      else if (strcmp(arg[iarg + 1], "B") == 0) model = MODEL_B;
-      else if (strcmp(arg[iarg + 1], "C") == 0) model = MODEL_C;
-      else error->all(FLERR, "fix wet/bridge: model must be A, B or C");
-      have_model = true; iarg += 2;
+      int nm = 0;
+      const ModelOps *all = models(nm);
+      for (int q = 0; q < nm; ++q)
+        if (strcmp(arg[iarg + 1], all[q].name) == 0) ops = all + q;
+      if (!ops) error->all(FLERR, "fix wet/bridge: model must be A, B or C");
+      iarg += 2;
     } else if (strcmp(k, "surface_tension") == 0) { need(1); sigma = atof(arg[iarg + 1]); iarg += 2;
     } else if (strcmp(k, "viscosity") == 0) { need(1); mu = atof(arg[iarg + 1]); iarg += 2;
     } else if (strcmp(k, "contact_angle") == 0) { need(1); theta = atof(arg[iarg + 1]); iarg += 2;
@@ -160,40 +88,57 @@ FixWetBridge::FixWetBridge(LAMMPS *lmp, int narg, char **arg)
     } else if (strcmp(k, "max_bridges") == 0) { need(1); maxb = atoi(arg[iarg + 1]); iarg += 2;
     } else if (strcmp(k, "form_gap") == 0) { need(1); form_gap = atof(arg[iarg + 1]); iarg += 2;
     } else if (strcmp(k, "cutoff_factor") == 0) { need(1); cutoff_factor = atof(arg[iarg + 1]); iarg += 2;
-    } else if (strcmp(k, "closure") == 0) {
-      need(17);
+    } else if (strcmp(k, "closure") == 0) {   // closure mono|poly NAME VALUE ... (closure_keys.def, all of them)
+      need(1);
       const char *kind = arg[iarg + 1];
       if (strcmp(kind, "mono") == 0) clo.poly = 0;
       else if (strcmp(kind, "poly") == 0) clo.poly = 1;
       else error->all(FLERR, "fix wet/bridge: closure kind must be mono or poly");
-      double v[16];
-      for (int q = 0; q < 16; ++q) v[q] = atof(arg[iarg + 2 + q]);
-      clo.a = v[0]; clo.s1_m = v[1]; clo.s1_n = v[2]; clo.c0 = v[3]; clo.c1 = v[4]; clo.c2 = v[5];
-      for (int p = 0; p < 2; ++p) {
-        clo.coeff[p] = v[6 + 5 * p]; clo.m[p] = v[7 + 5 * p]; clo.n[p] = v[8 + 5 * p];
-        clo.k[p] = v[9 + 5 * p]; clo.dh[p] = v[10 + 5 * p];
+      iarg += 2;
+      int nk = 0;
+      const wb::ClosureKey *keys = wb::closure_keys(nk);
+      std::vector<char> got(nk, 0);
+      for (bool more = true; more && iarg < narg;) {
+        more = false;
+        for (int q = 0; q < nk; ++q)
+          if (strcmp(arg[iarg], keys[q].name) == 0) {
+            need(1);
+            clo.*(keys[q].member) = atof(arg[iarg + 1]);
+            got[q] = 1; more = true; iarg += 2;
+            break;
+          }
       }
-      iarg += 18;
+      for (int q = 0; q < nk; ++q)
+        if (!got[q]) {
+          char msg[256];
+          snprintf(msg, sizeof msg, "fix wet/bridge: closure constant %s missing (closure mono|poly then every name of closure_keys.def with its value)", keys[q].name);
+          error->all(FLERR, msg);
+        }
+      have_closure = true;
     } else {
       char msg[256];
       snprintf(msg, sizeof msg, "fix wet/bridge: unknown keyword %s", k);
       error->all(FLERR, msg);
     }
   }
-  if (!have_model) error->all(FLERR, "fix wet/bridge: keyword model A|B|C is required");
+  if (!ops) error->all(FLERR, "fix wet/bridge: keyword model A|B|C is required");
+  if (ops->needs_closure && !have_closure)
+    error->all(FLERR, "fix wet/bridge: models B and C need the closure keyword (wetbridge.dem.inputs.fix_line writes the published one)");
   if (sigma < 0.0) error->all(FLERR, "fix wet/bridge: surface_tension must be >= 0");
   if (mu < 0.0) error->all(FLERR, "fix wet/bridge: viscosity must be >= 0");
   if (theta < 0.0 || theta > 0.5 * wb::PI) error->all(FLERR, "fix wet/bridge: contact_angle must be in [0, pi/2] rad");
   if (roughness <= 0.0 || roughness >= 1.0) error->all(FLERR, "fix wet/bridge: roughness (h_eps/d_p) must be in (0, 1)");
   if (form_gap < 0.0) error->all(FLERR, "fix wet/bridge: form_gap must be >= 0");
   if (maxb < 1 || maxb > 64) error->all(FLERR, "fix wet/bridge: max_bridges must be in [1, 64]");
-  if (model == MODEL_C && (sigma <= 0.0 || mu <= 0.0 || clo.a <= 0.0))
-    error->all(FLERR, "fix wet/bridge: model C needs surface_tension > 0, viscosity > 0 (t_ref = R mu/sigma) and closure a > 0");
-  nb = model == MODEL_C ? NB_C : NB_AB;
+  nb = ops->nb;
   __builtin_cpu_init();
   simd = simd && __builtin_cpu_supports("avx2");
   capillary = (capset < 0 ? true : capset) && sigma > 0.0;
   viscous = (visset < 0 ? true : visset) && mu > 0.0;
+  par.sigma = sigma; par.mu = mu; par.theta = theta; par.roughness = roughness; par.dt = 0.0;
+  par.k3 = wb::rupture_distance_cubed(1.0, theta);
+  par.capillary = capillary; par.viscous = viscous; par.clo = clo;
+  if (const char *msg = ops->check(par)) error->all(FLERR, msg);
   // reach of a bridge: the contact distance factor (2R + 1.1 D_rup)/(2R) of the largest bridge
   reach_factor = default_cutoff_factor();
   // narrow mode (default with form_gap 0 and an atom map): pair gran's list is not widened (bridges
@@ -207,7 +152,8 @@ FixWetBridge::FixWetBridge(LAMMPS *lmp, int narg, char **arg)
   peratom_flag = 1; size_peratom_cols = 3; peratom_freq = 1;
   vector_flag = 1; size_vector = 6; global_freq = 1; extvector = 0;
   restart_peratom = 1; create_attribute = 1;
-  comm_forward = model == MODEL_C ? 3 : 2;   // liquid, bridge count (, model C: share)
+  comm_forward = ops->shares ? 3 : 2;   // liquid, bridge count (, the share L/n the model reads)
+  force_reneighbor = 1; next_reneighbor = -1;   // see setup_pre_exchange
 
   scan_all = true;
   grow_arrays(atom->nmax);
@@ -224,23 +170,47 @@ FixWetBridge::~FixWetBridge() {
   memory->sfree(touched);
 }
 
+/* ---------------- the bridge models (wet_bridge_models.h) ---------------- */
+
+template <class M>
+FixWetBridge::ModelOps FixWetBridge::ops_of() {
+  ModelOps o;
+  o.name = M::name(); o.nb = M::NB; o.shares = M::shares; o.needs_closure = M::needs_closure;
+  o.step = &FixWetBridge::step_pairs<M>;
+  o.swap_view = &M::swap_view; o.save = &M::save; o.load = &M::load; o.reset_dt = &M::reset_dt;
+  o.volume_bound = &M::volume_bound; o.check = &M::check;
+  static_assert((int)M::NB <= (int)wb::REC_MAX, "a bridge record has at most REC_MAX doubles");
+  return o;
+}
+
+const FixWetBridge::ModelOps *FixWetBridge::models(int &n) {
+#define WB_MODEL_OPS(M) ops_of<wb::M>(),
+  static const ModelOps all[] = {WB_MODELS(WB_MODEL_OPS)};
+#undef WB_MODEL_OPS
+  n = (int)(sizeof all / sizeof all[0]);
+  return all;
+}
+
 int FixWetBridge::setmask() { return PRE_EXCHANGE | POST_FORCE; }
+
+/* before the atoms move (exchange, sort): the records written back from the entries */
+void FixWetBridge::pre_exchange() { sync_records(); }
+
+/* the same before a run's setup and before write_restart, which exchanges the atoms and rebuilds
+   the ghosts without a neighbour build. A "run N pre no" after it (no setup in LIGGGHTS 3.8) would
+   step with neighbour lists (pair gran's and the entries here) that index atoms no longer there:
+   outside a run, the first step of the next run is made a neighbour-build step */
+void FixWetBridge::setup_pre_exchange() {
+  sync_records();
+  next_reneighbor = update->whichflag == 0 ? update->ntimestep + 1 : -1;
+}
 
 double FixWetBridge::default_cutoff_factor() const {
   // largest initial film among the types; bound the bridge volume by the model
   double h = film_all;
   for (double v : film_type) h = std::max(h, v);
   if (h <= 0.0) return 1.0;
-  const double Lp = wb::film_to_liquid(h, 1.0);           // L/R^3
-  double Vp;                                              // V_b/R^3
-  if (model == MODEL_A) { double ci, cj; wb::shi_mccarthy(Lp, Lp, 1.0, 1.0, ci, cj); Vp = ci + cj; }
-  else if (model == MODEL_B) Vp = std::min(wb::stage1_volume(clo, h, 0.0, 1.0), Lp);
-  else {                                                  // model C: fixed point of (6.11), D.3,
-    double phi1, phi2;                                    // for two equal films, T = 2 L
-    wb::mobilities(clo, h, h, 0.0, 1.0, phi1, phi2);
-    const double phi = std::max(phi1, phi2);
-    Vp = 2.0 * Lp * phi / (1.0 + phi);
-  }
+  const double Vp = ops->volume_bound(h, clo);           // V_b/R^3 of the largest bridge
   return 1.0 + 0.5 * 1.1 * wb::rupture_distance(Vp, theta);  // (2R + 1.1 D_rup)/(2R)
 }
 
@@ -290,7 +260,7 @@ void FixWetBridge::append_record(int i, const double *s, int tagj, bool swap) {
   double *r = rec[i] + k * nb;
   for (int q = 0; q < nb; ++q) r[q] = s[q];
   r[R_TAG] = tagj;
-  if (swap && model == MODEL_C) { r[R_PHIS] = s[R_PHIO]; r[R_PHIO] = s[R_PHIS]; }
+  if (swap) ops->swap_view(r);
   btag[i][k] = tagj;
   nbridge[i] = k + 1;
 }
@@ -305,22 +275,11 @@ void FixWetBridge::remove_bridge(int i, int k) {
   nbridge[i] = last;
 }
 
-/* force cache of one bridge for volume V: cube of the rupture distance (6.13), Mikami
-   coefficients (6.14).
-   Refreshed whenever V changed (models A, B: once); both copies of a bridge therefore hold
-   identical caches on any number of processes. */
-
-void FixWetBridge::refresh(double *r, double V, double Reff) const {
-  r[R_D3] = wb::rupture_distance_cubed(V, theta);   // rupture test without cbrt (wb::ruptured)
-  if (capillary) wb::mikami_coefficients(V, Reff, sigma, theta, r[R_A], r[R_P], r[R_Q]);
-}
-
-/* the time step changed: model C's step constants are recomputed at the next step */
+/* the time step changed: the models' step constants are recomputed at the next step */
 void FixWetBridge::reset_dt() {
-  if (model != MODEL_C) return;
   for (int i = 0; i < atom->nlocal; ++i)
-    for (int k = 0; k < nbridge[i]; ++k) rec[i][k * nb + R_LS] = NAN;
-  for (size_t q = 0; q < pnbr.size(); ++q) es[q * ES + R_LS] = NAN;
+    for (int k = 0; k < nbridge[i]; ++k) ops->reset_dt(rec[i] + k * nb);
+  for (size_t q = 0; q < pnbr.size(); ++q) ops->reset_dt(es + q * ES);
 }
 
 /* step-start state of every owned atom: liquid, bridge count, share (model C: the liquid each of
@@ -383,10 +342,6 @@ void FixWetBridge::setup(int) {
 }
 
 void FixWetBridge::post_force(int) {
-  double **x = atom->x, **v = atom->v, **f = atom->f;
-  const int cap = maxb + 2;
-  double *const x0 = x[0], *const v0 = v[0], *const f0 = f[0], *const o0 = out[0];
-  Hot *const H = hot;
   // step-start state of the owned atoms (hot): kept by the previous step's updates; written
   // afresh after a neighbour build at which atoms moved in memory (exchange, sort: moved), new
   // atoms (set_arrays) or a write access to the liquid (liquid_for_write)
@@ -397,18 +352,28 @@ void FixWetBridge::post_force(int) {
   comm->forward_comm_fix(this);  // liquid, bridge count, share at step start, for ghosts
   if (rebuild) build_pairs();     // the entries and their bridges from the records
   stale = true;
+  par.dt = update->dt;
+  (this->*ops->step)();           // the pair loop of this model (step_pairs<M>)
+}
 
-  const double dt = update->dt;
+/* one step of every entry and bridge, for the model M (wet_bridge_models.h) */
+template <class M>
+void FixWetBridge::step_pairs() {
+  double **x = atom->x, **v = atom->v, **f = atom->f;
+  const int cap = maxb + 2;
+  double *const x0 = x[0], *const v0 = v[0], *const f0 = f[0], *const o0 = out[0];
+  Hot *const H = hot;
+  const wb::Params &P = par;
   const bool forces = capillary || viscous;
-  const double k3 = wb::rupture_distance_cubed(1.0, theta);   // D_rup^3 / V (6.13)
   // One entry (i, j), i owned, with its bridge state s (partner tag 0: no bridge). two: j is owned
   // too and the pair is done once, here, for both atoms (its one bridge); otherwise (j a ghost, or
   // a bridge partner found by tag) only i's side: i updates its own copy of the bridge, its liquid
   // (dl) and force, and j's process does j's side. Every value is computed from step-start data
   // (liquid, bridge counts, positions, velocities) with the kernels evaluated in tag order, so
   // both copies of a bridge stay bit-identical however the pair is split between processes.
+  // (inlined into the loop below: as a call it cost 3-4% more instructions on the bridged beds)
   auto pair = [&](const int i, const int j, const bool two, double *s, const double dx, const double dy,
-                  const double dz, const double rsq) {
+                  const double dz, const double rsq) __attribute__((always_inline)) {
     Hot &hi = H[i], &hj = H[j];
     const double Ri = hi.R, Rj = hj.R;
     const double radsum = Ri + Rj;
@@ -423,8 +388,7 @@ void FixWetBridge::post_force(int) {
     double V;
     if (has) {
       V = s[R_V];
-      if (model != MODEL_C && s[R_D3] < 0.0) refresh(s, V, Reff);
-      if (wb::ruptured(D, model == MODEL_C ? k3 * V : s[R_D3])) {   // rupture (6.13): halves back
+      if (wb::ruptured(D, M::rupture_d3(s, V, Reff, P))) {   // rupture (6.13): halves back
         hi.dl += 0.5 * V;
         --nbridge[i];
         s[R_TAG] = 0.0;
@@ -432,48 +396,20 @@ void FixWetBridge::post_force(int) {
         if (ifirst || two) ++nruptured;
         return;
       }
-      if (model == MODEL_C) {
-        const double phis = s[R_PHIS], phio = s[R_PHIO];
-        if (std::isnan(s[R_LS])) {             // step constants of (6.11) for this dt, in tag order
-          const double dtp = dt * sigma / (Reff * mu);
-          if (ifirst) wb::filling_coefficients(clo.a, clo.a, phis, phio, dtp, s[R_LS], s[R_E], s[R_G]);
-          else wb::filling_coefficients(clo.a, clo.a, phio, phis, dtp, s[R_LS], s[R_E], s[R_G]);
-          s[R_EM1] = std::expm1(s[R_LS] * dtp);
-        }
-        const double si = hi.share, sj = hj.share;   // = liquid / bridges at step start
+      if (M::fills) {
         double di, dj;
-        if (ifirst) wb::filling_transfer(si, sj, V, clo.a, clo.a, phis, phio, s[R_LS], s[R_E], s[R_EM1], s[R_G], di, dj);
-        else wb::filling_transfer(sj, si, V, clo.a, clo.a, phio, phis, s[R_LS], s[R_E], s[R_EM1], s[R_G], dj, di);
+        M::evolve(s, V, Reff, ifirst, hi.share, hj.share, P, di, dj);   // shares: liquid / bridges at step start
         hi.dl += di;
-        V = ifirst ? V - (di + dj) : V - (dj + di);
-        s[R_V] = V;
         if (two) hj.dl += dj;
       }
     } else {
       // formation at contact; decisions use step-start data known to both processes
       if (hi.n0 >= maxb || hj.n0 >= maxb) return;
-      const Hot &hp = ifirst ? hi : hj, &ho = ifirst ? hj : hi;
-      const double Lp = hp.L0, Lo = ho.L0, Rp = hp.R, Ro = ho.R;
-      double cp = 0.0, co = 0.0, phip = 0.0, phio = 0.0;
-      if (model == MODEL_A) {
-        wb::shi_mccarthy(Lp, Lo, Rp, Ro, cp, co);
-      } else {
-        const double hgp = wb::film_height(Lp, Rp), hgo = wb::film_height(Lo, Ro);
-        const double Rlen = std::max(Rp, Ro), Rr = std::min(Rp, Ro) / Rlen;
-        const double Reffpo = 2.0 * Rp * Ro / (Rp + Ro);
-        const double Sp = 0.0;   // S = 0 at formation (see the header comment)
-        const double V0 = wb::stage1_volume(clo, 0.5 * (hgp + hgo) / Rlen, Sp, Rr) * Reffpo * Reffpo * Reffpo;
-        cp = std::min(0.5 * V0, Lp / (hp.n0 + 1.0));
-        co = std::min(0.5 * V0, Lo / (ho.n0 + 1.0));
-        if (model == MODEL_C) {
-          bool pfirst;   // is p "particle 1" of the closure?
-          if (clo.poly && Rp != Ro) pfirst = Rp < Ro;
-          else pfirst = hgp <= hgo;
-          double phi1, phi2;
-          if (pfirst) { wb::mobilities(clo, hgp / Rlen, hgo / Rlen, Sp, Rr, phi1, phi2); phip = phi1; phio = phi2; }
-          else { wb::mobilities(clo, hgo / Rlen, hgp / Rlen, Sp, Rr, phi1, phi2); phio = phi1; phip = phi2; }
-        }
-      }
+      const Hot &hp = ifirst ? hi : hj, &ho = ifirst ? hj : hi;   // p: the smaller tag
+      const wb::Side sp = {hp.L0, hp.R, hp.n0}, so = {ho.L0, ho.R, ho.n0};
+      double cp = 0.0, co = 0.0;
+      typename M::Formed fm;
+      M::form(P, sp, so, cp, co, fm);
       if (cp < 0.0) cp = 0.0;
       if (co < 0.0) co = 0.0;
       V = cp + co;
@@ -481,8 +417,7 @@ void FixWetBridge::post_force(int) {
       if (nbridge[i] >= cap || (two && nbridge[j] >= cap))
         error->one(FLERR, "fix wet/bridge: bridge capacity (max_bridges + 2) exceeded on one particle; raise max_bridges");
       s[R_TAG] = tagj; s[R_V] = V;
-      if (model == MODEL_C) { s[R_PHIS] = ifirst ? phip : phio; s[R_PHIO] = ifirst ? phio : phip; s[R_LS] = NAN; }
-      else refresh(s, V, Reff);
+      M::init(s, V, Reff, ifirst, fm, P);
       hi.dl -= ifirst ? cp : co;
       ++nbridge[i];
       if (two) { hj.dl -= ifirst ? co : cp; ++nbridge[j]; }
@@ -496,17 +431,14 @@ void FixWetBridge::post_force(int) {
         const double *vi = v0 + 3 * i, *vj = v0 + 3 * j;
         vn = -((vi[0] - vj[0]) * dx + (vi[1] - vj[1]) * dy + (vi[2] - vj[2]) * dz) / r;
       }
-      if (model == MODEL_C) {   // V changes every step: the force in the batch (see flush_forces)
+      if (M::batched) {         // the force in the batch (see flush_forces)
         const int b = nfbuf;
         fi_[b] = i; fj_[b] = two ? j : -1; fdx[b] = dx; fdy[b] = dy; fdz[b] = dz; fr[b] = r;
         fV[b] = V; fD[b] = D; fR[b] = Reff; fvn[b] = vn;
         if (++nfbuf == FBATCH) flush_forces(f0);
         return;
       }
-      double Fn = 0.0;                                  // > 0 pushes i away from j
-      if (capillary) Fn -= wb::mikami_gap(s[R_A], s[R_P], s[R_Q], D, Reff);   // A, B: cached coefficients
-      if (viscous) Fn += wb::pitois_force(V, D, Reff, mu, vn, roughness * 2.0 * Reff);
-      const double sc = Fn / r;
+      const double sc = M::force(s, V, D, Reff, vn, P) / r;   // Fn > 0 pushes i away from j
       double *fi = f0 + 3 * i;
       fi[0] += sc * dx; fi[1] += sc * dy; fi[2] += sc * dz;
       if (two) { double *fj = f0 + 3 * j; fj[0] -= sc * dx; fj[1] -= sc * dy; fj[2] -= sc * dz; }   // = j's side exactly
@@ -922,8 +854,9 @@ int FixWetBridge::pack_restart(int i, double *buf) {
   for (int k = 0; k < nbridge[i]; ++k)
   {
     const double *r = rec[i] + k * nb;
-    buf[m++] = r[R_TAG]; buf[m++] = r[R_V];
-    buf[m++] = model == MODEL_C ? r[R_PHIS] : 0.0; buf[m++] = model == MODEL_C ? r[R_PHIO] : 0.0;
+    double two[2];
+    ops->save(r, two);
+    buf[m++] = r[R_TAG]; buf[m++] = r[R_V]; buf[m++] = two[0]; buf[m++] = two[1];
   }
   buf[0] = m;
   return m;
@@ -939,9 +872,8 @@ void FixWetBridge::unpack_restart(int nlocal, int nth) {
   for (int k = 0; k < nbridge[nlocal]; ++k) {
     double *r = rec[nlocal] + k * nb;
     r[R_TAG] = extra[nlocal][m++]; r[R_V] = extra[nlocal][m++];
-    const double phis = extra[nlocal][m++], phio = extra[nlocal][m++];
-    if (model == MODEL_C) { r[R_PHIS] = phis; r[R_PHIO] = phio; r[R_LS] = NAN; }   // caches invalid:
-    else r[R_D3] = -1.0;                                                          // refreshed at the next step
+    ops->load(r, extra[nlocal] + m);   // the model's two values; its caches invalid (refreshed at the next step)
+    m += 2;
     btag[nlocal][k] = (int)r[R_TAG];
   }
   reset_step_state(nlocal);
@@ -956,7 +888,7 @@ int FixWetBridge::pack_comm(int n, int *lst, double *buf, int, int *) {
     const int j = lst[q];
     buf[m++] = hot[j].L0;
     buf[m++] = hot[j].n0;
-    if (model == MODEL_C) buf[m++] = hot[j].share;
+    if (ops->shares) buf[m++] = hot[j].share;
   }
   return comm_forward;   // LIGGGHTS 3.8: values per atom
 }
@@ -966,7 +898,7 @@ void FixWetBridge::unpack_comm(int n, int first, double *buf) {
   for (int i = first; i < first + n; ++i) {
     hot[i].L0 = buf[m++];
     hot[i].n0 = buf[m++];
-    if (model == MODEL_C) hot[i].share = buf[m++];
+    if (ops->shares) hot[i].share = buf[m++];
   }
 }
 
