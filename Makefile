@@ -19,7 +19,9 @@ demo: install
 dryrun: install
 	$(SNAKEMAKE) -n --cores $(CORES) --profile workflow/profiles/local
 
+# as root (CI) the test also installs SLURM for tests/test_slurm.py (install.sh slurmtest)
 test: install
+	@bash workflow/install.sh slurmtest
 	.venv/bin/python -m pytest -q
 
 # Benchmarks print their tables and write results/{dns,dem}/bench*

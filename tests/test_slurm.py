@@ -1,5 +1,5 @@
 """The cluster path against a real SLURM: a single-node cluster (Debian's slurm-wlm and munge,
-installed by `workflow/install.sh system`) started by the fixture from its own configuration in a
+installed by `workflow/install.sh slurmtest`, which `make test` runs as root) started by the fixture from its own configuration in a
 temporary folder (munged, slurmctld -D, slurmd -D; no systemd, no accounting database), a study of
 one DNS case, its closure fit and a 2-rank DEM bed submitted through workflow/profiles/slurm, and
 the results compared with the same study run locally. The daemons are stopped at the end, also
@@ -56,11 +56,11 @@ def _missing(accounting=False):
         return "not root: the test starts munged, slurmctld and slurmd itself"
     absent = [d for d in DAEMONS + ("sbatch", "squeue") if shutil.which(d) is None]
     if absent:
-        return f"{', '.join(absent)} not installed (workflow/install.sh system installs slurm-wlm and munge)"
+        return f"{', '.join(absent)} not installed (as root, `make test` installs them: workflow/install.sh slurmtest)"
     if accounting:
         absent = [d for d in ("slurmdbd", "sacctmgr", "mariadbd", "mariadb-install-db") if shutil.which(d) is None]
         if absent:
-            return f"{', '.join(absent)} not installed (workflow/install.sh system installs slurmdbd and mariadb-server)"
+            return f"{', '.join(absent)} not installed (as root, `make test` installs them: workflow/install.sh slurmtest)"
     if not all(f.is_file() for f in BUILD):
         return "the LIGGGHTS extension is not built (workflow/install.sh native)"
     return None

@@ -5,11 +5,39 @@
 #   workflow/install.sh openfoam build/openfoam/bin/interFoam, the patched interFoam that body-fitted
 #                                DNS meshes need (workflow/openfoam/patch_interfoam.sh); never fails the install
 #   workflow/install.sh native   the LIGGGHTS extension (fix wet/bridge) in build/
+#   workflow/install.sh slurmtest as root only (CI): SLURM, munge, slurmdbd and MariaDB for tests/test_slurm.py,
+#                                installed without starting their services (the test starts its own
+#                                daemons); skipped for other users, whose test then skips with the reason
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 cd "$here"
 
-APT_PACKAGES="openfoam liggghts libliggghts-dev liggghts-doc libopenmpi-dev openmpi-bin python3-venv cmake g++ make binutils slurm-wlm munge slurmdbd mariadb-server"
+APT_PACKAGES="openfoam liggghts libliggghts-dev liggghts-doc libopenmpi-dev openmpi-bin python3-venv cmake g++ make binutils"
+SLURM_TEST_PACKAGES="slurm-wlm munge slurmdbd mariadb-server"
+
+missing_packages() {
+  local missing=""
+  for p in "$@"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"
+  done
+  echo "$missing"
+}
+
+slurmtest() {
+  [ "$(id -u)" -eq 0 ] || return 0
+  local missing
+  missing=$(missing_packages $SLURM_TEST_PACKAGES)
+  [ -z "$missing" ] && return 0
+  echo "wetbridge: installing Debian packages for the SLURM test:$missing"
+  # no service of these packages is started (or enabled to start) by the installation
+  local rc=/usr/sbin/policy-rc.d had_rc=0
+  [ -e "$rc" ] && had_rc=1
+  [ "$had_rc" -eq 1 ] || { printf '#!/bin/sh\nexit 101\n' > "$rc"; chmod 755 "$rc"; }
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -qq
+  apt-get install -y -qq --no-install-recommends $missing || { [ "$had_rc" -eq 1 ] || rm -f "$rc"; exit 1; }
+  [ "$had_rc" -eq 1 ] || rm -f "$rc"
+}
 
 system() {
   local missing=""
