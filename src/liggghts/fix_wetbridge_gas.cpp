@@ -599,7 +599,9 @@ double FixWetbridgeGas::apply_A(const std::vector<double> &xv, std::vector<doubl
    M^-1 = A0^+, A0 the constant-coefficient periodic operator with the face coefficients of each
    direction replaced by their mean cbar_d: A0 = sum_d cbar_d (2 - S_d - S_d^-1), S_d the periodic
    shift. A0 is diagonalised exactly in the two shorter directions by real orthonormal Fourier bases
-   (dense n x n transforms, so any cell count); per pair of modes the rest is a constant-coefficient
+   (dense transforms, so any cell count, on the line folded by its real symmetry: the cos-type modes
+   from x_j + x_{n-j}, the sin modes from x_j - x_{n-j}, two blocks of about n/2 instead of one of
+   n, half the operations); per pair of modes the rest is a constant-coefficient
    periodic tridiagonal system along the longest direction t, a I - c (S + S^-1) with
    a = lambda + 2 c, factored as (c / alpha)(1 - alpha S)(1 - alpha S^-1), alpha + 1/alpha = a/c,
    and solved by two first-order periodic recursions. The mode pair (0, 0) (lambda = 0: the line
@@ -629,6 +631,20 @@ void fourier_basis(int n, std::vector<double> &Q, std::vector<double> &mu) {
     }
   }
 }
+
+/* modes reordered cos-type first (the constant, cos f = 1.., the alternating mode), then sin f = 1..:
+   the cos-type rows are even in j (Q[k][n - j] = Q[k][j]), the sin rows odd */
+void cos_sin_order(int n, std::vector<double> &Q, std::vector<double> &mu) {
+  std::vector<int> order(1, 0);
+  for (int k = 1; k < n; k += 2) order.push_back(k);
+  for (int k = 2; k < n; k += 2) order.push_back(k);
+  std::vector<double> Q2((size_t)n * n), mu2(n);
+  for (int r = 0; r < n; ++r) {
+    mu2[r] = mu[order[r]];
+    std::copy(&Q[(size_t)order[r] * n], &Q[(size_t)order[r] * n] + n, &Q2[(size_t)r * n]);
+  }
+  Q.swap(Q2); mu.swap(mu2);
+}
 }  // namespace
 
 void FixWetbridgeGas::spec_build() {
@@ -642,19 +658,35 @@ void FixWetbridgeGas::spec_build() {
   std::vector<double> Qa, Qb;
   fourier_basis(n[sa], Qa, smua);
   fourier_basis(n[sb], Qb, smub);
-  // transform coefficients P[j * m + k] of x_j in y_k: forward Q[k][j], inverse Q[j][k]; P2 doubled
-  auto coeffs = [](const std::vector<double> &Q, int m, std::vector<double> &Pf, std::vector<double> &Pi,
-                   std::vector<double> &Pf2, std::vector<double> &Pi2) {
-    Pf.resize((size_t)m * m); Pi.resize((size_t)m * m); Pf2.resize(2 * (size_t)m * m); Pi2.resize(2 * (size_t)m * m);
-    for (int j = 0; j < m; ++j)
-      for (int k = 0; k < m; ++k) {
-        const size_t e = (size_t)j * m + k;
-        Pf[e] = Q[(size_t)k * m + j]; Pi[e] = Q[e];
-        Pf2[2 * e] = Pf2[2 * e + 1] = Pf[e]; Pi2[2 * e] = Pi2[2 * e + 1] = Pi[e];
+  cos_sin_order(n[sa], Qa, smua);
+  cos_sin_order(n[sb], Qb, smub);
+  // folded line r: r_0 = x_0, r_j = x_j + x_{n-j} (j = 1..h), r_{h+1} = x_{n/2} (n even); then
+  // r_{ncos + j - 1} = x_j - x_{n-j}. Blocks P[j * mb + k]: the coefficient of input j in output k
+  auto blocks = [](const std::vector<double> &Q, int m, SpecDir &S) {
+    const int hh = (m - 1) / 2;
+    S.ncos = 1 + hh + (m % 2 == 0 ? 1 : 0);
+    S.nsin = hh;
+    auto jcos = [&](int r) { return r <= hh ? r : m / 2; };   // point j of folded cos entry r
+    for (int inv = 0; inv < 2; ++inv)
+      for (int sn = 0; sn < 2; ++sn) {
+        const int mb = sn ? S.nsin : S.ncos, mo = sn ? S.ncos : 0;
+        std::vector<double> &P = S.P[inv][sn], &P2 = S.P2[inv][sn];
+        P.assign((size_t)mb * mb, 0.0);
+        P2.assign(2 * (size_t)mb * mb, 0.0);
+        for (int j = 0; j < mb; ++j)
+          for (int k = 0; k < mb; ++k) {
+            // forward: mode mo + k from folded entry j; inverse: folded entry k from mode mo + j
+            const int mode = mo + (inv ? j : k), r = inv ? k : j;
+            const int pt = sn ? r + 1 : jcos(r);
+            const size_t e = (size_t)j * mb + k;
+            P[e] = Q[(size_t)mode * m + pt];
+            P2[2 * e] = P2[2 * e + 1] = P[e];
+          }
       }
   };
-  coeffs(Qa, n[sa], sPfa, sPia, sPfa2, sPia2);
-  coeffs(Qb, n[sb], sPfb, sPib, sPfb2, sPib2);
+  blocks(Qa, n[sa], sdir[0]);
+  blocks(Qb, n[sb], sdir[1]);
+  sfold.assign(nc, 0.0);
   std::vector<double> Qt, mut;
   fourier_basis(n[st], Qt, mut);
   const int m = n[st];
@@ -696,54 +728,109 @@ void FixWetbridgeGas::spec_setup() {
     }
 }
 
-/* y = Q x along direction d (Q n_d x n_d, mode-major), or Q^T x (the inverse). P[j * m + k]: the
-   coefficient of x_j in y_k, P2 the same with each entry twice (an SSE2 broadcast by one load).
-   Every y_k is summed over j in order from 0.0, whichever path (same result bitwise). */
+/* y = Q x along direction d (a or b; Q n_d x n_d, modes cos-type first), or Q^T x (the inverse):
+   fold the line, then the cos and the sin block (forward); the blocks, then unfold (inverse). Each
+   output of a block is summed over its inputs in order from 0.0, whichever path. */
 void FixWetbridgeGas::spec_transform(int d, bool inverse, const double *x, double *y) const {
   const int n[3] = {nx, ny, nz};
   const int m = n[d];
   if (m == 1) { if (x != y) std::copy(x, x + nc, y); return; }
   const int L = d == 0 ? 1 : d == 1 ? nx : nx * ny;   // stride of d
-  const int outer = nc / (m * L);
-  const double *P = (d == sa ? (inverse ? sPia : sPfa) : (inverse ? sPib : sPfb)).data();
-  if (d == 0) {
-    // rows: y[k], two k per SSE2 lane pair, eight k per block held in registers
+  const int outer = nc / (m * L), hh = (m - 1) / 2;
+  const SpecDir &S = sdir[d == sa ? 0 : 1];
+  const int iv = inverse ? 1 : 0;
+  double *r = sfold.data();
+  if (!inverse) {
     for (int o = 0; o < outer; ++o) {
-      const double *xr = x + (size_t)o * m;
-      double *yr = y + (size_t)o * m;
+      const double *xo = x + (size_t)o * m * L;
+      double *ro = r + (size_t)o * m * L;
+      for (int l = 0; l < L; ++l) ro[l] = xo[l];
+      for (int j = 1; j <= hh; ++j) {
+        const double *xa = xo + (size_t)j * L, *xb = xo + (size_t)(m - j) * L;
+        double *rc = ro + (size_t)j * L, *rs = ro + (size_t)(S.ncos + j - 1) * L;
+        for (int l = 0; l < L; ++l) { rc[l] = xa[l] + xb[l]; rs[l] = xa[l] - xb[l]; }
+      }
+      if (m % 2 == 0) {
+        const double *xa = xo + (size_t)(m / 2) * L;
+        double *rc = ro + (size_t)(hh + 1) * L;
+        for (int l = 0; l < L; ++l) rc[l] = xa[l];
+      }
+    }
+    spec_blocks(d, S.P[0][0].data(), S.P2[0][0].data(), S.ncos, 0, r, y);
+    if (S.nsin) spec_blocks(d, S.P[0][1].data(), S.P2[0][1].data(), S.nsin, S.ncos, r, y);
+    return;
+  }
+  spec_blocks(d, S.P[iv][0].data(), S.P2[iv][0].data(), S.ncos, 0, x, r);
+  if (S.nsin) spec_blocks(d, S.P[iv][1].data(), S.P2[iv][1].data(), S.nsin, S.ncos, x, r);
+  for (int o = 0; o < outer; ++o) {
+    const double *ro = r + (size_t)o * m * L;
+    double *yo = y + (size_t)o * m * L;
+    for (int l = 0; l < L; ++l) yo[l] = ro[l];
+    for (int j = 1; j <= hh; ++j) {
+      const double *rc = ro + (size_t)j * L, *rs = ro + (size_t)(S.ncos + j - 1) * L;
+      double *ya = yo + (size_t)j * L, *yb = yo + (size_t)(m - j) * L;
+      for (int l = 0; l < L; ++l) { ya[l] = rc[l] + rs[l]; yb[l] = rc[l] - rs[l]; }
+    }
+    if (m % 2 == 0) {
+      const double *rc = ro + (size_t)(hh + 1) * L;
+      double *ya = yo + (size_t)(m / 2) * L;
+      for (int l = 0; l < L; ++l) ya[l] = rc[l];
+    }
+  }
+}
+
+/* one dense block on every line along d: y[off + k] = sum_{j < mb} P[j * mb + k] x[off + j] (line
+   entries at stride L). P2: the same with each entry twice (an SSE2 broadcast by one load). */
+void FixWetbridgeGas::spec_blocks(int d, const double *P, const double *P2, int mb, int off, const double *x,
+                                  double *y) const {
+  const int n[3] = {nx, ny, nz};
+  const int m = n[d];
+  const int L = d == 0 ? 1 : d == 1 ? nx : nx * ny;
+  const int outer = nc / (m * L);
+  if (d == 0) {
+    // rows: y[k], two k per SSE2 lane pair, eight (then two) k per block held in registers
+    for (int o = 0; o < outer; ++o) {
+      const double *xr = x + (size_t)o * m + off;
+      double *yr = y + (size_t)o * m + off;
       int k = 0;
-      for (; k + 8 <= m; k += 8) {
+      for (; k + 8 <= mb; k += 8) {
         v2d a0 = {0.0, 0.0}, a1 = a0, a2 = a0, a3 = a0;
-        for (int j = 0; j < m; ++j) {
+        for (int j = 0; j < mb; ++j) {
           const v2d xb = {xr[j], xr[j]};
-          const double *pj = P + (size_t)j * m + k;
+          const double *pj = P + (size_t)j * mb + k;
           a0 += *(const v2du *)(pj) * xb; a1 += *(const v2du *)(pj + 2) * xb;
           a2 += *(const v2du *)(pj + 4) * xb; a3 += *(const v2du *)(pj + 6) * xb;
         }
         *(v2du *)(yr + k) = a0; *(v2du *)(yr + k + 2) = a1; *(v2du *)(yr + k + 4) = a2; *(v2du *)(yr + k + 6) = a3;
       }
-      for (; k < m; ++k) {
-        double s = 0.0;
-        for (int j = 0; j < m; ++j) s += P[(size_t)j * m + k] * xr[j];
-        sline[k] = s;
+      for (; k + 2 <= mb; k += 2) {
+        v2d a0 = {0.0, 0.0};
+        for (int j = 0; j < mb; ++j) {
+          const v2d xb = {xr[j], xr[j]};
+          a0 += *(const v2du *)(P + (size_t)j * mb + k) * xb;
+        }
+        *(v2du *)(yr + k) = a0;
       }
-      for (int kk = m - m % 8; kk < m; ++kk) yr[kk] = sline[kk];
+      for (; k < mb; ++k) {
+        double s = 0.0;
+        for (int j = 0; j < mb; ++j) s += P[(size_t)j * mb + k] * xr[j];
+        yr[k] = s;
+      }
     }
     return;
   }
   // lines across contiguous lanes: y[o][k][l] = sum_j P[j][k] x[o][j][l]; 4 k x 2 lanes per block
-  const double *P2 = (d == sa ? (inverse ? sPia2 : sPfa2) : (inverse ? sPib2 : sPfb2)).data();
   for (int o = 0; o < outer; ++o) {
-    const double *xo = x + (size_t)o * m * L;
-    double *yo = y + (size_t)o * m * L;
+    const double *xo = x + ((size_t)o * m + off) * L;
+    double *yo = y + ((size_t)o * m + off) * L;
     int k = 0;
-    for (; k + 4 <= m; k += 4) {
+    for (; k + 4 <= mb; k += 4) {
       int l = 0;
       for (; l + 2 <= L; l += 2) {
         v2d a0 = {0.0, 0.0}, a1 = a0, a2 = a0, a3 = a0;
-        for (int j = 0; j < m; ++j) {
+        for (int j = 0; j < mb; ++j) {
           const v2d xv = *(const v2du *)(xo + (size_t)j * L + l);
-          const double *pj = P2 + 2 * ((size_t)j * m + k);
+          const double *pj = P2 + 2 * ((size_t)j * mb + k);
           a0 += *(const v2du *)(pj) * xv; a1 += *(const v2du *)(pj + 2) * xv;
           a2 += *(const v2du *)(pj + 4) * xv; a3 += *(const v2du *)(pj + 6) * xv;
         }
@@ -753,15 +840,15 @@ void FixWetbridgeGas::spec_transform(int d, bool inverse, const double *x, doubl
       for (; l < L; ++l)
         for (int kk = k; kk < k + 4; ++kk) {
           double s = 0.0;
-          for (int j = 0; j < m; ++j) s += P[(size_t)j * m + kk] * xo[(size_t)j * L + l];
+          for (int j = 0; j < mb; ++j) s += P[(size_t)j * mb + kk] * xo[(size_t)j * L + l];
           yo[(size_t)kk * L + l] = s;
         }
     }
-    for (; k < m; ++k) {
+    for (; k < mb; ++k) {
       double *yk = yo + (size_t)k * L;
       for (int l = 0; l < L; ++l) yk[l] = 0.0;
-      for (int j = 0; j < m; ++j) {
-        const double pjk = P[(size_t)j * m + k];
+      for (int j = 0; j < mb; ++j) {
+        const double pjk = P[(size_t)j * mb + k];
         const double *xj = xo + (size_t)j * L;
         for (int l = 0; l < L; ++l) yk[l] += pjk * xj[l];
       }

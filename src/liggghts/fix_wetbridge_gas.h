@@ -86,8 +86,14 @@ class FixWetbridgeGas : public Fix {
   int st, sa, sb;                             // line-solve direction, the two transformed ones
   double scbar[3];                            // mean face coefficient per direction
   std::vector<double> smua, smub;             // Fourier eigenvalues along a, b
-  std::vector<double> sPfa, sPia, sPfb, sPib; // transform coefficients (forward, inverse) along a, b
-  std::vector<double> sPfa2, sPia2, sPfb2, sPib2;   // the same, each entry twice
+  // transform along a or b on the folded line (cos part: x_0, x_j + x_{n-j}, x_{n/2}; sin part:
+  // x_j - x_{n-j}): two dense blocks, cos (ncos x ncos) and sin (nsin x nsin)
+  struct SpecDir {
+    int ncos, nsin;
+    std::vector<double> P[2][2], P2[2][2];    // [inverse][sin block], P2 each entry twice
+  };
+  SpecDir sdir[2];                            // along a, b
+  mutable std::vector<double> sfold;          // folded field (work)
   std::vector<double> sG;                     // pseudo-inverse of 2 - S - S^-1 along t
   std::vector<double> salpha, sscale, sden;   // per mode pair (a, b)
   std::vector<double> sw, zv;                 // work
@@ -95,6 +101,7 @@ class FixWetbridgeGas : public Fix {
   void spec_build();
   void spec_setup();
   void spec_transform(int d, bool inverse, const double *x, double *y) const;
+  void spec_blocks(int d, const double *P, const double *P2, int mb, int off, const double *x, double *y) const;
   void spec_apply(const double *r, double *z);
   double apply_A(const std::vector<double> &x, std::vector<double> &y) const;
   void grad_c(const std::vector<double> &q, int c, double *g) const;
