@@ -1,5 +1,5 @@
-/* Pure kernels of the CFD-DEM gas phase (fix wetbridge/gas): the Beetstra drag law (scalar, and
-   two points per SSE2 operation) and the trilinear (cloud-in-cell) weights on a periodic
+/* Pure kernels of the CFD-DEM gas phase (fix wetbridge/gas): the Beetstra drag law (scalar, two
+   points per SSE2 operation, four per AVX2 operation where the CPU has AVX2) and the trilinear (cloud-in-cell) weights on a periodic
    cell-centred grid. The Python reference of the drag law is wetbridge.cfddem.drag; both are held
    equal by tests/vectors/drag.json. */
 #ifndef WETBRIDGE_CFD_KERNELS_H
@@ -17,6 +17,9 @@ namespace wetbridge {
 /* two doubles in one SSE2 register (baseline x86-64; GCC/Clang vector extension): +, -, *, / act
    per lane, rounding as the scalar operations (no FMA contraction without -mfma) */
 typedef double v2d __attribute__((vector_size(16)));
+/* four doubles in one AVX register: only inside functions compiled for AVX2 (target attribute),
+   called where the CPU has it (cpu_has_avx2) */
+typedef double v4d __attribute__((vector_size(32)));
 
 inline double wb_sqrt(double x) { return std::sqrt(x); }
 inline double wb_log(double x) { return std::log(x); }
@@ -24,6 +27,18 @@ inline double wb_exp(double x) { return std::exp(x); }
 inline v2d wb_sqrt(v2d x) { return _mm_sqrt_pd(x); }
 inline v2d wb_log(v2d x) { return _ZGVbN2v_log(x); }
 inline v2d wb_exp(v2d x) { return _ZGVbN2v_exp(x); }
+}  // namespace wetbridge
+// glibc libmvec, AVX2 variants (4 lanes)
+extern "C" wetbridge::v4d _ZGVdN4v_exp(wetbridge::v4d);
+extern "C" wetbridge::v4d _ZGVdN4v_log(wetbridge::v4d);
+namespace wetbridge {
+__attribute__((target("avx2"))) inline v4d wb_sqrt(v4d x) { return __builtin_ia32_sqrtpd256(x); }
+__attribute__((target("avx2"))) inline v4d wb_log(v4d x) { return _ZGVdN4v_log(x); }
+__attribute__((target("avx2"))) inline v4d wb_exp(v4d x) { return _ZGVdN4v_exp(x); }
+inline bool cpu_has_avx2() {
+  static const bool yes = __builtin_cpu_supports("avx2");
+  return yes;
+}
 
 /* Beetstra, van der Hoef & Kuipers (AIChE J. 53 (2007) 489), thesis Table 6.1:
    F = f_drag / (3 pi mu_g d_p U), U = (1 - phi)|u - v| the superficial slip, the drag
@@ -33,9 +48,13 @@ inline v2d wb_exp(v2d x) { return _ZGVbN2v_exp(x); }
    e = 1 - phi, b = (1 + 4 phi)/2, written with one log and two exp:
      Re^0.657 = exp(0.657 ln Re), 10^(3 phi) Re^-b = exp(3 phi ln 10 - b ln Re).
    Re = 0 gives its limit F0 without a branch (ln 0 = -inf: exp(-inf) = 0 in the numerator,
-   1 / (1 + exp(+inf)) = 0), so the same code runs per lane on vectors (T = v2d). */
+   1 / (1 + exp(+inf)) = 0), so the same code runs per lane on vectors (T = v2d, v4d; always
+   inlined, so that T = v4d is compiled inside its AVX2 caller). */
+// T = v4d: always inlined into AVX2 code, never called across the ABI that -Wpsabi notes (GCC
+// emits the note at the end of the translation unit, so it stays off in the files including this)
+#pragma GCC diagnostic ignored "-Wpsabi"
 template <class T>
-inline T beetstra_F_t(T phi, T Re) {
+inline __attribute__((always_inline)) T beetstra_F_t(T phi, T Re) {
   const T e = 1.0 - phi, e2 = e * e;
   const T F0 = 10.0 * phi / e2 + e2 * (1.0 + 1.5 * wb_sqrt(phi));
   const T lnRe = wb_log(Re);
@@ -47,10 +66,29 @@ inline T beetstra_F_t(T phi, T Re) {
 /* scalar: glibc's log and exp */
 inline double beetstra_F(double phi, double Re) { return beetstra_F_t<double>(phi, Re); }
 
-/* F[i] for i < n, two points per SSE2 operation: glibc's vector log and exp (libmvec, within 4
-   ulp of the scalar ones); each lane on its own (a point's F does not depend on its neighbours
-   in the batch), an odd last point in a padded lane */
-inline void beetstra_F_batch(int n, const double *phi, const double *Re, double *F) {
+/* F[i] for i < n, four points per AVX2 operation (glibc's AVX2 vector log and exp); each lane on its
+   own, the last n % 4 points in padded lanes */
+__attribute__((target("avx2"))) inline void beetstra_F_batch_avx2(int n, const double *phi, const double *Re, double *F) {
+  int i = 0;
+  for (; i + 4 <= n; i += 4) {
+    const v4d p = {phi[i], phi[i + 1], phi[i + 2], phi[i + 3]}, r = {Re[i], Re[i + 1], Re[i + 2], Re[i + 3]};
+    const v4d f = beetstra_F_t<v4d>(p, r);
+    F[i] = f[0]; F[i + 1] = f[1]; F[i + 2] = f[2]; F[i + 3] = f[3];
+  }
+  if (i < n) {
+    v4d p = {0.0, 0.0, 0.0, 0.0}, r = p;
+    for (int k = 0; i + k < n; ++k) { p[k] = phi[i + k]; r[k] = Re[i + k]; }
+    const v4d f = beetstra_F_t<v4d>(p, r);
+    for (int k = 0; i + k < n; ++k) F[i + k] = f[k];
+  }
+}
+
+/* F[i] for i < n: avx2 (default: where the CPU has AVX2) four points per operation, else two per
+   SSE2 operation (glibc's vector log and exp, libmvec: within 4 ulp of the scalar ones); either way
+   each lane on its own (a point's F does not depend on its neighbours in the batch), the last
+   points padded */
+inline void beetstra_F_batch(int n, const double *phi, const double *Re, double *F, bool avx2 = cpu_has_avx2()) {
+  if (avx2 && cpu_has_avx2()) { beetstra_F_batch_avx2(n, phi, Re, F); return; }
   int i = 0;
   for (; i + 2 <= n; i += 2) {
     const v2d p = {phi[i], phi[i + 1]}, r = {Re[i], Re[i + 1]};

@@ -15,6 +15,8 @@
        init_gas zero_momentum|rest   initial uniform gas velocity (default zero_momentum)
        vtk N prefix           legacy VTK of the gas field every N steps: prefix_<step>.vtk
        tol t                  pressure solve: max |continuity residual| * dt_g <= t (1e-6)
+       simd yes|no            drag law 4 particles per AVX2 operation (default yes, used only where
+                              the CPU has AVX2), else 2 per SSE2 operation; the same to round-off
 
    Model (docs/physics.md §10, "CFD-DEM gas phase (implementation)"):
    * Gas: volume-averaged continuity and momentum of unresolved CFD-DEM in the form where the
@@ -75,7 +77,7 @@ const int RESTART_VERSION = 2;
 
 FixWetbridgeGas::FixWetbridgeGas(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg), nx(0), ny(0), nz(0), nc(0), rho_g(-1.0), mu_g(-1.0), couple_every(0),
-      balance(true), frozen(false), zero_momentum(true), vtk_every(0), tol(1e-6), maxiter(2000),
+      balance(true), frozen(false), zero_momentum(true), simd(true), vtk_every(0), tol(1e-6), maxiter(2000),
       fheld(NULL), nmax(0), initialised(false), last_couple(-1), ncouple(0), nsteps(0),
       cpu_gas(0.0), cpu_cpl(0.0), cg_last(0) {
   grav[0] = grav[1] = grav[2] = 0.0;
@@ -87,6 +89,14 @@ FixWetbridgeGas::FixWetbridgeGas(LAMMPS *lmp, int narg, char **arg)
     const char *k = arg[iarg];
     auto need = [&](int n) {
       if (iarg + n >= narg) error->all(FLERR, "fix wetbridge/gas: missing value(s) after a keyword");
+    };
+    auto choice = [&](const char *t, const char *f, const char *msg) {   // a two-way keyword: t -> true
+      need(1);
+      const char *val = arg[iarg + 1];
+      iarg += 2;
+      if (strcmp(val, t) == 0) return true;
+      if (strcmp(val, f) != 0) error->all(FLERR, msg);
+      return false;
     };
     if (strcmp(k, "grid") == 0) {
       need(3);
@@ -113,29 +123,23 @@ FixWetbridgeGas::FixWetbridgeGas(LAMMPS *lmp, int narg, char **arg)
         iarg += 5;
       } else error->all(FLERR, "fix wetbridge/gas: pgrad must be 'balance' or 'fixed Gx Gy Gz'");
     } else if (strcmp(k, "frozen") == 0) {
-      need(1);
-      if (strcmp(arg[iarg + 1], "yes") == 0) frozen = true;
-      else if (strcmp(arg[iarg + 1], "no") == 0) frozen = false;
-      else error->all(FLERR, "fix wetbridge/gas: frozen must be yes or no");
-      iarg += 2;
+      frozen = choice("yes", "no", "fix wetbridge/gas: frozen must be yes or no");
     } else if (strcmp(k, "init_gas") == 0) {
-      need(1);
-      if (strcmp(arg[iarg + 1], "zero_momentum") == 0) zero_momentum = true;
-      else if (strcmp(arg[iarg + 1], "rest") == 0) zero_momentum = false;
-      else error->all(FLERR, "fix wetbridge/gas: init_gas must be zero_momentum or rest");
-      iarg += 2;
+      zero_momentum = choice("zero_momentum", "rest", "fix wetbridge/gas: init_gas must be zero_momentum or rest");
     } else if (strcmp(k, "vtk") == 0) {
       need(2);
       vtk_every = force->inumeric(FLERR, arg[iarg + 1]);
       vtk_prefix = arg[iarg + 2];
       if (vtk_every < 0) error->all(FLERR, "fix wetbridge/gas: vtk N must be >= 0");
       iarg += 3;
+    } else if (strcmp(k, "simd") == 0) {
+      simd = choice("yes", "no", "fix wetbridge/gas: simd must be yes or no");
     } else if (strcmp(k, "tol") == 0) {
       need(1); tol = force->numeric(FLERR, arg[iarg + 1]); iarg += 2;
       if (!(tol > 0.0)) error->all(FLERR, "fix wetbridge/gas: tol must be > 0");
     } else {
       char msg[256];
-      snprintf(msg, sizeof msg, "fix wetbridge/gas: unknown keyword '%s' (grid rho_g mu_g couple_every gravity pgrad frozen init_gas vtk tol)", k);
+      snprintf(msg, sizeof msg, "fix wetbridge/gas: unknown keyword '%s' (grid rho_g mu_g couple_every gravity pgrad frozen init_gas vtk tol simd)", k);
       error->all(FLERR, msg);
     }
   }
@@ -148,6 +152,7 @@ FixWetbridgeGas::FixWetbridgeGas(LAMMPS *lmp, int narg, char **arg)
     error->all(FLERR, "fix wetbridge/gas: the box must be periodic in x, y and z");
   if (domain->triclinic) error->all(FLERR, "fix wetbridge/gas: triclinic boxes are not supported");
 
+  simd = simd && wetbridge::cpu_has_avx2();
   nc = nx * ny * nz;
   for (int d = 0; d < 3; ++d) lo[d] = domain->boxlo[d];
   h[0] = domain->prd[0] / nx; h[1] = domain->prd[1] / ny; h[2] = domain->prd[2] / nz;
@@ -332,8 +337,8 @@ void FixWetbridgeGas::couple() {
   double *dc = dep.data(), *tail = dc + 5 * (size_t)nc;
   double *gc4 = gath.data();
   for (int c = 0; c < nc; ++c) { gc4[4 * c] = eps[c]; gc4[4 * c + 1] = u[0][c]; gc4[4 * c + 2] = u[1][c]; gc4[4 * c + 3] = u[2][c]; }
-  // blocks of particles: gather and Re per particle, the drag law two particles per SSE2
-  // operation (wetbridge::beetstra_F_batch), then the deposit
+  // blocks of particles: gather and Re per particle, the drag law four particles per AVX2 (simd)
+  // or two per SSE2 operation (wetbridge::beetstra_F_batch), then the deposit
   const int B = 128;
   double bphi[B], bRe[B], bF[B];
   for (int i0 = 0; i0 < nlocal; i0 += B) {
@@ -358,7 +363,7 @@ void FixWetbridgeGas::couple() {
       bphi[b] = phi;
       bRe[b] = wetbridge::beetstra_Re(phi, slip, 2.0 * radius[i], rho_g, mu_g);
     }
-    wetbridge::beetstra_F_batch(nb, bphi, bRe, bF);
+    wetbridge::beetstra_F_batch(nb, bphi, bRe, bF, simd);
     for (int b = 0; b < nb; ++b) {
       const int i = i0 + b;
       if (!(mask[i] & groupbit)) { Kp[i] = 0.0; continue; }

@@ -49,6 +49,7 @@ class FixWetbridgeGas : public Fix {
   bool balance;
   double gfix[3];
   bool frozen, zero_momentum;
+  bool simd;                                  // drag law 4 particles per AVX2 operation
   int vtk_every;
   std::string vtk_prefix;
   double tol;
