@@ -227,15 +227,16 @@ def test_one_and_two_ranks_agree(tmp_path):
 
 
 @needs_ext
-def test_simd_and_sse2_drag_agree(tmp_path):
-    """the drag law 4 particles per AVX2 operation (simd yes, the default where the CPU has AVX2)
-    and 2 per SSE2 operation (simd no): glibc's vector log/exp variants agree within 4 ulp, so
-    round-off only: 1e-9 of the velocity scale (0.3 m/s) over 500 steps, as 1 vs 2 ranks"""
+def test_simd_and_sse2_paths_agree(tmp_path):
+    """the particle passes (gather, drag law, deposit, force) 4 doubles per AVX2 operation (simd
+    yes, the default where the CPU has AVX2) and 2 per SSE2 operation (simd no): the passes do the
+    same per-lane arithmetic, glibc's vector log/exp variants agree within 4 ulp, so round-off
+    only: 1e-9 of the velocity scale (0.3 m/s) over 500 steps, as 1 vs 2 ranks"""
     sse2 = _thermo_checked(_run(tmp_path, "sse2", _bed(500, gas_extra="simd no")))
     simd = _thermo_checked(_run(tmp_path, "simd", _bed(500, gas_extra="simd yes")))
     assert sse2.shape == simd.shape
     np.testing.assert_allclose(simd[:, 1:8], sse2[:, 1:8], rtol=0, atol=0.3e-9)
-    print(f"simd vs SSE2 drag: max |dv| {np.abs(simd[:, 1:8] - sse2[:, 1:8]).max():.2e} m/s")
+    print(f"simd vs SSE2: max |dv| {np.abs(simd[:, 1:8] - sse2[:, 1:8]).max():.2e} m/s")
 
 
 @needs_ext

@@ -54,7 +54,7 @@ inline bool cpu_has_avx2() {
 // emits the note at the end of the translation unit, so it stays off in the files including this)
 #pragma GCC diagnostic ignored "-Wpsabi"
 template <class T>
-inline __attribute__((always_inline)) T beetstra_F_t(T phi, T Re) {
+inline __attribute__((always_inline)) T beetstra_F_t(const T &phi, const T &Re) {
   const T e = 1.0 - phi, e2 = e * e;
   const T F0 = 10.0 * phi / e2 + e2 * (1.0 + 1.5 * wb_sqrt(phi));
   const T lnRe = wb_log(Re);

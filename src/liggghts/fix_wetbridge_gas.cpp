@@ -15,8 +15,9 @@
        init_gas zero_momentum|rest   initial uniform gas velocity (default zero_momentum)
        vtk N prefix           legacy VTK of the gas field every N steps: prefix_<step>.vtk
        tol t                  pressure solve: max |continuity residual| * dt_g <= t (1e-6)
-       simd yes|no            drag law 4 particles per AVX2 operation (default yes, used only where
-                              the CPU has AVX2), else 2 per SSE2 operation; the same to round-off
+       simd yes|no            particle passes (gather, drag law, deposit, force) 4 doubles per AVX2
+                              operation (default yes, used only where the CPU has AVX2), else 2 per
+                              SSE2 operation; the same to round-off
 
    Model (docs/physics.md §10, "CFD-DEM gas phase (implementation)"):
    * Gas: volume-averaged continuity and momentum of unresolved CFD-DEM in the form where the
@@ -326,17 +327,41 @@ void FixWetbridgeGas::apply_held() {
     if (mask[i] & groupbit) { f[i][0] += fheld[i][0]; f[i][1] += fheld[i][1]; f[i][2] += fheld[i][2]; }
 }
 
-void FixWetbridgeGas::couple() {
-  const double t0 = cpu_now();
+/* the particle passes, on vectors V of two (SSE2) or four (AVX2) doubles: the same arithmetic per
+   lane in the same order whichever V (bitwise the same results); always inlined, so that the AVX2
+   callers compile them with AVX2 */
+namespace {
+template <class V> inline __attribute__((always_inline)) V loadu(const double *p) {
+  V x;
+  memcpy(&x, p, sizeof x);
+  return x;
+}
+template <class V> inline __attribute__((always_inline)) void storeu(double *p, const V &x) { memcpy(p, &x, sizeof x); }
+/* out[0 .. N L) = sum over the 8 corners q of w[q] g[stride cell[q] + (0 .. N L)] */
+template <class V, int N>
+inline __attribute__((always_inline)) void gather8(const double *g, int stride, const int *cell, const double *w, double *out) {
+  const int L = sizeof(V) / sizeof(double);
+  V acc[N];
+  for (int n = 0; n < N; ++n) acc[n] = V{};
+  for (int q = 0; q < 8; ++q) {
+    const V wq = V{} + w[q];
+    const double *gq = g + stride * cell[q];
+    for (int n = 0; n < N; ++n) acc[n] += wq * loadu<V>(gq + n * L);
+  }
+  for (int n = 0; n < N; ++n) storeu<V>(out + n * L, acc[n]);
+}
+}  // namespace
+
+/* per particle: the cell weights (kept for the force pass), eps and u gathered, Re; per block of
+   particles the drag law; per particle K and the deposit of V_p, K, K v on its 8 cells (5 per
+   cell: w V_p, w K, (w K) v) and the totals in tail */
+template <class V>
+inline __attribute__((always_inline)) void FixWetbridgeGas::deposit_pass(double *tail) {
+  const int L = sizeof(V) / sizeof(double);
   double **x = atom->x, **v = atom->v, *radius = atom->radius, *rmass = atom->rmass;
   const int nlocal = atom->nlocal, *mask = atom->mask;
-  const double Vc = h[0] * h[1] * h[2];
-  if ((int)Kp.size() < nlocal) { Kp.resize(nlocal); wcell.resize(8 * (size_t)nlocal); wwt.resize(8 * (size_t)nlocal); }
-  std::fill(dep.begin(), dep.end(), 0.0);
-  // per cell interleaved (one cache line per cell visit): deposit V, K, K v; gathered eps, u
-  double *dc = dep.data(), *tail = dc + 5 * (size_t)nc;
-  double *gc4 = gath.data();
-  for (int c = 0; c < nc; ++c) { gc4[4 * c] = eps[c]; gc4[4 * c + 1] = u[0][c]; gc4[4 * c + 2] = u[1][c]; gc4[4 * c + 3] = u[2][c]; }
+  double *dc = dep.data();
+  const double *gc4 = gath.data();
   // blocks of particles: gather and Re per particle, the drag law four particles per AVX2 (simd)
   // or two per SSE2 operation (wetbridge::beetstra_F_batch), then the deposit
   const int B = 128;
@@ -350,20 +375,15 @@ void FixWetbridgeGas::couple() {
       double *w = &wwt[8 * (size_t)i];
       weights(x[i], cell, w);
       const double *vi = v[i];
-      v2d eu = {0.0, 0.0}, uyz = {0.0, 0.0};           // (eps, ux), (uy, uz) at the particle
-      for (int q = 0; q < 8; ++q) {
-        const v2d *g = (const v2d *)(gc4 + 4 * cell[q]);
-        const v2d wq = {w[q], w[q]};
-        eu += wq * g[0];
-        uyz += wq * g[1];
-      }
-      const double sx = eu[1] - vi[0], sy = uyz[0] - vi[1], sz = uyz[1] - vi[2];
+      double g[4];                              // eps, ux, uy, uz at the particle
+      gather8<V, 4 / L>(gc4, 4, cell, w, g);
+      const double sx = g[1] - vi[0], sy = g[2] - vi[1], sz = g[3] - vi[2];
       const double slip = std::sqrt(sx * sx + sy * sy + sz * sz);
-      const double phi = std::min(std::max(1.0 - eu[0], 0.0), 0.95);
+      const double phi = std::min(std::max(1.0 - g[0], 0.0), 0.95);
       bphi[b] = phi;
       bRe[b] = wetbridge::beetstra_Re(phi, slip, 2.0 * radius[i], rho_g, mu_g);
     }
-    wetbridge::beetstra_F_batch(nb, bphi, bRe, bF, simd);
+    wetbridge::beetstra_F_batch(nb, bphi, bRe, bF, L == 4);
     for (int b = 0; b < nb; ++b) {
       const int i = i0 + b;
       if (!(mask[i] & groupbit)) { Kp[i] = 0.0; continue; }
@@ -373,14 +393,14 @@ void FixWetbridgeGas::couple() {
       const double d = 2.0 * radius[i], Vp = M_PI / 6.0 * d * d * d;
       const double K = wetbridge::beetstra_K_of_F(bphi[b], d, mu_g, bF[b]);
       Kp[i] = K;
-      const v2d VK = {Vp, K}, vxy = {vi[0], vi[1]};
+      // the first 4 of a cell's 5: (w (Vp, K, K, K)) (1, 1, vx, vy), the 5th (w K) vz
+      const double m1[4] = {Vp, K, K, K}, m2[4] = {1.0, 1.0, vi[0], vi[1]};
       for (int q = 0; q < 8; ++q) {
         double *o = dc + 5 * cell[q];
-        const v2d wq = {w[q], w[q]};
-        const v2d wVK = wq * VK;                        // (w Vp, w K)
-        *(v2du *)o += wVK;
-        *(v2du *)(o + 2) += wVK[1] * vxy;
-        o[4] += wVK[1] * vi[2];
+        const V wq = V{} + w[q];
+        for (int n = 0; n < 4 / L; ++n)
+          storeu<V>(o + n * L, loadu<V>(o + n * L) + (wq * loadu<V>(m1 + n * L)) * loadu<V>(m2 + n * L));
+        o[4] += (w[q] * K) * vi[2];
       }
       const double m = rmass[i];
       tail[0] += m; tail[1] += Vp;
@@ -389,6 +409,38 @@ void FixWetbridgeGas::couple() {
       tail[6] += 1.0;
     }
   }
+}
+__attribute__((target("avx2"))) void FixWetbridgeGas::deposit_pass_avx2(double *tail) { deposit_pass<wetbridge::v4d>(tail); }
+
+/* per particle: u and grad p' at the particle from the new gas field (the deposit's weights), the
+   force F_i = K_i (u - v_i) - V_p (G + grad p') held */
+template <class V>
+inline __attribute__((always_inline)) void FixWetbridgeGas::force_pass() {
+  const int L = sizeof(V) / sizeof(double);
+  double **v = atom->v, *radius = atom->radius;
+  const int nlocal = atom->nlocal, *mask = atom->mask;
+  const double *gc8 = gath.data();
+  for (int i = 0; i < nlocal; ++i) {
+    if (!(mask[i] & groupbit)) { fheld[i][0] = fheld[i][1] = fheld[i][2] = 0.0; continue; }
+    const double d = 2.0 * radius[i], Vp = M_PI / 6.0 * d * d * d;
+    double g[8];                                // ux, uy, uz, gpx, gpy, gpz (, 2 unused)
+    gather8<V, (6 + L - 1) / L>(gc8, 8, &wcell[8 * (size_t)i], &wwt[8 * (size_t)i], g);
+    for (int k = 0; k < 3; ++k) fheld[i][k] = Kp[i] * (g[k] - v[i][k]) - Vp * (G[k] + g[3 + k]);
+  }
+}
+__attribute__((target("avx2"))) void FixWetbridgeGas::force_pass_avx2() { force_pass<wetbridge::v4d>(); }
+
+void FixWetbridgeGas::couple() {
+  const double t0 = cpu_now();
+  const int nlocal = atom->nlocal;
+  const double Vc = h[0] * h[1] * h[2];
+  if ((int)Kp.size() < nlocal) { Kp.resize(nlocal); wcell.resize(8 * (size_t)nlocal); wwt.resize(8 * (size_t)nlocal); }
+  std::fill(dep.begin(), dep.end(), 0.0);
+  // per cell interleaved (one cache line per cell visit): deposit V, K, K v; gathered eps, u
+  double *dc = dep.data(), *tail = dc + 5 * (size_t)nc;
+  double *gc4 = gath.data();
+  for (int c = 0; c < nc; ++c) { gc4[4 * c] = eps[c]; gc4[4 * c + 1] = u[0][c]; gc4[4 * c + 2] = u[1][c]; gc4[4 * c + 3] = u[2][c]; }
+  if (simd) deposit_pass_avx2(tail); else deposit_pass<v2d>(tail);
   MPI_Allreduce(MPI_IN_PLACE, dep.data(), (int)dep.size(), MPI_DOUBLE, MPI_SUM, world);
   const double t1 = cpu_now();
 
@@ -413,20 +465,7 @@ void FixWetbridgeGas::couple() {
   double *gc8 = gath.data();
   for (int c = 0; c < nc; ++c)
     for (int k = 0; k < 3; ++k) { gc8[8 * c + k] = u[k][c]; gc8[8 * c + 3 + k] = gpd[k][c]; }
-  for (int i = 0; i < nlocal; ++i) {
-    if (!(mask[i] & groupbit)) { fheld[i][0] = fheld[i][1] = fheld[i][2] = 0.0; continue; }
-    const double d = 2.0 * radius[i], Vp = M_PI / 6.0 * d * d * d;
-    const int *cell = &wcell[8 * (size_t)i];
-    const double *w = &wwt[8 * (size_t)i];
-    v2d a = {0.0, 0.0}, b = {0.0, 0.0}, c2 = {0.0, 0.0};   // (ux, uy), (uz, gpx), (gpy, gpz)
-    for (int q = 0; q < 8; ++q) {
-      const v2d *g = (const v2d *)(gc8 + 8 * cell[q]);
-      const v2d wq = {w[q], w[q]};
-      a += wq * g[0]; b += wq * g[1]; c2 += wq * g[2];
-    }
-    const double ug[3] = {a[0], a[1], b[0]}, gp[3] = {b[1], c2[0], c2[1]};
-    for (int k = 0; k < 3; ++k) fheld[i][k] = Kp[i] * (ug[k] - v[i][k]) - Vp * (G[k] + gp[k]);
-  }
+  if (simd) force_pass_avx2(); else force_pass<v2d>();
   const double t3 = cpu_now();
   cpu_cpl += (t1 - t0) + (t3 - t2);
   cpu_gas += t2 - t1;

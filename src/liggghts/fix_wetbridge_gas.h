@@ -49,7 +49,7 @@ class FixWetbridgeGas : public Fix {
   bool balance;
   double gfix[3];
   bool frozen, zero_momentum;
-  bool simd;                                  // drag law 4 particles per AVX2 operation
+  bool simd;                                  // particle passes 4 doubles per AVX2 operation
   int vtk_every;
   std::string vtk_prefix;
   double tol;
@@ -79,6 +79,10 @@ class FixWetbridgeGas : public Fix {
 
   void init_gas();
   void couple();
+  template <class V> void deposit_pass(double *tail);   // the particle passes (see the .cpp)
+  template <class V> void force_pass();
+  void deposit_pass_avx2(double *tail);
+  void force_pass_avx2();
   void gas_step(double vol_p, double mass_p);
   void apply_held();
   void remove_half_step_offset();
