@@ -15,6 +15,9 @@
        init_gas zero_momentum|rest   initial uniform gas velocity (default zero_momentum)
        vtk N prefix           legacy VTK of the gas field every N steps: prefix_<step>.vtk
        tol t                  pressure solve: max |continuity residual| * dt_g <= t (1e-6)
+       simd yes|no            particle passes (gather, drag law, deposit, force) 4 doubles per AVX2
+                              operation (default yes, used only where the CPU has AVX2), else 2 per
+                              SSE2 operation; the same to round-off
 
    Model (docs/physics.md §10, "CFD-DEM gas phase (implementation)"):
    * Gas: volume-averaged continuity and momentum of unresolved CFD-DEM in the form where the
@@ -75,7 +78,7 @@ const int RESTART_VERSION = 2;
 
 FixWetbridgeGas::FixWetbridgeGas(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg), nx(0), ny(0), nz(0), nc(0), rho_g(-1.0), mu_g(-1.0), couple_every(0),
-      balance(true), frozen(false), zero_momentum(true), vtk_every(0), tol(1e-6), maxiter(2000),
+      balance(true), frozen(false), zero_momentum(true), simd(true), vtk_every(0), tol(1e-6), maxiter(2000),
       fheld(NULL), nmax(0), initialised(false), last_couple(-1), ncouple(0), nsteps(0),
       cpu_gas(0.0), cpu_cpl(0.0), cg_last(0) {
   grav[0] = grav[1] = grav[2] = 0.0;
@@ -87,6 +90,14 @@ FixWetbridgeGas::FixWetbridgeGas(LAMMPS *lmp, int narg, char **arg)
     const char *k = arg[iarg];
     auto need = [&](int n) {
       if (iarg + n >= narg) error->all(FLERR, "fix wetbridge/gas: missing value(s) after a keyword");
+    };
+    auto choice = [&](const char *t, const char *f, const char *msg) {   // a two-way keyword: t -> true
+      need(1);
+      const char *val = arg[iarg + 1];
+      iarg += 2;
+      if (strcmp(val, t) == 0) return true;
+      if (strcmp(val, f) != 0) error->all(FLERR, msg);
+      return false;
     };
     if (strcmp(k, "grid") == 0) {
       need(3);
@@ -113,29 +124,23 @@ FixWetbridgeGas::FixWetbridgeGas(LAMMPS *lmp, int narg, char **arg)
         iarg += 5;
       } else error->all(FLERR, "fix wetbridge/gas: pgrad must be 'balance' or 'fixed Gx Gy Gz'");
     } else if (strcmp(k, "frozen") == 0) {
-      need(1);
-      if (strcmp(arg[iarg + 1], "yes") == 0) frozen = true;
-      else if (strcmp(arg[iarg + 1], "no") == 0) frozen = false;
-      else error->all(FLERR, "fix wetbridge/gas: frozen must be yes or no");
-      iarg += 2;
+      frozen = choice("yes", "no", "fix wetbridge/gas: frozen must be yes or no");
     } else if (strcmp(k, "init_gas") == 0) {
-      need(1);
-      if (strcmp(arg[iarg + 1], "zero_momentum") == 0) zero_momentum = true;
-      else if (strcmp(arg[iarg + 1], "rest") == 0) zero_momentum = false;
-      else error->all(FLERR, "fix wetbridge/gas: init_gas must be zero_momentum or rest");
-      iarg += 2;
+      zero_momentum = choice("zero_momentum", "rest", "fix wetbridge/gas: init_gas must be zero_momentum or rest");
     } else if (strcmp(k, "vtk") == 0) {
       need(2);
       vtk_every = force->inumeric(FLERR, arg[iarg + 1]);
       vtk_prefix = arg[iarg + 2];
       if (vtk_every < 0) error->all(FLERR, "fix wetbridge/gas: vtk N must be >= 0");
       iarg += 3;
+    } else if (strcmp(k, "simd") == 0) {
+      simd = choice("yes", "no", "fix wetbridge/gas: simd must be yes or no");
     } else if (strcmp(k, "tol") == 0) {
       need(1); tol = force->numeric(FLERR, arg[iarg + 1]); iarg += 2;
       if (!(tol > 0.0)) error->all(FLERR, "fix wetbridge/gas: tol must be > 0");
     } else {
       char msg[256];
-      snprintf(msg, sizeof msg, "fix wetbridge/gas: unknown keyword '%s' (grid rho_g mu_g couple_every gravity pgrad frozen init_gas vtk tol)", k);
+      snprintf(msg, sizeof msg, "fix wetbridge/gas: unknown keyword '%s' (grid rho_g mu_g couple_every gravity pgrad frozen init_gas vtk tol simd)", k);
       error->all(FLERR, msg);
     }
   }
@@ -148,6 +153,7 @@ FixWetbridgeGas::FixWetbridgeGas(LAMMPS *lmp, int narg, char **arg)
     error->all(FLERR, "fix wetbridge/gas: the box must be periodic in x, y and z");
   if (domain->triclinic) error->all(FLERR, "fix wetbridge/gas: triclinic boxes are not supported");
 
+  simd = simd && wetbridge::cpu_has_avx2();
   nc = nx * ny * nz;
   for (int d = 0; d < 3; ++d) lo[d] = domain->boxlo[d];
   h[0] = domain->prd[0] / nx; h[1] = domain->prd[1] / ny; h[2] = domain->prd[2] / nz;
@@ -321,19 +327,43 @@ void FixWetbridgeGas::apply_held() {
     if (mask[i] & groupbit) { f[i][0] += fheld[i][0]; f[i][1] += fheld[i][1]; f[i][2] += fheld[i][2]; }
 }
 
-void FixWetbridgeGas::couple() {
-  const double t0 = cpu_now();
+/* the particle passes, on vectors V of two (SSE2) or four (AVX2) doubles: the same arithmetic per
+   lane in the same order whichever V (bitwise the same results); always inlined, so that the AVX2
+   callers compile them with AVX2 */
+namespace {
+template <class V> inline __attribute__((always_inline)) V loadu(const double *p) {
+  V x;
+  memcpy(&x, p, sizeof x);
+  return x;
+}
+template <class V> inline __attribute__((always_inline)) void storeu(double *p, const V &x) { memcpy(p, &x, sizeof x); }
+/* out[0 .. N L) = sum over the 8 corners q of w[q] g[stride cell[q] + (0 .. N L)] */
+template <class V, int N>
+inline __attribute__((always_inline)) void gather8(const double *g, int stride, const int *cell, const double *w, double *out) {
+  const int L = sizeof(V) / sizeof(double);
+  V acc[N];
+  for (int n = 0; n < N; ++n) acc[n] = V{};
+  for (int q = 0; q < 8; ++q) {
+    const V wq = V{} + w[q];
+    const double *gq = g + stride * cell[q];
+    for (int n = 0; n < N; ++n) acc[n] += wq * loadu<V>(gq + n * L);
+  }
+  for (int n = 0; n < N; ++n) storeu<V>(out + n * L, acc[n]);
+}
+}  // namespace
+
+/* per particle: the cell weights (kept for the force pass), eps and u gathered, Re; per block of
+   particles the drag law; per particle K and the deposit of V_p, K, K v on its 8 cells (5 per
+   cell: w V_p, w K, (w K) v) and the totals in tail */
+template <class V>
+inline __attribute__((always_inline)) void FixWetbridgeGas::deposit_pass(double *tail) {
+  const int L = sizeof(V) / sizeof(double);
   double **x = atom->x, **v = atom->v, *radius = atom->radius, *rmass = atom->rmass;
   const int nlocal = atom->nlocal, *mask = atom->mask;
-  const double Vc = h[0] * h[1] * h[2];
-  if ((int)Kp.size() < nlocal) { Kp.resize(nlocal); wcell.resize(8 * (size_t)nlocal); wwt.resize(8 * (size_t)nlocal); }
-  std::fill(dep.begin(), dep.end(), 0.0);
-  // per cell interleaved (one cache line per cell visit): deposit V, K, K v; gathered eps, u
-  double *dc = dep.data(), *tail = dc + 5 * (size_t)nc;
-  double *gc4 = gath.data();
-  for (int c = 0; c < nc; ++c) { gc4[4 * c] = eps[c]; gc4[4 * c + 1] = u[0][c]; gc4[4 * c + 2] = u[1][c]; gc4[4 * c + 3] = u[2][c]; }
-  // blocks of particles: gather and Re per particle, the drag law two particles per SSE2
-  // operation (wetbridge::beetstra_F_batch), then the deposit
+  double *dc = dep.data();
+  const double *gc4 = gath.data();
+  // blocks of particles: gather and Re per particle, the drag law four particles per AVX2 (simd)
+  // or two per SSE2 operation (wetbridge::beetstra_F_batch), then the deposit
   const int B = 128;
   double bphi[B], bRe[B], bF[B];
   for (int i0 = 0; i0 < nlocal; i0 += B) {
@@ -345,20 +375,15 @@ void FixWetbridgeGas::couple() {
       double *w = &wwt[8 * (size_t)i];
       weights(x[i], cell, w);
       const double *vi = v[i];
-      v2d eu = {0.0, 0.0}, uyz = {0.0, 0.0};           // (eps, ux), (uy, uz) at the particle
-      for (int q = 0; q < 8; ++q) {
-        const v2d *g = (const v2d *)(gc4 + 4 * cell[q]);
-        const v2d wq = {w[q], w[q]};
-        eu += wq * g[0];
-        uyz += wq * g[1];
-      }
-      const double sx = eu[1] - vi[0], sy = uyz[0] - vi[1], sz = uyz[1] - vi[2];
+      double g[4];                              // eps, ux, uy, uz at the particle
+      gather8<V, 4 / L>(gc4, 4, cell, w, g);
+      const double sx = g[1] - vi[0], sy = g[2] - vi[1], sz = g[3] - vi[2];
       const double slip = std::sqrt(sx * sx + sy * sy + sz * sz);
-      const double phi = std::min(std::max(1.0 - eu[0], 0.0), 0.95);
+      const double phi = std::min(std::max(1.0 - g[0], 0.0), 0.95);
       bphi[b] = phi;
       bRe[b] = wetbridge::beetstra_Re(phi, slip, 2.0 * radius[i], rho_g, mu_g);
     }
-    wetbridge::beetstra_F_batch(nb, bphi, bRe, bF);
+    wetbridge::beetstra_F_batch(nb, bphi, bRe, bF, L == 4);
     for (int b = 0; b < nb; ++b) {
       const int i = i0 + b;
       if (!(mask[i] & groupbit)) { Kp[i] = 0.0; continue; }
@@ -368,14 +393,14 @@ void FixWetbridgeGas::couple() {
       const double d = 2.0 * radius[i], Vp = M_PI / 6.0 * d * d * d;
       const double K = wetbridge::beetstra_K_of_F(bphi[b], d, mu_g, bF[b]);
       Kp[i] = K;
-      const v2d VK = {Vp, K}, vxy = {vi[0], vi[1]};
+      // the first 4 of a cell's 5: (w (Vp, K, K, K)) (1, 1, vx, vy), the 5th (w K) vz
+      const double m1[4] = {Vp, K, K, K}, m2[4] = {1.0, 1.0, vi[0], vi[1]};
       for (int q = 0; q < 8; ++q) {
         double *o = dc + 5 * cell[q];
-        const v2d wq = {w[q], w[q]};
-        const v2d wVK = wq * VK;                        // (w Vp, w K)
-        *(v2du *)o += wVK;
-        *(v2du *)(o + 2) += wVK[1] * vxy;
-        o[4] += wVK[1] * vi[2];
+        const V wq = V{} + w[q];
+        for (int n = 0; n < 4 / L; ++n)
+          storeu<V>(o + n * L, loadu<V>(o + n * L) + (wq * loadu<V>(m1 + n * L)) * loadu<V>(m2 + n * L));
+        o[4] += (w[q] * K) * vi[2];
       }
       const double m = rmass[i];
       tail[0] += m; tail[1] += Vp;
@@ -384,6 +409,38 @@ void FixWetbridgeGas::couple() {
       tail[6] += 1.0;
     }
   }
+}
+__attribute__((target("avx2"))) void FixWetbridgeGas::deposit_pass_avx2(double *tail) { deposit_pass<wetbridge::v4d>(tail); }
+
+/* per particle: u and grad p' at the particle from the new gas field (the deposit's weights), the
+   force F_i = K_i (u - v_i) - V_p (G + grad p') held */
+template <class V>
+inline __attribute__((always_inline)) void FixWetbridgeGas::force_pass() {
+  const int L = sizeof(V) / sizeof(double);
+  double **v = atom->v, *radius = atom->radius;
+  const int nlocal = atom->nlocal, *mask = atom->mask;
+  const double *gc8 = gath.data();
+  for (int i = 0; i < nlocal; ++i) {
+    if (!(mask[i] & groupbit)) { fheld[i][0] = fheld[i][1] = fheld[i][2] = 0.0; continue; }
+    const double d = 2.0 * radius[i], Vp = M_PI / 6.0 * d * d * d;
+    double g[8];                                // ux, uy, uz, gpx, gpy, gpz (, 2 unused)
+    gather8<V, (6 + L - 1) / L>(gc8, 8, &wcell[8 * (size_t)i], &wwt[8 * (size_t)i], g);
+    for (int k = 0; k < 3; ++k) fheld[i][k] = Kp[i] * (g[k] - v[i][k]) - Vp * (G[k] + g[3 + k]);
+  }
+}
+__attribute__((target("avx2"))) void FixWetbridgeGas::force_pass_avx2() { force_pass<wetbridge::v4d>(); }
+
+void FixWetbridgeGas::couple() {
+  const double t0 = cpu_now();
+  const int nlocal = atom->nlocal;
+  const double Vc = h[0] * h[1] * h[2];
+  if ((int)Kp.size() < nlocal) { Kp.resize(nlocal); wcell.resize(8 * (size_t)nlocal); wwt.resize(8 * (size_t)nlocal); }
+  std::fill(dep.begin(), dep.end(), 0.0);
+  // per cell interleaved (one cache line per cell visit): deposit V, K, K v; gathered eps, u
+  double *dc = dep.data(), *tail = dc + 5 * (size_t)nc;
+  double *gc4 = gath.data();
+  for (int c = 0; c < nc; ++c) { gc4[4 * c] = eps[c]; gc4[4 * c + 1] = u[0][c]; gc4[4 * c + 2] = u[1][c]; gc4[4 * c + 3] = u[2][c]; }
+  if (simd) deposit_pass_avx2(tail); else deposit_pass<v2d>(tail);
   MPI_Allreduce(MPI_IN_PLACE, dep.data(), (int)dep.size(), MPI_DOUBLE, MPI_SUM, world);
   const double t1 = cpu_now();
 
@@ -408,20 +465,7 @@ void FixWetbridgeGas::couple() {
   double *gc8 = gath.data();
   for (int c = 0; c < nc; ++c)
     for (int k = 0; k < 3; ++k) { gc8[8 * c + k] = u[k][c]; gc8[8 * c + 3 + k] = gpd[k][c]; }
-  for (int i = 0; i < nlocal; ++i) {
-    if (!(mask[i] & groupbit)) { fheld[i][0] = fheld[i][1] = fheld[i][2] = 0.0; continue; }
-    const double d = 2.0 * radius[i], Vp = M_PI / 6.0 * d * d * d;
-    const int *cell = &wcell[8 * (size_t)i];
-    const double *w = &wwt[8 * (size_t)i];
-    v2d a = {0.0, 0.0}, b = {0.0, 0.0}, c2 = {0.0, 0.0};   // (ux, uy), (uz, gpx), (gpy, gpz)
-    for (int q = 0; q < 8; ++q) {
-      const v2d *g = (const v2d *)(gc8 + 8 * cell[q]);
-      const v2d wq = {w[q], w[q]};
-      a += wq * g[0]; b += wq * g[1]; c2 += wq * g[2];
-    }
-    const double ug[3] = {a[0], a[1], b[0]}, gp[3] = {b[1], c2[0], c2[1]};
-    for (int k = 0; k < 3; ++k) fheld[i][k] = Kp[i] * (ug[k] - v[i][k]) - Vp * (G[k] + gp[k]);
-  }
+  if (simd) force_pass_avx2(); else force_pass<v2d>();
   const double t3 = cpu_now();
   cpu_cpl += (t1 - t0) + (t3 - t2);
   cpu_gas += t2 - t1;
@@ -599,7 +643,9 @@ double FixWetbridgeGas::apply_A(const std::vector<double> &xv, std::vector<doubl
    M^-1 = A0^+, A0 the constant-coefficient periodic operator with the face coefficients of each
    direction replaced by their mean cbar_d: A0 = sum_d cbar_d (2 - S_d - S_d^-1), S_d the periodic
    shift. A0 is diagonalised exactly in the two shorter directions by real orthonormal Fourier bases
-   (dense n x n transforms, so any cell count); per pair of modes the rest is a constant-coefficient
+   (dense transforms, so any cell count, on the line folded by its real symmetry: the cos-type modes
+   from x_j + x_{n-j}, the sin modes from x_j - x_{n-j}, two blocks of about n/2 instead of one of
+   n, half the operations); per pair of modes the rest is a constant-coefficient
    periodic tridiagonal system along the longest direction t, a I - c (S + S^-1) with
    a = lambda + 2 c, factored as (c / alpha)(1 - alpha S)(1 - alpha S^-1), alpha + 1/alpha = a/c,
    and solved by two first-order periodic recursions. The mode pair (0, 0) (lambda = 0: the line
@@ -629,6 +675,20 @@ void fourier_basis(int n, std::vector<double> &Q, std::vector<double> &mu) {
     }
   }
 }
+
+/* modes reordered cos-type first (the constant, cos f = 1.., the alternating mode), then sin f = 1..:
+   the cos-type rows are even in j (Q[k][n - j] = Q[k][j]), the sin rows odd */
+void cos_sin_order(int n, std::vector<double> &Q, std::vector<double> &mu) {
+  std::vector<int> order(1, 0);
+  for (int k = 1; k < n; k += 2) order.push_back(k);
+  for (int k = 2; k < n; k += 2) order.push_back(k);
+  std::vector<double> Q2((size_t)n * n), mu2(n);
+  for (int r = 0; r < n; ++r) {
+    mu2[r] = mu[order[r]];
+    std::copy(&Q[(size_t)order[r] * n], &Q[(size_t)order[r] * n] + n, &Q2[(size_t)r * n]);
+  }
+  Q.swap(Q2); mu.swap(mu2);
+}
 }  // namespace
 
 void FixWetbridgeGas::spec_build() {
@@ -642,19 +702,35 @@ void FixWetbridgeGas::spec_build() {
   std::vector<double> Qa, Qb;
   fourier_basis(n[sa], Qa, smua);
   fourier_basis(n[sb], Qb, smub);
-  // transform coefficients P[j * m + k] of x_j in y_k: forward Q[k][j], inverse Q[j][k]; P2 doubled
-  auto coeffs = [](const std::vector<double> &Q, int m, std::vector<double> &Pf, std::vector<double> &Pi,
-                   std::vector<double> &Pf2, std::vector<double> &Pi2) {
-    Pf.resize((size_t)m * m); Pi.resize((size_t)m * m); Pf2.resize(2 * (size_t)m * m); Pi2.resize(2 * (size_t)m * m);
-    for (int j = 0; j < m; ++j)
-      for (int k = 0; k < m; ++k) {
-        const size_t e = (size_t)j * m + k;
-        Pf[e] = Q[(size_t)k * m + j]; Pi[e] = Q[e];
-        Pf2[2 * e] = Pf2[2 * e + 1] = Pf[e]; Pi2[2 * e] = Pi2[2 * e + 1] = Pi[e];
+  cos_sin_order(n[sa], Qa, smua);
+  cos_sin_order(n[sb], Qb, smub);
+  // folded line r: r_0 = x_0, r_j = x_j + x_{n-j} (j = 1..h), r_{h+1} = x_{n/2} (n even); then
+  // r_{ncos + j - 1} = x_j - x_{n-j}. Blocks P[j * mb + k]: the coefficient of input j in output k
+  auto blocks = [](const std::vector<double> &Q, int m, SpecDir &S) {
+    const int hh = (m - 1) / 2;
+    S.ncos = 1 + hh + (m % 2 == 0 ? 1 : 0);
+    S.nsin = hh;
+    auto jcos = [&](int r) { return r <= hh ? r : m / 2; };   // point j of folded cos entry r
+    for (int inv = 0; inv < 2; ++inv)
+      for (int sn = 0; sn < 2; ++sn) {
+        const int mb = sn ? S.nsin : S.ncos, mo = sn ? S.ncos : 0;
+        std::vector<double> &P = S.P[inv][sn], &P2 = S.P2[inv][sn];
+        P.assign((size_t)mb * mb, 0.0);
+        P2.assign(2 * (size_t)mb * mb, 0.0);
+        for (int j = 0; j < mb; ++j)
+          for (int k = 0; k < mb; ++k) {
+            // forward: mode mo + k from folded entry j; inverse: folded entry k from mode mo + j
+            const int mode = mo + (inv ? j : k), r = inv ? k : j;
+            const int pt = sn ? r + 1 : jcos(r);
+            const size_t e = (size_t)j * mb + k;
+            P[e] = Q[(size_t)mode * m + pt];
+            P2[2 * e] = P2[2 * e + 1] = P[e];
+          }
       }
   };
-  coeffs(Qa, n[sa], sPfa, sPia, sPfa2, sPia2);
-  coeffs(Qb, n[sb], sPfb, sPib, sPfb2, sPib2);
+  blocks(Qa, n[sa], sdir[0]);
+  blocks(Qb, n[sb], sdir[1]);
+  sfold.assign(nc, 0.0);
   std::vector<double> Qt, mut;
   fourier_basis(n[st], Qt, mut);
   const int m = n[st];
@@ -696,54 +772,109 @@ void FixWetbridgeGas::spec_setup() {
     }
 }
 
-/* y = Q x along direction d (Q n_d x n_d, mode-major), or Q^T x (the inverse). P[j * m + k]: the
-   coefficient of x_j in y_k, P2 the same with each entry twice (an SSE2 broadcast by one load).
-   Every y_k is summed over j in order from 0.0, whichever path (same result bitwise). */
+/* y = Q x along direction d (a or b; Q n_d x n_d, modes cos-type first), or Q^T x (the inverse):
+   fold the line, then the cos and the sin block (forward); the blocks, then unfold (inverse). Each
+   output of a block is summed over its inputs in order from 0.0, whichever path. */
 void FixWetbridgeGas::spec_transform(int d, bool inverse, const double *x, double *y) const {
   const int n[3] = {nx, ny, nz};
   const int m = n[d];
   if (m == 1) { if (x != y) std::copy(x, x + nc, y); return; }
   const int L = d == 0 ? 1 : d == 1 ? nx : nx * ny;   // stride of d
-  const int outer = nc / (m * L);
-  const double *P = (d == sa ? (inverse ? sPia : sPfa) : (inverse ? sPib : sPfb)).data();
-  if (d == 0) {
-    // rows: y[k], two k per SSE2 lane pair, eight k per block held in registers
+  const int outer = nc / (m * L), hh = (m - 1) / 2;
+  const SpecDir &S = sdir[d == sa ? 0 : 1];
+  const int iv = inverse ? 1 : 0;
+  double *r = sfold.data();
+  if (!inverse) {
     for (int o = 0; o < outer; ++o) {
-      const double *xr = x + (size_t)o * m;
-      double *yr = y + (size_t)o * m;
+      const double *xo = x + (size_t)o * m * L;
+      double *ro = r + (size_t)o * m * L;
+      for (int l = 0; l < L; ++l) ro[l] = xo[l];
+      for (int j = 1; j <= hh; ++j) {
+        const double *xa = xo + (size_t)j * L, *xb = xo + (size_t)(m - j) * L;
+        double *rc = ro + (size_t)j * L, *rs = ro + (size_t)(S.ncos + j - 1) * L;
+        for (int l = 0; l < L; ++l) { rc[l] = xa[l] + xb[l]; rs[l] = xa[l] - xb[l]; }
+      }
+      if (m % 2 == 0) {
+        const double *xa = xo + (size_t)(m / 2) * L;
+        double *rc = ro + (size_t)(hh + 1) * L;
+        for (int l = 0; l < L; ++l) rc[l] = xa[l];
+      }
+    }
+    spec_blocks(d, S.P[0][0].data(), S.P2[0][0].data(), S.ncos, 0, r, y);
+    if (S.nsin) spec_blocks(d, S.P[0][1].data(), S.P2[0][1].data(), S.nsin, S.ncos, r, y);
+    return;
+  }
+  spec_blocks(d, S.P[iv][0].data(), S.P2[iv][0].data(), S.ncos, 0, x, r);
+  if (S.nsin) spec_blocks(d, S.P[iv][1].data(), S.P2[iv][1].data(), S.nsin, S.ncos, x, r);
+  for (int o = 0; o < outer; ++o) {
+    const double *ro = r + (size_t)o * m * L;
+    double *yo = y + (size_t)o * m * L;
+    for (int l = 0; l < L; ++l) yo[l] = ro[l];
+    for (int j = 1; j <= hh; ++j) {
+      const double *rc = ro + (size_t)j * L, *rs = ro + (size_t)(S.ncos + j - 1) * L;
+      double *ya = yo + (size_t)j * L, *yb = yo + (size_t)(m - j) * L;
+      for (int l = 0; l < L; ++l) { ya[l] = rc[l] + rs[l]; yb[l] = rc[l] - rs[l]; }
+    }
+    if (m % 2 == 0) {
+      const double *rc = ro + (size_t)(hh + 1) * L;
+      double *ya = yo + (size_t)(m / 2) * L;
+      for (int l = 0; l < L; ++l) ya[l] = rc[l];
+    }
+  }
+}
+
+/* one dense block on every line along d: y[off + k] = sum_{j < mb} P[j * mb + k] x[off + j] (line
+   entries at stride L). P2: the same with each entry twice (an SSE2 broadcast by one load). */
+void FixWetbridgeGas::spec_blocks(int d, const double *P, const double *P2, int mb, int off, const double *x,
+                                  double *y) const {
+  const int n[3] = {nx, ny, nz};
+  const int m = n[d];
+  const int L = d == 0 ? 1 : d == 1 ? nx : nx * ny;
+  const int outer = nc / (m * L);
+  if (d == 0) {
+    // rows: y[k], two k per SSE2 lane pair, eight (then two) k per block held in registers
+    for (int o = 0; o < outer; ++o) {
+      const double *xr = x + (size_t)o * m + off;
+      double *yr = y + (size_t)o * m + off;
       int k = 0;
-      for (; k + 8 <= m; k += 8) {
+      for (; k + 8 <= mb; k += 8) {
         v2d a0 = {0.0, 0.0}, a1 = a0, a2 = a0, a3 = a0;
-        for (int j = 0; j < m; ++j) {
+        for (int j = 0; j < mb; ++j) {
           const v2d xb = {xr[j], xr[j]};
-          const double *pj = P + (size_t)j * m + k;
+          const double *pj = P + (size_t)j * mb + k;
           a0 += *(const v2du *)(pj) * xb; a1 += *(const v2du *)(pj + 2) * xb;
           a2 += *(const v2du *)(pj + 4) * xb; a3 += *(const v2du *)(pj + 6) * xb;
         }
         *(v2du *)(yr + k) = a0; *(v2du *)(yr + k + 2) = a1; *(v2du *)(yr + k + 4) = a2; *(v2du *)(yr + k + 6) = a3;
       }
-      for (; k < m; ++k) {
-        double s = 0.0;
-        for (int j = 0; j < m; ++j) s += P[(size_t)j * m + k] * xr[j];
-        sline[k] = s;
+      for (; k + 2 <= mb; k += 2) {
+        v2d a0 = {0.0, 0.0};
+        for (int j = 0; j < mb; ++j) {
+          const v2d xb = {xr[j], xr[j]};
+          a0 += *(const v2du *)(P + (size_t)j * mb + k) * xb;
+        }
+        *(v2du *)(yr + k) = a0;
       }
-      for (int kk = m - m % 8; kk < m; ++kk) yr[kk] = sline[kk];
+      for (; k < mb; ++k) {
+        double s = 0.0;
+        for (int j = 0; j < mb; ++j) s += P[(size_t)j * mb + k] * xr[j];
+        yr[k] = s;
+      }
     }
     return;
   }
   // lines across contiguous lanes: y[o][k][l] = sum_j P[j][k] x[o][j][l]; 4 k x 2 lanes per block
-  const double *P2 = (d == sa ? (inverse ? sPia2 : sPfa2) : (inverse ? sPib2 : sPfb2)).data();
   for (int o = 0; o < outer; ++o) {
-    const double *xo = x + (size_t)o * m * L;
-    double *yo = y + (size_t)o * m * L;
+    const double *xo = x + ((size_t)o * m + off) * L;
+    double *yo = y + ((size_t)o * m + off) * L;
     int k = 0;
-    for (; k + 4 <= m; k += 4) {
+    for (; k + 4 <= mb; k += 4) {
       int l = 0;
       for (; l + 2 <= L; l += 2) {
         v2d a0 = {0.0, 0.0}, a1 = a0, a2 = a0, a3 = a0;
-        for (int j = 0; j < m; ++j) {
+        for (int j = 0; j < mb; ++j) {
           const v2d xv = *(const v2du *)(xo + (size_t)j * L + l);
-          const double *pj = P2 + 2 * ((size_t)j * m + k);
+          const double *pj = P2 + 2 * ((size_t)j * mb + k);
           a0 += *(const v2du *)(pj) * xv; a1 += *(const v2du *)(pj + 2) * xv;
           a2 += *(const v2du *)(pj + 4) * xv; a3 += *(const v2du *)(pj + 6) * xv;
         }
@@ -753,15 +884,15 @@ void FixWetbridgeGas::spec_transform(int d, bool inverse, const double *x, doubl
       for (; l < L; ++l)
         for (int kk = k; kk < k + 4; ++kk) {
           double s = 0.0;
-          for (int j = 0; j < m; ++j) s += P[(size_t)j * m + kk] * xo[(size_t)j * L + l];
+          for (int j = 0; j < mb; ++j) s += P[(size_t)j * mb + kk] * xo[(size_t)j * L + l];
           yo[(size_t)kk * L + l] = s;
         }
     }
-    for (; k < m; ++k) {
+    for (; k < mb; ++k) {
       double *yk = yo + (size_t)k * L;
       for (int l = 0; l < L; ++l) yk[l] = 0.0;
-      for (int j = 0; j < m; ++j) {
-        const double pjk = P[(size_t)j * m + k];
+      for (int j = 0; j < mb; ++j) {
+        const double pjk = P[(size_t)j * mb + k];
         const double *xj = xo + (size_t)j * L;
         for (int l = 0; l < L; ++l) yk[l] += pjk * xj[l];
       }
