@@ -242,6 +242,6 @@ def test_validation_needs_no_native_build_and_says_what_a_run_would(default, tmp
     assert len(needs) == 2, needs
     assert needs[0].startswith("dns: cases mono_S0.01_sym, mono_h0.07-0.1_S0, poly_Rr0.65: mesh_type bodyfitted "
                                "needs the patched interFoam") and "no-interFoam not found" in needs[0]
-    assert needs[1].startswith("dem and cfddem: the runs need") and "libwetbridge_liggghts.so" in needs[1]
-    cfg["dns"]["enabled"] = cfg["dem"]["enabled"] = cfg["cfddem"]["enabled"] = False
+    assert needs[1].startswith("dem, cfddem and sandbox: the runs need") and "libwetbridge_liggghts.so" in needs[1]
+    cfg["dns"]["enabled"] = cfg["dem"]["enabled"] = cfg["cfddem"]["enabled"] = cfg["sandbox"]["enabled"] = False
     assert build_needs(cfg, build_dir=tmp_path) == []

@@ -32,11 +32,14 @@ slurmtest() {
   # no service of these packages is started (or enabled to start) by the installation
   local rc=/usr/sbin/policy-rc.d had_rc=0
   [ -e "$rc" ] && had_rc=1
-  [ "$had_rc" -eq 1 ] || { printf '#!/bin/sh\nexit 101\n' > "$rc"; chmod 755 "$rc"; }
+  if [ "$had_rc" -eq 0 ]; then
+    trap 'rm -f /usr/sbin/policy-rc.d' EXIT INT TERM
+    printf '#!/bin/sh\nexit 101\n' > "$rc"; chmod 755 "$rc"
+  fi
   export DEBIAN_FRONTEND=noninteractive
   apt-get update -qq
-  apt-get install -y -qq --no-install-recommends $missing || { [ "$had_rc" -eq 1 ] || rm -f "$rc"; exit 1; }
-  [ "$had_rc" -eq 1 ] || rm -f "$rc"
+  apt-get install -y -qq --no-install-recommends $missing
+  [ "$had_rc" -eq 1 ] || { rm -f "$rc"; trap - EXIT INT TERM; }
 }
 
 system() {

@@ -47,10 +47,12 @@ def dns_job(cells: int, t_end: float, dt: float, wall_limit: float) -> dict:
             "cpu_min": cpu_s / 60.0, "resumptions": max(0, int(math.ceil(cpu_s / wall_limit)) - 1)}
 
 
-def dem_job(particles: int, steps: int, ranks: int = 1) -> dict:
-    """Resources of one DEM run: ``runtime`` (min), ``mem_mb``, ``tasks`` (MPI ranks)."""
+def dem_job(particles: int, steps: int, ranks: int = 1,
+            cpu_s_per_particle_step: float = DEM_CPU_S_PER_PARTICLE_STEP, extra_mb: float = 0.0) -> dict:
+    """Resources of one DEM run: ``runtime`` (min), ``mem_mb``, ``tasks`` (MPI ranks); a coupled
+    run gives its own measured cost per particle-step and its gas phase's memory (``extra_mb``)."""
     ranks = max(1, int(ranks))
-    cpu_s = particles * steps * DEM_CPU_S_PER_PARTICLE_STEP
+    cpu_s = particles * steps * float(cpu_s_per_particle_step)
     return {"runtime": minutes(1.5 * cpu_s / ranks) + MARGIN_MIN,
-            "mem_mb": int(BASE_MB + DEM_MB_PER_RANK * ranks + DEM_MB_PER_PARTICLE * particles) + 1,
+            "mem_mb": int(BASE_MB + DEM_MB_PER_RANK * ranks + DEM_MB_PER_PARTICLE * particles + extra_mb) + 1,
             "tasks": ranks, "cpu_min": cpu_s / 60.0}

@@ -230,12 +230,7 @@ def validate(config: dict, schema: dict | None = None, stage_checks: bool = True
             if section not in cfg:
                 continue
             mod_name, func_name = target.split(":")
-            try:
-                mod = importlib.import_module(mod_name)
-            except ModuleNotFoundError as exc:
-                if exc.name and mod_name.startswith(exc.name):
-                    continue  # that stage is not built (yet); the schema alone applies
-                raise
+            mod = importlib.import_module(mod_name)
             check = getattr(mod, func_name, None)
             if check is not None:
                 problems += [f"{section}.{m}" if not m.startswith(section) else m for m in check(cfg[section])]

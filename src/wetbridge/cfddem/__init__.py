@@ -37,17 +37,18 @@ COST_PER_PARTICLE_STEP = 5.0e-7
 
 
 def resources(run, cost_per_particle_step: float = COST_PER_PARTICLE_STEP) -> dict:
-    """SLURM resources of one run estimated from its scene: ranks (threads), memory (300 MB per
-    rank + 10 kB per particle + 1 kB per gas cell) and run time in minutes (N x steps to t_end x the
-    measured CPU cost per particle-step / ranks, x 1.5 margin, + 5 min of set-up and outputs; the
-    stop rule may end it sooner)."""
+    """SLURM resources of one run estimated from its scene (:func:`wetbridge.cluster.dem_job`, the
+    DEM beds' formula): ranks (threads), memory (as a DEM bed, + 1 kB per gas cell) and run time in
+    minutes (N x steps to t_end x the measured CPU cost per particle-step / ranks, x 1.5, + the
+    margin; the stop rule may end it sooner)."""
     import math
+
+    from ..cluster import dem_job
 
     n, ranks = run.n_particles, int(run.nprocs)
     cells = math.prod(run.cells) if run.gas else 0
-    cpu_s = n * run.n_steps * float(cost_per_particle_step)
-    return {"threads": ranks, "mem_mb": int(300 * ranks + 0.01 * n + cells / 1000.0) + 1,
-            "runtime": int(math.ceil(1.5 * cpu_s / ranks / 60.0 + 5.0)), "cpu_h": cpu_s / 3600.0}
+    job = dem_job(n, run.n_steps, ranks, cpu_s_per_particle_step=cost_per_particle_step, extra_mb=cells / 1000.0)
+    return {"threads": ranks, "mem_mb": job["mem_mb"], "runtime": job["runtime"], "cpu_h": job["cpu_min"] / 60.0}
 
 
 def check_config(section: dict) -> list[str]:

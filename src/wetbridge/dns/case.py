@@ -155,7 +155,7 @@ def render_case(scene: Scene, case_dir: str | Path, extra: dict | None = None) -
 
 
 def hand_run_solver(scene: Scene) -> Path:
-    """The interFoam executable the pipeline runs ``scene`` with (:func:`wetbridge.dns.run.interfoam_binary`);
+    """The interFoam executable the pipeline runs ``scene`` with (:func:`wetbridge.dns.solver.interfoam_binary`);
     when it is missing, the path it would have (so that Allrun names it and says what to build)."""
     try:
         return interfoam_binary(scene.mesh_type)
@@ -179,7 +179,7 @@ cd "$(dirname "$0")"
 {exports}
 SOLVER={shlex.quote(str(solver))}
 if [ ! -x "$SOLVER" ]; then
-    echo "Allrun: $SOLVER is missing; build it with 'make' (workflow/install.sh native) first" >&2
+    echo "Allrun: $SOLVER is missing; build it with 'make' (workflow/install.sh openfoam) first" >&2
     exit 1
 fi
 "$SOLVER" "$@" >> log.interFoam 2>&1
