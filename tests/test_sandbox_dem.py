@@ -235,3 +235,68 @@ def test_surface_settings_are_checked_before_any_job():
     with pytest.raises(ConfigError) as exc:
         settings({"surface": {"no_such_key": 1}})
     assert "sandbox.surface" in str(exc.value) and "no_such_key" in str(exc.value)
+
+
+def _copy_case(src, dst):
+    import shutil
+
+    shutil.copytree(src, dst)
+    return dst
+
+
+def test_a_friction_or_surface_change_starts_the_settling_afresh(bed, tmp_path):
+    """contact.in (friction) and the STL are files the input reads: their hashes are in
+    in.liggghts, so a change makes the run start afresh (resumable step 0) while the same
+    settings resume at the settled step."""
+    from wetbridge.dem.runner import resumable_step
+
+    out, s, stl, st = bed
+    case = _copy_case(out / "settle", tmp_path / "settle")
+    assert resumable_step(case, case_mod.prepare_settle(case, s, stl)) == st["step"]
+    s2 = {**s, "contact": {**s["contact"], "friction": 0.05}}
+    assert resumable_step(case, case_mod.prepare_settle(case, s2, stl)) == 0
+    stl2 = tmp_path / "surface.stl"
+    heightfield_stl(stl2, height=lambda x, y: hill(x, y, amp=0.007))
+    assert resumable_step(case, case_mod.prepare_settle(case, s, stl2)) == 0
+
+
+def test_a_raised_ke_threshold_reruns_the_pour_to_the_earlier_settled_step(bed, tmp_path):
+    """Raising settle.ke_threshold after a run: the replayed checks stop at an earlier check;
+    the pour is rerun afresh to that step, so its restart file (the last chunk of the log) is the
+    bed at the settled step that spread() starts from."""
+    from wetbridge.dem.runner import resumable_step
+
+    out, s, stl, st = bed
+    mp = case_mod.mean_particle(s)
+    early = [c for c in st["checks"][:-1] if c["t"] >= st["t_min"]]
+    if not early:
+        pytest.skip("the bed settled at its first check after the free fall")
+    thr = 1.01 * early[0]["ke_per_particle"] / (mp["mass"] * s["g"] * mp["d"])
+    s2 = {**s, "settle": {**s["settle"], "ke_threshold": thr}}
+    case = _copy_case(out / "settle", tmp_path / "settle")
+    st2 = settle(case, s2, stl)
+    assert st2["status"] == "settled" and st2["step"] <= early[0]["step"] < st["step"]
+    assert st2["cpu_s"] > 0.0
+    assert resumable_step(case, case / "in.liggghts") == st2["step"]
+    assert max(k for k, _ in post.dumps(case / "post", "settle_")) == st2["step"]
+
+
+def test_dumps_reads_only_the_steps_of_the_run(tmp_path):
+    for k in (0, 100, 200, 300):
+        (tmp_path / f"spread_{k}.vtk").write_text("")
+    assert [k for k, _ in post.dumps(tmp_path, "spread_", 100, 200)] == [100, 200]
+
+
+def test_a_lowered_t_end_reruns_the_spreading_without_the_old_dumps(bed, tmp_path):
+    """After a spreading run of 0.15 s, spread.t_end = 0.05 s runs afresh (the resumed run would
+    end past t_end): the dumps and thermo rows end at start + t_end."""
+    out, s, stl, st = bed
+    wet = post.wet_set(out / "settle", s, stl, st)
+    case = tmp_path / "spread"
+    sp = spread(case, s, stl, out / "settle" / "restart.liggghts", wet, st["step"])
+    s2 = {**s, "spread": {**s["spread"], "t_end": 0.05}}
+    sp2 = spread(case, s2, stl, out / "settle" / "restart.liggghts", wet, st["step"])
+    assert sp2["steps"] < sp["steps"] and sp2["cpu_s"] > 0.0
+    steps = [k for k, _ in post.dumps(case / "post", "spread_")]
+    assert max(steps) == st["step"] + sp2["steps"]
+    assert series(case).Step.max() == st["step"] + sp2["steps"]

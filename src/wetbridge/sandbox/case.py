@@ -24,6 +24,7 @@ a packing fraction) and :func:`wet_ids` (the particles that get the film).
 """
 from __future__ import annotations
 
+import hashlib
 import math
 from pathlib import Path
 
@@ -199,6 +200,14 @@ def _prime(seed: int, k: int = 0) -> int:
     return n
 
 
+def _inputs_line(case: Path, files: dict) -> str:
+    """``name=sha256 ...`` of the files the input reads besides itself (contact.in, the STL, the
+    settled restart): rendered into in.liggghts, whose hash decides a resume
+    (wetbridge.dem.runner.resumable_step), so a friction or surface change starts afresh."""
+    return " ".join(f"{k}={hashlib.sha256(Path(f).read_bytes()).hexdigest() if Path(f).is_file() else 'absent'}"
+                    for k, f in files.items())
+
+
 def _contact_file(case: Path, s: dict) -> None:
     c = contact(s)
     inputs.render("contact.in.tmpl", case / "contact.in",
@@ -220,6 +229,7 @@ def prepare_settle(case, s: dict, stl) -> Path:
         "templates": _templates(s), "pour_region": " ".join(fmt(float(v)) for v in geo["pour"]),
         "seed": _prime(int(s["seed"]), 0), "v_pour": -float(s["pour"]["speed"]), "count": int(s["particles"]["count"]),
         "dt": c["dt"], "thermo_steps": chunk, "vtk_steps": chunk,
+        "inputs": _inputs_line(case, {"contact.in": case / "contact.in", "stl": stl}),
     }
     return inputs.render("sandbox_settle.in.tmpl", case / "in.liggghts", values)
 
@@ -254,6 +264,7 @@ def prepare_spread(case, s: dict, stl, settled_restart, wet: np.ndarray) -> Path
         "wet_groups": "\n".join(groups), "stl": str(Path(stl).resolve()), "vibration": vib,
         "side_walls": _side_walls(geo["footprint"]), "g": float(s["g"]), "wetbridge_fix": wetbridge_fix_line(s),
         "dt": c["dt"], "thermo_steps": every, "vtk_steps": every,
+        "inputs": _inputs_line(case, {"contact.in": case / "contact.in", "stl": stl, "settled": settled_restart}),
     }
     return inputs.render("sandbox_spread.in.tmpl", case / "in.liggghts", values)
 

@@ -53,10 +53,11 @@ def read_dump(path) -> pd.DataFrame:
     return df.sort_values("id").reset_index(drop=True)
 
 
-def dumps(post_dir, prefix: str) -> list[tuple[int, Path]]:
+def dumps(post_dir, prefix: str, lo: int = 0, hi: int | None = None) -> list[tuple[int, Path]]:
+    """(step, path) of the dumps ``<prefix><step>.vtk`` with lo <= step <= hi, by step."""
     pat = re.compile(rf"{re.escape(prefix)}(\d+)\.vtk")
     found = [(int(m.group(1)), f) for f in Path(post_dir).glob(f"{prefix}*.vtk") if (m := pat.fullmatch(f.name))]
-    return sorted(found)
+    return sorted((k, f) for k, f in found if k >= lo and (hi is None or k <= hi))
 
 
 def settled_state(settle_case, st: dict) -> pd.DataFrame:
@@ -113,9 +114,10 @@ def liquid_put_in(settle_case, s: dict, st: dict, wet) -> float:
     return float(np.sum(film_to_liquid(float(s["liquid"]["h0_plus"]), r)))
 
 
-def front_rows(spread_case, s: dict, stl, dt: float, put_in: float, start: int = 0) -> tuple[pd.DataFrame, list]:
+def front_rows(spread_case, s: dict, stl, dt: float, put_in: float, start: int = 0,
+               steps: int | None = None) -> tuple[pd.DataFrame, list]:
     """front.csv's rows and the per-dump frames (step, t, frame) of the spreading run in
-    ``spread_case`` (started at step ``start``)."""
+    ``spread_case`` (started at step ``start``, ``steps`` long: only its dumps)."""
     b = case_mod.stl_bounds(stl)
     fp = [b["x"], b["y"]]
     ser = series(spread_case).set_index("Step")
@@ -123,7 +125,7 @@ def front_rows(spread_case, s: dict, stl, dt: float, put_in: float, start: int =
     s_wet0 = (1.0 + h0) ** 3 - 1.0                      # film_to_liquid(h0, R) / (4/3 pi R^3)
     thr = float(s["liquid"]["wet_threshold"]) * s_wet0
     rows, frames = [], []
-    for step, f in dumps(Path(spread_case) / "post", "spread_"):
+    for step, f in dumps(Path(spread_case) / "post", "spread_", start, None if steps is None else start + steps):
         df = read_dump(f)
         vol = 4.0 / 3.0 * math.pi * df["radius"].to_numpy() ** 3
         liq = df["surface_liquid"].to_numpy() + df["bridge_liquid"].to_numpy()
@@ -144,11 +146,11 @@ def front_rows(spread_case, s: dict, stl, dt: float, put_in: float, start: int =
     return pd.DataFrame(rows, columns=FRONT_COLUMNS), frames
 
 
-def conservation(spread_case, put_in: float, start: int = 0) -> dict:
+def conservation(spread_case, put_in: float, start: int = 0, steps: int | None = None) -> dict:
     """The largest |film + bridges - liquid put in| / put in over every thermo row after the
-    first (the fix gives the films at the first step)."""
+    first (the fix gives the films at the first step) up to step start + steps."""
     ser = series(spread_case)
-    ser = ser[ser.Step > start]
+    ser = ser[(ser.Step > start) & ((ser.Step <= start + steps) if steps is not None else True)]
     tot = ser["wb[1]"].to_numpy() + ser["wb[2]"].to_numpy()
     err = np.abs(tot - put_in) / put_in
     return {"liquid_put_in_m3": put_in, "liquid_rel_error_max": float(err.max()) if len(err) else math.nan,
@@ -223,8 +225,8 @@ def write_failed(outdir, s: dict, st: dict, bed: dict) -> dict:
 def write_outputs(outdir, s: dict, stl, st: dict, bed: dict, sp: dict, wet) -> dict:
     outdir = Path(outdir)
     put_in = liquid_put_in(outdir / "settle", s, st, wet)
-    front, frames = front_rows(outdir / "spread", s, stl, sp["dt"], put_in, sp["start"])
-    cons = conservation(outdir / "spread", put_in, sp["start"])
+    front, frames = front_rows(outdir / "spread", s, stl, sp["dt"], put_in, sp["start"], sp["steps"])
+    cons = conservation(outdir / "spread", put_in, sp["start"], sp["steps"])
     write_json(outdir / "bed.json", bed)
     write_csv(outdir / "front.csv", front)
     saturation_figure(outdir / "saturation.png", s, stl, frames)

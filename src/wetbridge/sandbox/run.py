@@ -8,7 +8,12 @@ chunk the kinetic energy per particle of the last thermo row (``ke``, translatio
 atoms) is compared with ``ke_threshold`` x m g d of the mean particle; no check before the free-fall
 time of the pour layer (the particles start almost at rest). Settled: the pour's restart file is
 the bed. ``t_max`` passed: the case is recorded as failed with that reason. A resumed stage replays
-the same checks on the log, so it stops at the step an uninterrupted run stopped at.
+the same checks on the log, so it stops at the step an uninterrupted run stopped at; when they
+stop before the restart file's step (``ke_threshold`` raised, ``t_max`` lowered), the pour starts
+afresh and runs to that step, so the restart file is the bed at the settled step.
+
+A run that starts afresh (another input: any setting, contact.in, the STL or the settled restart,
+whose hashes the input carries) first deletes the VTK dumps of the old run in ``post/``.
 
 **Spreading.** From the settled restart (a separate case folder), for ``spread.t_end`` s, in
 chunks of ``output_every``; the thermo rows hold the fix's totals (surface liquid, bridge liquid,
@@ -33,6 +38,13 @@ def series(case) -> "pd.DataFrame":
     return runner.thermo_series((Path(case) / "log.liggghts").read_text(), cumulative=CUMULATIVE)
 
 
+def _afresh(case: Path) -> None:
+    """Make the next run_chunked in ``case`` start afresh, and delete the old run's VTK dumps."""
+    (case / runner.RUN_STATE).unlink(missing_ok=True)
+    for f in (case / "post").glob("*.vtk"):
+        f.unlink()
+
+
 def settle(case, s: dict, stl, out=None) -> dict:
     """Pour and settle in ``case``; returns {status, reason, step, t, ke_per_particle, threshold,
     t_min, cpu_s, wall_s, checks}. status "settled" or "failed"."""
@@ -47,6 +59,8 @@ def settle(case, s: dict, stl, out=None) -> dict:
     thr = float(s["settle"]["ke_threshold"]) * mp["mass"] * float(s["g"]) * mp["d"]
     t_min = case_mod.geometry(s, case_mod.stl_bounds(stl))["t_fall"]
     last = runner.resumable_step(case, inp)
+    if last == 0:
+        _afresh(case)
     cpu = wall = 0.0
     checks = []
     k = 0
@@ -75,6 +89,11 @@ def settle(case, s: dict, stl, out=None) -> dict:
             reason = (f"not settled by settle.t_max = {s['settle']['t_max']} s: KE per particle {ke:.3g} J, "
                       f"threshold {thr:.3g} J (raise t_max or ke_threshold)")
             break
+    if last > target:        # the restart file is beyond the step the checks stop at: rerun to it
+        say(f"sandbox {s['name']} settle: the checks stop at step {target}, the restart file is at {last}; "
+            "starting afresh")
+        _afresh(case)
+        return settle(case, s, stl, out=out)
     return {"status": status, "reason": reason, "step": target, "t": target * dt, "ke_per_particle": ke,
             "threshold": thr, "t_min": t_min, "atoms": int(n), "cpu_s": cpu, "wall_s": wall, "dt": dt,
             "checks": checks}
@@ -91,6 +110,9 @@ def spread(case, s: dict, stl, settled_restart, wet, start: int, out=None) -> di
     every = case_mod.steps(s, s["spread"]["output_every"])
     n = max(every, int(round(float(s["spread"]["t_end"]) / dt / every)) * every)
     last = runner.resumable_step(case, inp)
+    if last == 0 or last > start + n:     # another input, or spread.t_end lowered: start afresh
+        _afresh(case)
+        last = 0
     res = {"cpu_s": 0.0, "wall_s": 0.0}
     if last < start + n:
         res = run_chunked(inp.name, steps=start + n, cwd=case, restart_every=every, nprocs=int(s["nprocs"]),
