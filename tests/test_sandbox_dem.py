@@ -300,3 +300,34 @@ def test_a_lowered_t_end_reruns_the_spreading_without_the_old_dumps(bed, tmp_pat
     steps = [k for k, _ in post.dumps(case / "post", "spread_")]
     assert max(steps) == st["step"] + sp2["steps"]
     assert series(case).Step.max() == st["step"] + sp2["steps"]
+
+
+def test_every_allowed_seed_gives_distinct_primes_below_the_int_limit():
+    """LIGGGHTS reads the seeds as int and wants primes > 10000: at the schema's largest seed the
+    seeds of the insertion, the distribution and 10 templates (maxItems) are distinct primes
+    (Miller-Rabin with the bases that are exact below 3.4e14) below 2^31; one more is refused."""
+    from wetbridge.config import load_schema
+
+    top = load_schema()["properties"]["sandbox"]["properties"]["seed"]["maximum"]
+    seeds = [case_mod._prime(top, k) for k in range(12)]
+
+    def prime(n):
+        d, r = n - 1, 0
+        while d % 2 == 0:
+            d, r = d // 2, r + 1
+        for a in (2, 3, 5, 7, 11, 13, 17):
+            x = pow(a, d, n)
+            if x in (1, n - 1):
+                continue
+            for _ in range(r - 1):
+                x = pow(x, 2, n)
+                if x == n - 1:
+                    break
+            else:
+                return False
+        return True
+
+    assert len(set(seeds)) == 12 and all(prime(n) and 10000 < n < 2**31 for n in seeds)
+    with pytest.raises(ConfigError) as exc:
+        settings({"seed": top + 1})
+    assert "sandbox.seed" in str(exc.value)

@@ -15,7 +15,7 @@ properties:
     type: object
     default: {}
     description: "settings of the scan and surface reconstruction, passed to wetbridge.sandbox.surface.build_surface (which checks them)"
-  seed: {type: integer, minimum: 0, maximum: 100000000, default: 1, description: "insertion and template seeds (made primes > 10000)"}
+  seed: {type: integer, minimum: 0, maximum: 2000000, default: 1, description: "insertion and template seeds (made primes > 10000 + 1000 seed; the maximum keeps them below LIGGGHTS' int limit 2^31)"}
   g: {type: number, exclusiveMinimum: 0.0, maximum: 1000.0, default: 9.81, description: "gravity along -z, m/s2"}
   nprocs: {type: integer, minimum: 1, maximum: 1024, default: 1, description: "MPI ranks of each LIGGGHTS run"}
   steps_per_contact: {type: number, minimum: 10.0, maximum: 1000.0, default: 20.0, description: "time step = contact time / this"}
