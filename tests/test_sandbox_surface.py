@@ -309,3 +309,30 @@ def test_flat_tilted_plane_gives_a_slab(tmp_path):
     assert r["checks"]["volume"] == pytest.approx((x1 - x0) * (y1 - y0) * 0.004, rel=1e-5)
     assert r["clean"]["tilt_deg"] == pytest.approx(3.0, abs=1e-4)
     assert "truth" not in r
+
+
+def _dry_run(workdir, surface):
+    import subprocess
+    import sys
+
+    from conftest import REPO
+
+    (workdir / "c.json").write_text(json.dumps({"sandbox": {"enabled": True, "surface": surface}}))
+    return subprocess.run([sys.executable, "-m", "snakemake", "-s", str(REPO / "Snakefile"), "-n", "-d", str(workdir),
+                           "results/sandbox/demo/surface/surface.stl", "--configfile", str(workdir / "c.json")],
+                          cwd=REPO, capture_output=True, text=True, timeout=600)
+
+
+def test_a_scan_file_is_an_input_of_the_surface_rule_and_a_missing_one_is_refused(tmp_path, cloud):
+    """surface.input = a scan file: the sandbox_surface job lists it as input (so a new scan
+    reruns the reconstruction); a path that does not exist stops the dry run with a message
+    naming the key, before any job."""
+    S.write_csv(tmp_path / "scan.csv", cloud)
+    proc = _dry_run(tmp_path, {"input": "scan.csv"})
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    job = proc.stdout[proc.stdout.index("rule sandbox_surface:"):]
+    assert "scan.csv" in job[:job.index("output:")], job[:600]
+    proc = _dry_run(tmp_path, {"input": "nothing.csv"})
+    assert proc.returncode != 0
+    msg = proc.stdout + proc.stderr
+    assert "sandbox.surface" in msg and "'nothing.csv'" in msg and "allowed" in msg, msg[-2000:]

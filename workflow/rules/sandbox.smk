@@ -13,6 +13,9 @@ from wetbridge.sandbox import job_size as sandbox_job_size
 
 S_SANDBOX = config.get("sandbox", {"enabled": False})
 SANDBOX_DIR = under_results(f"{RESULTS}/sandbox/{S_SANDBOX.get('name', 'demo')}")
+# a scan file (surface.input not "synthetic"; checked to exist by check_config) is an input of
+# sandbox_surface: a new scan reruns the reconstruction
+SANDBOX_SCAN = [] if (S_SANDBOX.get("surface") or {}).get("input", "synthetic") == "synthetic" else [str(S_SANDBOX["surface"]["input"])]
 SANDBOX_RANKS = max(1, int(S_SANDBOX.get("nprocs", 1)))
 # cluster resources (wetbridge.cluster.dem_job): particles x (settle t_max + spreading) steps
 SANDBOX_JOB = sandbox_job_size(S_SANDBOX) if S_SANDBOX.get("enabled") else {"runtime": SMALL_JOB_MIN, "mem_mb": 1000}
@@ -24,6 +27,7 @@ if S_SANDBOX.get("enabled"):
 rule sandbox_surface:
     input:
         code("sandbox_surface.py"),
+        SANDBOX_SCAN,
     output:
         reported([f"{SANDBOX_DIR}/surface/{f}" for f in SANDBOX_SURFACE_OUTPUTS], "sandbox_surface.rst", "sandbox"),
     params:

@@ -154,7 +154,8 @@ def settings_with_defaults(settings: dict | None) -> dict:
     if up.shape != (3,) or not np.isfinite(up).all() or np.linalg.norm(up) == 0:
         raise CloudError(f"sandbox surface: up = {s['up']!r} must be a non-zero [x, y, z] vector")
     if s["input"] != "synthetic" and not Path(str(s["input"])).is_file():
-        raise CloudError(f"sandbox surface: input = {s['input']!r} is neither 'synthetic' nor a file")
+        raise CloudError(f"sandbox surface: input = {s['input']!r} is neither 'synthetic' nor an existing file "
+                         f"(allowed: 'synthetic', an absolute path or a path under the working directory {Path.cwd()})")
     return s
 
 
