@@ -180,6 +180,7 @@ def test_liquid_spreads_and_is_conserved_to_1e_12(bed):
     ({"settle": {"ke_threshold": -1.0}}, "sandbox.settle.ke_threshold"),
     ({"liquid": {"region": "lake"}}, "sandbox.liquid.region"),
     ({"liquid": {"centre": [0.5, 1.5]}}, "sandbox.liquid.centre[1]"),
+    ({"liquid": {"radius": 0.0}}, "sandbox.liquid.radius"),
     ({"name": "../x"}, "sandbox.name"),
     ({"spread": {"vibration": {"period": 0.0}}}, "sandbox.spread.vibration.period"),
     ({"pour": {"fill_fraction": 0.5}}, "sandbox.pour.fill_fraction"),
@@ -331,3 +332,17 @@ def test_every_allowed_seed_gives_distinct_primes_below_the_int_limit():
     with pytest.raises(ConfigError) as exc:
         settings({"seed": top + 1})
     assert "sandbox.seed" in str(exc.value)
+
+
+def test_a_wet_region_without_particles_is_recorded_as_failed(bed, tmp_path):
+    """A tiny spot in the footprint's corner (inside the walls' half-diameter gap, so no particle
+    centre lies within 0.1 mm of it): known only after settling; the stage records it as failed
+    with the reason, every output written, instead of raising."""
+    out, s, stl, st = bed
+    _copy_case(out / "settle", tmp_path / "settle")
+    _copy_case(out / "surface", tmp_path / "surface")
+    summary = run_stage({**SMALL, "liquid": {"centre": [0.0, 0.0], "radius": 1e-4}}, tmp_path)
+    assert summary["status"] == "failed" and "holds no particle" in summary["reason"], summary["reason"]
+    assert summary["settle"]["step"] == st["step"]
+    for f in OUTPUTS:
+        assert (tmp_path / f).is_file(), f

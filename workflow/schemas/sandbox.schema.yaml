@@ -3,7 +3,8 @@
 # particles onto it and settles them (kinetic energy per particle below a threshold, checked every
 # check_every s; not by t_max: recorded as failed) -> a film on the particles of a wet region ->
 # spreading through fix wet/bridge bridges while the surface vibrates. Stage module: wetbridge.sandbox
-# (check_config: the name, fractions summing to 1, the size ratio, the wet region inside the footprint).
+# (check_config: the name, fractions summing to 1, the size ratio, the surface settings; a wet region
+# without particles is recorded as failed after settling).
 # Units SI; gravity along -z; the footprint and heights come from the STL.
 type: object
 additionalProperties: false

@@ -11,7 +11,6 @@ interrupted runs); :func:`check_config` checks what the schema cannot.
 """
 from __future__ import annotations
 
-import math
 import re
 from pathlib import Path
 
@@ -31,8 +30,10 @@ def settings(section: dict) -> dict:
 
 
 def check_config(section: dict) -> list[str]:
-    """Cross-key checks (each message names the key): the name, the size classes, the wet
-    region inside the footprint's unit square, the pour speed against the free fall."""
+    """Cross-key checks (each message names the key): the name, the size classes (one fraction
+    per diameter, summing to 1, size ratio <= 3) and the surface settings. The wet spot's centre
+    (fractions of the footprint in [0, 1]) and radius (> 0) are the schema's; whether the region
+    holds a particle is known only after settling: :func:`run_stage` records it as failed."""
     from ..config import NAME_PATTERN
 
     if not section or not section.get("enabled", False):
@@ -50,11 +51,6 @@ def check_config(section: dict) -> list[str]:
     if d and max(d) > 3.0 * min(d):
         out.append(f"sandbox.particles.diameters: size ratio {max(d) / min(d):.3g}; allowed: <= 3 (the "
                    "neighbour skin and the ghost cutoff of fix wet/bridge follow the largest)")
-    q = section.get("liquid") or {}
-    if q.get("region", "spot") == "spot":
-        r = q.get("radius", 0.01)
-        if not math.isfinite(r) or r <= 0:
-            out.append(f"sandbox.liquid.radius: {r!r}; allowed: > 0")
     out += _surface_problems(section.get("surface") or {})
     return out
 
@@ -99,5 +95,12 @@ def run_stage(section: dict, outdir, out=None) -> dict:
     if st["status"] != "settled":
         return post.write_failed(outdir, s, st, bed)
     wet = post.wet_set(outdir / "settle", s, stl, st)
+    if not len(wet):
+        q = s["liquid"]
+        where = (f"spot centre {q['centre']} radius {q['radius']} m" if q["region"] == "spot"
+                 else f"rain_share {q['rain_share']}")
+        return post.write_failed(outdir, s, {**st, "status": "failed", "reason": (
+            f"sandbox.liquid: the wet region ({where}) holds no particle of the settled bed "
+            "(move liquid.centre, enlarge liquid.radius or liquid.rain_share)")}, bed)
     sp = spread(outdir / "spread", s, stl, outdir / "settle" / "restart.liggghts", wet, st["step"], out=out)
     return post.write_outputs(outdir, s, stl, st, bed, sp, wet)
