@@ -346,3 +346,18 @@ def test_a_wet_region_without_particles_is_recorded_as_failed(bed, tmp_path):
     assert summary["settle"]["step"] == st["step"]
     for f in OUTPUTS:
         assert (tmp_path / f).is_file(), f
+
+
+def test_job_size_scales_with_the_triangle_bound():
+    """The sandbox_dem runtime bound follows the mesh: measured ~1.3e-6 CPU s per particle-step
+    at 2000 triangles and ~5x that at 15000 (the demo); the estimate is at least the former and
+    its ratio is 5 within 20% (the measurement's spread)."""
+    from wetbridge.sandbox import job_size
+    from wetbridge.sandbox.case import steps
+
+    sec = {"particles": {"count": 1000}, "settle": {"t_max": 1.0}, "spread": {"t_end": 0.5}}
+    small, large = (job_size({**sec, "surface": {"max_triangles": t}}) for t in (2000, 15000))
+    n_steps = steps(settings(sec), 1.5)
+    assert small["cpu_min"] * 60.0 / (1000 * n_steps) >= 1.3e-6 * (1.0 - 1e-12)   # rounding of the products
+    assert 4.0 <= large["cpu_min"] / small["cpu_min"] <= 6.0
+    assert large["runtime"] > small["runtime"]

@@ -11,6 +11,7 @@ interrupted runs); :func:`check_config` checks what the schema cannot.
 """
 from __future__ import annotations
 
+import math
 import re
 from pathlib import Path
 
@@ -67,15 +68,26 @@ def _surface_problems(surface: dict) -> list[str]:
     return []
 
 
+#: mesh cost of the surface wall, CPU s per particle-step per triangle: measured on the demo,
+#: ~1.3e-6 s per particle-step at 2000 triangles and ~5x that at 15000, i.e. the 5e-7 s of
+#: wetbridge.cluster.dem_job plus 4e-10 s per triangle (a linear fit through both points)
+MESH_CPU_S_PER_PARTICLE_STEP_TRIANGLE = 4.0e-10
+
+
 def job_size(section: dict) -> dict:
     """Cluster resources of the sandbox_dem job (``runtime`` min, ``mem_mb``): its particles over
-    the steps of the longest settling (settle.t_max) plus the spreading (spread.t_end)."""
-    from ..cluster import dem_job
+    the steps of the longest settling (settle.t_max) plus the spreading (spread.t_end), each step
+    costing dem_job's particle-step plus the mesh cost at ``surface.max_triangles`` (the bound on
+    the triangle count, so the runtime stays an upper bound)."""
+    from ..cluster import DEM_CPU_S_PER_PARTICLE_STEP, dem_job
     from .case import steps
+    from .surface import settings_with_defaults
 
     s = settings(section)
     n = int(s["particles"]["count"])
-    return dem_job(n, steps(s, float(s["settle"]["t_max"]) + float(s["spread"]["t_end"])),
+    tri = int(settings_with_defaults(s.get("surface") or {})["max_triangles"])
+    factor = 1.0 + MESH_CPU_S_PER_PARTICLE_STEP_TRIANGLE * tri / DEM_CPU_S_PER_PARTICLE_STEP
+    return dem_job(n, math.ceil(factor * steps(s, float(s["settle"]["t_max"]) + float(s["spread"]["t_end"]))),
                    ranks=int(s.get("nprocs", 1)))
 
 
