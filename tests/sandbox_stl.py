@@ -1,6 +1,7 @@
-"""Test fixture of the sandbox tests (FALLBACK until wetbridge.sandbox.surface lands on this branch):
-a closed sand surface from an analytic height field, written as binary STL like build_surface's
-surface.stl (metres, z up, watertight, outward normals, ground at z = 0, rectangular footprint)."""
+"""Test fixture of the LIGGGHTS sandbox tests: a small closed sand surface from an analytic height
+field (a known true surface, ~2600 triangles, built in milliseconds instead of a reconstructed
+scan), written as binary STL like build_surface's surface.stl (metres, z up, watertight, outward
+normals, ground at z = 0, rectangular footprint)."""
 from __future__ import annotations
 
 import numpy as np

@@ -1,9 +1,9 @@
 """Sandbox stage, LIGGGHTS part (thesis ch. 7, docs/physics.md §12): the real LIGGGHTS with fix
 wet/bridge on small cases (a few hundred particles, seconds each).
 
-The surface is the analytic height field of tests/sandbox_stl.py (a FALLBACK fixture until
-wetbridge.sandbox.surface lands on this branch; the stage itself reads the surface.stl that
-build_surface writes), so the true surface is known."""
+The surface is the small analytic height field of tests/sandbox_stl.py (the true surface is
+known, and it is built in milliseconds; the stage itself reads the surface.stl that build_surface
+writes, tests/test_sandbox_surface.py checks that one)."""
 from __future__ import annotations
 
 import json
@@ -231,8 +231,7 @@ def test_a_static_bed_spreads_only_to_the_first_neighbours(bed):
 
 def test_surface_settings_are_checked_before_any_job():
     """A wrong surface key stops the configuration with a message naming sandbox.surface (the
-    surface module's own check; skipped where that module is not present)."""
-    pytest.importorskip("wetbridge.sandbox.surface")
+    surface module's own check)."""
     with pytest.raises(ConfigError) as exc:
         settings({"surface": {"no_such_key": 1}})
     assert "sandbox.surface" in str(exc.value) and "no_such_key" in str(exc.value)
@@ -340,10 +339,10 @@ def test_a_wet_region_without_particles_is_recorded_as_failed(bed, tmp_path):
     with the reason, every output written, instead of raising."""
     out, s, stl, st = bed
     _copy_case(out / "settle", tmp_path / "settle")
-    _copy_case(out / "surface", tmp_path / "surface")
+    (tmp_path / "surface").symlink_to(out / "surface")      # the same resolved STL path: the pour resumes
     summary = run_stage({**SMALL, "liquid": {"centre": [0.0, 0.0], "radius": 1e-4}}, tmp_path)
     assert summary["status"] == "failed" and "holds no particle" in summary["reason"], summary["reason"]
-    assert summary["settle"]["step"] == st["step"]
+    assert summary["settle"]["step"] == st["step"] and summary["settle"]["cpu_s"] == 0.0
     for f in OUTPUTS:
         assert (tmp_path / f).is_file(), f
 

@@ -43,13 +43,14 @@ class SandboxError(ValueError):
 
 # ---------------------------------------------------------------- the STL
 def read_stl(path):
-    """(vertices (n, 3), faces (m, 3)) of an STL file (binary or ASCII) via trimesh."""
-    import trimesh
+    """(vertices (3m, 3), faces (m, 3)) of the binary STL that build_surface writes, through
+    :func:`wetbridge.sandbox.surface.read_stl` (the one STL reader; vertices not merged)."""
+    from .surface import read_stl as _read
 
-    mesh = trimesh.load(str(path), file_type="stl", force="mesh", process=True)
-    if len(mesh.faces) == 0:
+    v, f, _ = _read(path)
+    if len(f) == 0:
         raise SandboxError(f"sandbox: {path} holds no triangles")
-    return np.asarray(mesh.vertices, float), np.asarray(mesh.faces, np.int64)
+    return v, f
 
 
 def stl_bounds(path) -> dict:

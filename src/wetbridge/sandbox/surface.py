@@ -69,8 +69,9 @@ from ..io import atomic_path, pyplot, save_figure, write_json
 from . import scan as _scan
 from .scan import CloudError
 
-#: Settings of :func:`build_surface` and their defaults (lengths in m). Mirrored by the
-#: stage's schema; ``synthetic`` holds :data:`wetbridge.sandbox.scan.SCAN_DEFAULTS`.
+#: Settings of :func:`build_surface` and their defaults (lengths in m), checked by
+#: :func:`settings_with_defaults` (the stage's schema leaves ``surface`` to it; check_config calls
+#: it before any job); ``synthetic`` holds :data:`wetbridge.sandbox.scan.SCAN_DEFAULTS`.
 SURFACE_DEFAULTS = {
     "input": "synthetic",      # "synthetic" or the path of a .csv/.xyz/.txt/.ply/.png scan
     "up": [0.0, 0.0, 1.0],     # rough up direction (towards the camera) in the input's frame
