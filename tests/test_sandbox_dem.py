@@ -1,9 +1,9 @@
 """Sandbox stage, LIGGGHTS part (thesis ch. 7, docs/physics.md §12): the real LIGGGHTS with fix
 wet/bridge on small cases (a few hundred particles, seconds each).
 
-The surface is the analytic height field of tests/sandbox_stl.py (a FALLBACK fixture until
-wetbridge.sandbox.surface lands on this branch; the stage itself reads the surface.stl that
-build_surface writes), so the true surface is known."""
+The surface is the small analytic height field of tests/sandbox_stl.py (the true surface is
+known, and it is built in milliseconds; the stage itself reads the surface.stl that build_surface
+writes, tests/test_sandbox_surface.py checks that one)."""
 from __future__ import annotations
 
 import json
@@ -180,6 +180,7 @@ def test_liquid_spreads_and_is_conserved_to_1e_12(bed):
     ({"settle": {"ke_threshold": -1.0}}, "sandbox.settle.ke_threshold"),
     ({"liquid": {"region": "lake"}}, "sandbox.liquid.region"),
     ({"liquid": {"centre": [0.5, 1.5]}}, "sandbox.liquid.centre[1]"),
+    ({"liquid": {"radius": 0.0}}, "sandbox.liquid.radius"),
     ({"name": "../x"}, "sandbox.name"),
     ({"spread": {"vibration": {"period": 0.0}}}, "sandbox.spread.vibration.period"),
     ({"pour": {"fill_fraction": 0.5}}, "sandbox.pour.fill_fraction"),
@@ -230,8 +231,132 @@ def test_a_static_bed_spreads_only_to_the_first_neighbours(bed):
 
 def test_surface_settings_are_checked_before_any_job():
     """A wrong surface key stops the configuration with a message naming sandbox.surface (the
-    surface module's own check; skipped where that module is not present)."""
-    pytest.importorskip("wetbridge.sandbox.surface")
+    surface module's own check)."""
     with pytest.raises(ConfigError) as exc:
         settings({"surface": {"no_such_key": 1}})
     assert "sandbox.surface" in str(exc.value) and "no_such_key" in str(exc.value)
+
+
+def _copy_case(src, dst):
+    import shutil
+
+    shutil.copytree(src, dst)
+    return dst
+
+
+def test_a_friction_or_surface_change_starts_the_settling_afresh(bed, tmp_path):
+    """contact.in (friction) and the STL are files the input reads: their hashes are in
+    in.liggghts, so a change makes the run start afresh (resumable step 0) while the same
+    settings resume at the settled step."""
+    from wetbridge.dem.runner import resumable_step
+
+    out, s, stl, st = bed
+    case = _copy_case(out / "settle", tmp_path / "settle")
+    assert resumable_step(case, case_mod.prepare_settle(case, s, stl)) == st["step"]
+    s2 = {**s, "contact": {**s["contact"], "friction": 0.05}}
+    assert resumable_step(case, case_mod.prepare_settle(case, s2, stl)) == 0
+    stl2 = tmp_path / "surface.stl"
+    heightfield_stl(stl2, height=lambda x, y: hill(x, y, amp=0.007))
+    assert resumable_step(case, case_mod.prepare_settle(case, s, stl2)) == 0
+
+
+def test_a_raised_ke_threshold_reruns_the_pour_to_the_earlier_settled_step(bed, tmp_path):
+    """Raising settle.ke_threshold after a run: the replayed checks stop at an earlier check;
+    the pour is rerun afresh to that step, so its restart file (the last chunk of the log) is the
+    bed at the settled step that spread() starts from."""
+    from wetbridge.dem.runner import resumable_step
+
+    out, s, stl, st = bed
+    mp = case_mod.mean_particle(s)
+    early = [c for c in st["checks"][:-1] if c["t"] >= st["t_min"]]
+    if not early:
+        pytest.skip("the bed settled at its first check after the free fall")
+    thr = 1.01 * early[0]["ke_per_particle"] / (mp["mass"] * s["g"] * mp["d"])
+    s2 = {**s, "settle": {**s["settle"], "ke_threshold": thr}}
+    case = _copy_case(out / "settle", tmp_path / "settle")
+    st2 = settle(case, s2, stl)
+    assert st2["status"] == "settled" and st2["step"] <= early[0]["step"] < st["step"]
+    assert st2["cpu_s"] > 0.0
+    assert resumable_step(case, case / "in.liggghts") == st2["step"]
+    assert max(k for k, _ in post.dumps(case / "post", "settle_")) == st2["step"]
+
+
+def test_dumps_reads_only_the_steps_of_the_run(tmp_path):
+    for k in (0, 100, 200, 300):
+        (tmp_path / f"spread_{k}.vtk").write_text("")
+    assert [k for k, _ in post.dumps(tmp_path, "spread_", 100, 200)] == [100, 200]
+
+
+def test_a_lowered_t_end_reruns_the_spreading_without_the_old_dumps(bed, tmp_path):
+    """After a spreading run of 0.15 s, spread.t_end = 0.05 s runs afresh (the resumed run would
+    end past t_end): the dumps and thermo rows end at start + t_end."""
+    out, s, stl, st = bed
+    wet = post.wet_set(out / "settle", s, stl, st)
+    case = tmp_path / "spread"
+    sp = spread(case, s, stl, out / "settle" / "restart.liggghts", wet, st["step"])
+    s2 = {**s, "spread": {**s["spread"], "t_end": 0.05}}
+    sp2 = spread(case, s2, stl, out / "settle" / "restart.liggghts", wet, st["step"])
+    assert sp2["steps"] < sp["steps"] and sp2["cpu_s"] > 0.0
+    steps = [k for k, _ in post.dumps(case / "post", "spread_")]
+    assert max(steps) == st["step"] + sp2["steps"]
+    assert series(case).Step.max() == st["step"] + sp2["steps"]
+
+
+def test_every_allowed_seed_gives_distinct_primes_below_the_int_limit():
+    """LIGGGHTS reads the seeds as int and wants primes > 10000: at the schema's largest seed the
+    seeds of the insertion, the distribution and 10 templates (maxItems) are distinct primes
+    (Miller-Rabin with the bases that are exact below 3.4e14) below 2^31; one more is refused."""
+    from wetbridge.config import load_schema
+
+    top = load_schema()["properties"]["sandbox"]["properties"]["seed"]["maximum"]
+    seeds = [case_mod._prime(top, k) for k in range(12)]
+
+    def prime(n):
+        d, r = n - 1, 0
+        while d % 2 == 0:
+            d, r = d // 2, r + 1
+        for a in (2, 3, 5, 7, 11, 13, 17):
+            x = pow(a, d, n)
+            if x in (1, n - 1):
+                continue
+            for _ in range(r - 1):
+                x = pow(x, 2, n)
+                if x == n - 1:
+                    break
+            else:
+                return False
+        return True
+
+    assert len(set(seeds)) == 12 and all(prime(n) and 10000 < n < 2**31 for n in seeds)
+    with pytest.raises(ConfigError) as exc:
+        settings({"seed": top + 1})
+    assert "sandbox.seed" in str(exc.value)
+
+
+def test_a_wet_region_without_particles_is_recorded_as_failed(bed, tmp_path):
+    """A tiny spot in the footprint's corner (inside the walls' half-diameter gap, so no particle
+    centre lies within 0.1 mm of it): known only after settling; the stage records it as failed
+    with the reason, every output written, instead of raising."""
+    out, s, stl, st = bed
+    _copy_case(out / "settle", tmp_path / "settle")
+    (tmp_path / "surface").symlink_to(out / "surface")      # the same resolved STL path: the pour resumes
+    summary = run_stage({**SMALL, "liquid": {"centre": [0.0, 0.0], "radius": 1e-4}}, tmp_path)
+    assert summary["status"] == "failed" and "holds no particle" in summary["reason"], summary["reason"]
+    assert summary["settle"]["step"] == st["step"] and summary["settle"]["cpu_s"] == 0.0
+    for f in OUTPUTS:
+        assert (tmp_path / f).is_file(), f
+
+
+def test_job_size_scales_with_the_triangle_bound():
+    """The sandbox_dem runtime bound follows the mesh: measured ~1.3e-6 CPU s per particle-step
+    at 2000 triangles and ~5x that at 15000 (the demo); the estimate is at least the former and
+    its ratio is 5 within 20% (the measurement's spread)."""
+    from wetbridge.sandbox import job_size
+    from wetbridge.sandbox.case import steps
+
+    sec = {"particles": {"count": 1000}, "settle": {"t_max": 1.0}, "spread": {"t_end": 0.5}}
+    small, large = (job_size({**sec, "surface": {"max_triangles": t}}) for t in (2000, 15000))
+    n_steps = steps(settings(sec), 1.5)
+    assert small["cpu_min"] * 60.0 / (1000 * n_steps) >= 1.3e-6 * (1.0 - 1e-12)   # rounding of the products
+    assert 4.0 <= large["cpu_min"] / small["cpu_min"] <= 6.0
+    assert large["runtime"] > small["runtime"]

@@ -31,8 +31,10 @@ def settings(section: dict) -> dict:
 
 
 def check_config(section: dict) -> list[str]:
-    """Cross-key checks (each message names the key): the name, the size classes, the wet
-    region inside the footprint's unit square, the pour speed against the free fall."""
+    """Cross-key checks (each message names the key): the name, the size classes (one fraction
+    per diameter, summing to 1, size ratio <= 3) and the surface settings. The wet spot's centre
+    (fractions of the footprint in [0, 1]) and radius (> 0) are the schema's; whether the region
+    holds a particle is known only after settling: :func:`run_stage` records it as failed."""
     from ..config import NAME_PATTERN
 
     if not section or not section.get("enabled", False):
@@ -50,11 +52,6 @@ def check_config(section: dict) -> list[str]:
     if d and max(d) > 3.0 * min(d):
         out.append(f"sandbox.particles.diameters: size ratio {max(d) / min(d):.3g}; allowed: <= 3 (the "
                    "neighbour skin and the ghost cutoff of fix wet/bridge follow the largest)")
-    q = section.get("liquid") or {}
-    if q.get("region", "spot") == "spot":
-        r = q.get("radius", 0.01)
-        if not math.isfinite(r) or r <= 0:
-            out.append(f"sandbox.liquid.radius: {r!r}; allowed: > 0")
     out += _surface_problems(section.get("surface") or {})
     return out
 
@@ -71,15 +68,26 @@ def _surface_problems(surface: dict) -> list[str]:
     return []
 
 
+#: mesh cost of the surface wall, CPU s per particle-step per triangle: measured on the demo,
+#: ~1.3e-6 s per particle-step at 2000 triangles and ~5x that at 15000, i.e. the 5e-7 s of
+#: wetbridge.cluster.dem_job plus 4e-10 s per triangle (a linear fit through both points)
+MESH_CPU_S_PER_PARTICLE_STEP_TRIANGLE = 4.0e-10
+
+
 def job_size(section: dict) -> dict:
     """Cluster resources of the sandbox_dem job (``runtime`` min, ``mem_mb``): its particles over
-    the steps of the longest settling (settle.t_max) plus the spreading (spread.t_end)."""
-    from ..cluster import dem_job
+    the steps of the longest settling (settle.t_max) plus the spreading (spread.t_end), each step
+    costing dem_job's particle-step plus the mesh cost at ``surface.max_triangles`` (the bound on
+    the triangle count, so the runtime stays an upper bound)."""
+    from ..cluster import DEM_CPU_S_PER_PARTICLE_STEP, dem_job
     from .case import steps
+    from .surface import settings_with_defaults
 
     s = settings(section)
     n = int(s["particles"]["count"])
-    return dem_job(n, steps(s, float(s["settle"]["t_max"]) + float(s["spread"]["t_end"])),
+    tri = int(settings_with_defaults(s.get("surface") or {})["max_triangles"])
+    factor = 1.0 + MESH_CPU_S_PER_PARTICLE_STEP_TRIANGLE * tri / DEM_CPU_S_PER_PARTICLE_STEP
+    return dem_job(n, math.ceil(factor * steps(s, float(s["settle"]["t_max"]) + float(s["spread"]["t_end"]))),
                    ranks=int(s.get("nprocs", 1)))
 
 
@@ -99,5 +107,12 @@ def run_stage(section: dict, outdir, out=None) -> dict:
     if st["status"] != "settled":
         return post.write_failed(outdir, s, st, bed)
     wet = post.wet_set(outdir / "settle", s, stl, st)
+    if not len(wet):
+        q = s["liquid"]
+        where = (f"spot centre {q['centre']} radius {q['radius']} m" if q["region"] == "spot"
+                 else f"rain_share {q['rain_share']}")
+        return post.write_failed(outdir, s, {**st, "status": "failed", "reason": (
+            f"sandbox.liquid: the wet region ({where}) holds no particle of the settled bed "
+            "(move liquid.centre, enlarge liquid.radius or liquid.rain_share)")}, bed)
     sp = spread(outdir / "spread", s, stl, outdir / "settle" / "restart.liggghts", wet, st["step"], out=out)
     return post.write_outputs(outdir, s, stl, st, bed, sp, wet)

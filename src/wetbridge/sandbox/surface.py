@@ -69,8 +69,9 @@ from ..io import atomic_path, pyplot, save_figure, write_json
 from . import scan as _scan
 from .scan import CloudError
 
-#: Settings of :func:`build_surface` and their defaults (lengths in m). Mirrored by the
-#: stage's schema; ``synthetic`` holds :data:`wetbridge.sandbox.scan.SCAN_DEFAULTS`.
+#: Settings of :func:`build_surface` and their defaults (lengths in m), checked by
+#: :func:`settings_with_defaults` (the stage's schema leaves ``surface`` to it; check_config calls
+#: it before any job); ``synthetic`` holds :data:`wetbridge.sandbox.scan.SCAN_DEFAULTS`.
 SURFACE_DEFAULTS = {
     "input": "synthetic",      # "synthetic" or the path of a .csv/.xyz/.txt/.ply/.png scan
     "up": [0.0, 0.0, 1.0],     # rough up direction (towards the camera) in the input's frame
@@ -154,7 +155,8 @@ def settings_with_defaults(settings: dict | None) -> dict:
     if up.shape != (3,) or not np.isfinite(up).all() or np.linalg.norm(up) == 0:
         raise CloudError(f"sandbox surface: up = {s['up']!r} must be a non-zero [x, y, z] vector")
     if s["input"] != "synthetic" and not Path(str(s["input"])).is_file():
-        raise CloudError(f"sandbox surface: input = {s['input']!r} is neither 'synthetic' nor a file")
+        raise CloudError(f"sandbox surface: input = {s['input']!r} is neither 'synthetic' nor an existing file "
+                         f"(allowed: 'synthetic', an absolute path or a path under the working directory {Path.cwd()})")
     return s
 
 
