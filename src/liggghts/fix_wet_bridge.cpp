@@ -454,11 +454,27 @@ void FixWetBridge::step_pairs() {
   const int nact = (int)act.size() / 3;
   const int PQ = 8;                     // prefetch distance (entries) for the partners' data
   const int nent = (int)pnbr.size();
-  changed.clear();
+  // the step's change of an atom's liquid and bridge count, written once no pair reads its
+  // step-start values any more
+  auto commit = [&](const int i) __attribute__((always_inline)) {
+    Hot &h = H[i];
+    liquid[i] += h.dl;
+    h.dl = 0.0;
+    o0[3 * i] = liquid[i] > 0.0 ? liquid[i] : 0.0;
+    o0[3 * i + 2] = nbridge[i];
+    h.L0 = liquid[i];
+    h.n0 = nbridge[i];
+    h.share = nbridge[i] > 0 ? liquid[i] / h.n0 : 0.0;
+  };
+  int *const ch = changed.data();    // sized by build_pairs: each active atom once, each entry's
+  int nch = 0;                        // partner once
   for (int a = 0; a < nact; ++a) {
-    const int i = ac[3 * a], q1 = ac[3 * a + 2];
+    // i < 0: ~i is also the partner of a later atom's one-sided entry (build_pairs): its change
+    // waits for the end of the step
+    const int ie = ac[3 * a], i = ie < 0 ? ~ie : ie, q0 = ac[3 * a + 1], q1 = ac[3 * a + 2];
+    if (q0 < q1) {                    // (about half the active atoms: only partners of smaller ones)
     const double xi = x0[3 * i], yi = x0[3 * i + 1], zi = x0[3 * i + 2];
-    for (int q = ac[3 * a + 1]; q < q1; ++q) {
+    for (int q = q0; q < q1; ++q) {
       if (q + PQ < nent) {              // the partner's data for an entry PQ ahead (any atom's): its
         const int e = pj[q + PQ], jf = e < 0 ? -e - 1 : e;   // position; with a bridge also the rest
         __builtin_prefetch(x0 + 3 * jf, 0, 3);
@@ -480,7 +496,7 @@ void FixWetBridge::step_pairs() {
           if (two) {                    // j is not visited (not in act): its change at step end
             H[j].dl += 0.5 * s[R_V]; --nbridge[j]; ++nlost;
             o0[3 * j + 2] = nbridge[j];
-            changed.push_back(j);
+            ch[nch++] = j;
           }
           s[R_TAG] = 0.0;
         }
@@ -488,26 +504,21 @@ void FixWetBridge::step_pairs() {
       }
       pair(i, j, two, s, dx, dy, dz, rsq);
     }
+    }
     // all pairs of i are done: its bridge liquid (written only when it changed); atoms whose
     // liquid or bridge count changed
     Hot &hi = H[i];
     const double ob = 0.5 * hi.bl;
     hi.bl = 0.0;
     if (!(ob == hi.ob)) { o0[3 * i + 1] = ob; hi.ob = ob; }
-    if (hi.dl != 0.0 || nbridge[i] != hi.n0) changed.push_back(i);
+    if (hi.dl != 0.0 || nbridge[i] != hi.n0) {
+      if (ie < 0) ch[nch++] = i;
+      else commit(i);   // every pair of i is done: those with atoms of smaller index before
+    }
   }
   flush_forces(f0);
-  // liquid and bridge counts change only now: every pair above read the step-start values
-  for (const int i : changed) {
-    Hot &h = H[i];
-    liquid[i] += h.dl;
-    h.dl = 0.0;
-    o0[3 * i] = liquid[i] > 0.0 ? liquid[i] : 0.0;
-    o0[3 * i + 2] = nbridge[i];
-    h.L0 = liquid[i];
-    h.n0 = nbridge[i];
-    h.share = nbridge[i] > 0 ? liquid[i] / h.n0 : 0.0;
-  }
+  // the deferred changes: every pair above read the step-start values
+  for (int c = 0; c < nch; ++c) commit(ch[c]);
 }
 
 /* Model C's bridge forces, FBATCH pairs at a time, in the order post_force queued them, added to
@@ -566,8 +577,9 @@ void FixWetBridge::build_pairs() {
   }
   for (int ii = 0; ii < list->inum; ++ii) {
     const int i = list->ilist[ii];
-    const int *jlist = list->firstneigh[i];
     const int jnum = list->numneigh[i];
+    if (jnum == 0) continue;   // most atoms of a dilute bed
+    const int *jlist = list->firstneigh[i];
     const double xi = x[i][0], yi = x[i][1], zi = x[i][2];
     for (int jj = 0; jj < jnum; ++jj) {
       const int j = jlist[jj] & NEIGHMASK;
@@ -591,15 +603,21 @@ void FixWetBridge::build_pairs() {
   std::vector<char> &seen = w_seen;   // work arrays (members: no allocation per build)
   ls.assign(nlocal + 1, 0); ln.resize(np); lki.assign(np, -1);
   seen.assign(nlocal, 0);
-  withb.clear();               // the atoms with bridges (the passes over records visit only these)
-  for (int i = 0; i < nlocal; ++i)
-    if (nbridge[i] > 0) { withb.push_back(i); seen[i] = 1; }
   for (int p = 0; p < np; ++p) {
     ++ls[pairs[2 * p] + 1];
     seen[pairs[2 * p]] = 1;
     if (pairs[2 * p + 1] < nlocal) seen[pairs[2 * p + 1]] = 1;
   }
-  for (int i = 0; i < nlocal; ++i) ls[i + 1] += ls[i];
+  // one pass over the owned atoms: list offsets; the atoms with bridges (withb: the passes over
+  // records visit only these); seen (memory order, w_seenl): every atom with list entries (either
+  // side) or bridges, the only ones that can have entries (the extras below are atoms of withb)
+  withb.clear();
+  w_seenl.clear();
+  for (int i = 0; i < nlocal; ++i) {
+    ls[i + 1] += ls[i];
+    if (nbridge[i] > 0) { withb.push_back(i); seen[i] = 1; }
+    if (seen[i]) w_seenl.push_back(i);
+  }
   {
     fl.assign(ls.begin(), ls.end() - 1);
     for (int p = 0; p < np; ++p) {
@@ -641,17 +659,25 @@ void FixWetBridge::build_pairs() {
   // eki: record slot of each entry (-1: none)
   if (ne == 0) {
     pstart.swap(ls); pnbr.swap(ln); eki.swap(lki);
-  } else {                     // merge: each atom's list entries, then its extras
-    pstart.assign(nlocal + 1, 0);
-    for (int i = 0; i < nlocal; ++i) pstart[i + 1] = ls[i + 1] - ls[i];
-    for (int e = 0; e < ne; ++e) ++pstart[extra[3 * e] + 1];
-    for (int i = 0; i < nlocal; ++i) pstart[i + 1] += pstart[i];
+  } else {                     // merge: each atom's list entries, then its extras (extra is in
+                               // memory order of i: withb's)
+    pstart.resize(nlocal + 1);   // ls shifted by the extras of the atoms before: piecewise
+    int add = 0, lo = 0;
+    for (int e = 0; e < ne;) {
+      const int i = extra[3 * e];
+      for (int k = lo; k <= i; ++k) pstart[k] = ls[k] + add;
+      for (; e < ne && extra[3 * e] == i; ++e) ++add;
+      lo = i + 1;
+    }
+    for (int k = lo; k <= nlocal; ++k) pstart[k] = ls[k] + add;
     const int n = pstart[nlocal];
-    pnbr.resize(n); eki.assign(n, -1);
-    fl.assign(pstart.begin(), pstart.end() - 1);
-    for (int i = 0; i < nlocal; ++i)
-      for (int q = ls[i]; q < ls[i + 1]; ++q) { const int d = fl[i]++; pnbr[d] = ln[q]; eki[d] = lki[q]; }
-    for (int e = 0; e < ne; ++e) { const int d = fl[extra[3 * e]]++; pnbr[d] = extra[3 * e + 1]; eki[d] = extra[3 * e + 2]; }
+    pnbr.resize(n); eki.resize(n);
+    int e = 0;
+    for (const int i : w_seenl) {   // the other atoms have neither list entries nor extras
+      int d = pstart[i];
+      for (int q = ls[i]; q < ls[i + 1]; ++q, ++d) { pnbr[d] = ln[q]; eki[d] = lki[q]; }
+      for (; e < ne && extra[3 * e] == i; ++e, ++d) { pnbr[d] = extra[3 * e + 1]; eki[d] = extra[3 * e + 2]; }
+    }
   }
   // the entries' bridge states (i's copy of the records)
   const size_t n = pnbr.size();
@@ -679,10 +705,7 @@ void FixWetBridge::build_pairs() {
   // act: seen marks every atom with list entries (either side) or bridges (extras, lost ones);
   // with each of its entries' touching distance squared, as pair computes it (R_i + R_j + form_gap)^2
   act.clear();
-  w_seenl.clear();
   etouch.resize(n);
-  for (int i = 0; i < nlocal; ++i)
-    if (seen[i]) w_seenl.push_back(i);
   for (const int i : w_seenl)
     if (mask[i] & groupbit) {
       act.push_back(i); act.push_back(pstart[i]); act.push_back(pstart[i + 1]);
@@ -692,6 +715,14 @@ void FixWetBridge::build_pairs() {
         etouch[q] = t * t;
       }
     }
+  // owned partners of one-sided entries (narrow mode's bridges by tag): read by pairs after their
+  // own iteration in step_pairs, which defers their change to the end of the step (act's ~i)
+  for (int a = 0; a < (int)act.size(); a += 3)
+    for (int q = act[a + 1]; q < act[a + 2]; ++q)
+      if (pnbr[q] >= 0 && pnbr[q] < nlocal) seen[pnbr[q]] = 2;
+  for (int a = 0; a < (int)act.size(); a += 3)
+    if (seen[act[a]] == 2) act[a] = ~act[a];
+  changed.resize(act.size() / 3 + n);   // step_pairs' list of changed atoms: room for all
   stale = false;               // records and entries agree
 }
 

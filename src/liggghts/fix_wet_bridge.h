@@ -109,10 +109,11 @@ class FixWetBridge : public Fix {
   std::vector<char> w_seen;
   void sync_records();
   void refresh_hot_owned();
-  std::vector<int> act;       // (i, first entry, end) of the owned atoms with entries or bridges,
+  std::vector<int> act;       // (i, first entry, end) of the owned atoms with entries or bridges
+                              // (~i: also the owned partner of a one-sided entry),
                               // memory order (build_pairs)
   bool scan_all;              // new atoms or liquid written from outside: one pass over all atoms
-  std::vector<int> changed;   // atoms whose liquid or bridge count changed in this step
+  std::vector<int> changed;   // atoms whose change of liquid or bridge count waits for the step's end
   void reset_step_state(int i);
   // model C's force evaluations, queued by post_force's pair loop and done in batches
   // (structure of arrays; fj < 0: i's side only)
