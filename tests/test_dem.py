@@ -430,8 +430,11 @@ def test_restart_keeps_bridges(tmp_path):
 @pytest.mark.parametrize("atom_map", ["", "atom_modify map array\n"])
 def test_restart_write_then_run_pre_no_continues(tmp_path, atom_map):
     """A resumed run that writes a restart file and goes on with "run N pre no post no" (LIGGGHTS
-    3.8 does no setup then, while write_restart exchanged the atoms and rebuilt the ghosts): the
-    same bridges and, to round-off, the same positions and liquid as without the restart write.
+    3.8 does no setup then, while write_restart exchanged the atoms and rebuilt the ghosts) runs
+    on (it stopped with "bridge count and entries disagree" before the fix made that step a
+    neighbour build) and keeps the liquid: the total at the end equals the total before the
+    write to round-off, with bridges through it. The trajectory itself is not the uninterrupted
+    one (pair gran's contact history is not rebuilt without setup: docs/fix_wet_bridge.md).
     Without an atom map the fix widens pair gran's list (bridge partners cannot be found by tag),
     with it the list stays narrow: both modes."""
     first = tmp_path / "first"
@@ -439,21 +442,23 @@ def test_restart_write_then_run_pre_no_continues(tmp_path, atom_map):
     runner.run_driver(inp.name, cwd=first)
     keep = ("neighbor", "neigh_modify", "include", "fix ", "timestep")
     body = [l for l in inp.read_text().splitlines() if l.startswith(keep)]
-    dump = ("dump fin all custom 150 final.dump id x y z f_wb[1] f_wb[2] f_wb[3]\n"
+    dump = ("dump fin all custom 50 final.dump id x y z f_wb[1] f_wb[2] f_wb[3]\n"
             'dump_modify fin sort id format "%d %.17g %.17g %.17g %.17g %.17g %.17g"\n')
-    out = {}
-    for name, mid in (("ref", ""), ("written", "write_restart again.restart\n")):
-        (first / f"in.{name}").write_text(
-            "newton off\ncommunicate single vel yes\nunits si\n" + atom_map + "read_restart state.restart\n"
-            + "\n".join(body) + "\nthermo_style custom step atoms ke\n" + dump
-            + "run 100\n" + mid + "run 50 pre no post no\n")
-        runner.run_driver(f"in.{name}", cwd=first)
-        out[name] = _dump(first / "final.dump")[-216:]
-    a, b = out["written"], out["ref"]
-    assert b[:, 6].sum() > 100                                 # bridges through the restart write
-    assert np.array_equal(a[:, 6], b[:, 6])
-    assert _close(a[:, 1:4], b[:, 1:4], rtol=1e-10)
-    assert _close(a[:, 4:6], b[:, 4:6], rtol=1e-9, atol=1e-25)
+    (first / "in.written").write_text(
+        "newton off\ncommunicate single vel yes\nunits si\n" + atom_map + "read_restart state.restart\n"
+        + "\n".join(body) + "\nthermo_style custom step atoms ke\n" + dump
+        + "run 100\nwrite_restart again.restart\nrun 50 pre no post no\n")
+    runner.run_driver("in.written", cwd=first)              # raises on the fix's internal error
+    lines = (first / "final.dump").read_text().splitlines()
+    heads = [i for i, l in enumerate(lines) if l.startswith("ITEM: ATOMS")]
+    frames = [np.array([l.split() for l in lines[i + 1:i + 217]], dtype=float) for i in heads]
+    assert len(frames) == 4                                  # steps 200, 250, 300 (the write), 350
+    at_write, end = frames[2], frames[3]
+    assert at_write[:, 6].sum() > 100 and end[:, 6].sum() > 100   # bridges through the write
+    # liquid (film + the particle's share of its bridges) is conserved across the pre-no run:
+    # sums of ~1e3 terms of one order of magnitude, so round-off stays below 1e-12 relative
+    total = lambda fr: fr[:, 4].sum() + fr[:, 5].sum()
+    assert _close(total(end), total(at_write), rtol=1e-12)
 
 
 # ------------------------------------------------------------------ Python access, VTK

@@ -12,6 +12,7 @@
 ------------------------------------------------------------------------- */
 #include "fix_wet_bridge.h"
 
+#include <string>
 #include <mpi.h>
 #include <cmath>
 #include <cstdlib>
@@ -71,7 +72,11 @@ FixWetBridge::FixWetBridge(LAMMPS *lmp, int narg, char **arg)
       const ModelOps *all = models(nm);
       for (int q = 0; q < nm; ++q)
         if (strcmp(arg[iarg + 1], all[q].name) == 0) ops = all + q;
-      if (!ops) error->all(FLERR, "fix wet/bridge: model must be A, B or C");
+      if (!ops) {
+        std::string names;
+        for (int q = 0; q < nm; ++q) names += std::string(q ? ", " : "") + all[q].name;
+        error->all(FLERR, ("fix wet/bridge: model must be one of " + names).c_str());
+      }
       iarg += 2;
     } else if (strcmp(k, "surface_tension") == 0) { need(1); sigma = atof(arg[iarg + 1]); iarg += 2;
     } else if (strcmp(k, "viscosity") == 0) { need(1); mu = atof(arg[iarg + 1]); iarg += 2;
@@ -103,6 +108,11 @@ FixWetBridge::FixWetBridge(LAMMPS *lmp, int narg, char **arg)
         for (int q = 0; q < nk; ++q)
           if (strcmp(arg[iarg], keys[q].name) == 0) {
             need(1);
+            if (got[q]) {
+              char msg[256];
+              snprintf(msg, sizeof msg, "fix wet/bridge: closure constant %s given twice", keys[q].name);
+              error->all(FLERR, msg);
+            }
             clo.*(keys[q].member) = atof(arg[iarg + 1]);
             got[q] = 1; more = true; iarg += 2;
             break;
@@ -121,7 +131,7 @@ FixWetBridge::FixWetBridge(LAMMPS *lmp, int narg, char **arg)
       error->all(FLERR, msg);
     }
   }
-  if (!ops) error->all(FLERR, "fix wet/bridge: keyword model A|B|C is required");
+  if (!ops) error->all(FLERR, "fix wet/bridge: keyword model is required (a name of wet_bridge_models.h: A, B, C)");
   if (ops->needs_closure && !have_closure)
     error->all(FLERR, "fix wet/bridge: models B and C need the closure keyword (wetbridge.dem.inputs.fix_line writes the published one)");
   if (sigma < 0.0) error->all(FLERR, "fix wet/bridge: surface_tension must be >= 0");
@@ -199,10 +209,11 @@ void FixWetBridge::pre_exchange() { sync_records(); }
 /* the same before a run's setup and before write_restart, which exchanges the atoms and rebuilds
    the ghosts without a neighbour build. A "run N pre no" after it (no setup in LIGGGHTS 3.8) would
    step with neighbour lists (pair gran's and the entries here) that index atoms no longer there:
-   outside a run, the first step of the next run is made a neighbour-build step */
+   outside a run's setup (write_restart, also inside `run ... every`), the first step of the next
+   run is made a neighbour-build step */
 void FixWetBridge::setup_pre_exchange() {
   sync_records();
-  next_reneighbor = update->whichflag == 0 ? update->ntimestep + 1 : -1;
+  next_reneighbor = update->setupflag ? -1 : update->ntimestep + 1;
 }
 
 double FixWetBridge::default_cutoff_factor() const {
@@ -352,6 +363,7 @@ void FixWetBridge::post_force(int) {
   comm->forward_comm_fix(this);  // liquid, bridge count, share at step start, for ghosts
   if (rebuild) build_pairs();     // the entries and their bridges from the records
   stale = true;
+  if (par.dt > 0.0 && par.dt != update->dt) reset_dt();  // a `timestep` between runs: new step constants
   par.dt = update->dt;
   (this->*ops->step)();           // the pair loop of this model (step_pairs<M>)
 }
@@ -788,7 +800,7 @@ void FixWetBridge::totals(double *res) {
 }
 
 double FixWetBridge::compute_vector(int n) {
-  static double tot[6];
+  double *tot = vector_totals;
   if (last_vector_step != update->ntimestep) { totals(tot); last_vector_step = update->ntimestep; }
   return (n >= 0 && n < 6) ? tot[n] : 0.0;
 }
@@ -900,6 +912,8 @@ void FixWetBridge::unpack_restart(int nlocal, int nth) {
   m++;
   liquid[nlocal] = extra[nlocal][m++];
   nbridge[nlocal] = (int)extra[nlocal][m++];
+  if (nbridge[nlocal] < 0 || nbridge[nlocal] > maxb + 2)
+    error->one(FLERR, "fix wet/bridge: the restart file holds more bridges per atom than max_bridges + 2 of this fix");
   for (int k = 0; k < nbridge[nlocal]; ++k) {
     double *r = rec[nlocal] + k * nb;
     r[R_TAG] = extra[nlocal][m++]; r[R_V] = extra[nlocal][m++];

@@ -128,6 +128,7 @@ class FixWetBridge : public Fix {
   void init_ghost_cutoff();
   bigint nformed, nruptured, nlost;   // counts on this proc (cumulative)
   bigint last_vector_step;
+  double vector_totals[6];    // compute_vector's totals at last_vector_step (one set per fix)
 
   int find(int i, int tagj) const;
   void append_record(int i, const double *s, int tagj, bool swap);
