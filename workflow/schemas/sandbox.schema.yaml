@@ -15,7 +15,52 @@ properties:
   surface:
     type: object
     default: {}
-    description: "settings of the scan and surface reconstruction, passed to wetbridge.sandbox.surface.build_surface (which checks them)"
+    additionalProperties: false
+    description: "scan and surface reconstruction (wetbridge.sandbox.surface.build_surface, which also checks the ranges and names the key)"
+    properties:
+      input: {type: string, default: "synthetic", description: "'synthetic' or the path of a .csv/.xyz/.txt/.ply/.png scan"}
+      up: {type: array, items: {type: number}, minItems: 3, maxItems: 3, default: [0.0, 0.0, 1.0], description: "rough up direction (towards the camera) in the input's frame"}
+      heightmap_pixel: {type: number, default: 0.0001, description: "PNG height map: pixel pitch [m]"}
+      heightmap_height: {type: number, default: 0.005, description: "PNG height map: height of the full grey level [m]"}
+      heightmap_nodata: {type: ["number", "null"], default: null, description: "PNG height map: grey level meaning 'no data' (or null)"}
+      nonfinite: {enum: ["drop", "refuse"], default: "drop", description: "rows with NaN/inf: 'drop' (counted in surface.json) or 'refuse'"}
+      min_points: {type: integer, default: 100, description: "fewer finite points: refused"}
+      max_points: {type: integer, default: 200000, description: "more: voxel down-sampled to at most this many first"}
+      neighbours: {type: integer, default: 16, description: "k nearest neighbours for outliers and normals"}
+      outlier_std_ratio: {type: number, default: 3.0, description: "statistical outlier removal threshold"}
+      local_mad_ratio: {type: number, default: 4.0, description: "local median filter threshold (robust standard deviations)"}
+      plane_threshold: {type: ["number", "null"], default: null, description: "RANSAC inlier distance [m]; null: 3 x the local noise"}
+      ransac_iterations: {type: integer, default: 300, description: "RANSAC draws of the ground plane"}
+      seed: {type: integer, default: 1, description: "RANSAC random draws"}
+      method: {enum: ["heightfield", "poisson"], default: "heightfield", description: "'heightfield' or 'poisson'"}
+      cell: {type: ["number", "null"], default: null, description: "height-field grid spacing [m]; null: 2 x mean point spacing"}
+      min_points_per_cell: {type: integer, default: 3, description: "fewer points around a node: a hole, filled"}
+      max_triangles: {type: integer, default: 20000, description: "bound on the triangle count of the closed surface"}
+      base_depth: {type: number, default: 0.004, description: "bottom of the sand body below the ground plane [m]"}
+      poisson_depth: {type: integer, default: 8, description: "octree depth of the screened Poisson reconstruction"}
+      contour_interval: {type: number, default: 0.0005, description: "height between contour lines in contours.png [m]"}
+      synthetic:
+        type: object
+        default: {}
+        additionalProperties: false
+        description: "the demo's synthetic depth-camera scan (wetbridge.sandbox.scan.synthetic_scan), used when input is synthetic"
+        properties:
+          width: {type: number, default: 0.04, description: "patch extent along x [m]"}
+          length: {type: number, default: 0.03, description: "patch extent along y [m]"}
+          relief: {type: number, default: 0.004, description: "hill height [m]; lake depth and letter height are fractions of it"}
+          letters: {type: string, default: "TUG", description: "raised letters (T, U, G available), '' for none"}
+          rays: {type: array, items: {type: integer}, minItems: 2, maxItems: 2, default: [200, 150], description: "camera pixels along x, y"}
+          camera_height: {type: number, default: 0.12, description: "camera above the ground [m]"}
+          noise: {type: number, default: 0.0001, description: "depth noise along the ray, standard deviation [m]"}
+          holes: {type: integer, default: 4, description: "dropped circular patches"}
+          hole_radius: {type: number, default: 0.05, description: "their radius, fraction of the smaller extent"}
+          dropout: {type: number, default: 0.02, description: "fraction of rays without a return"}
+          outliers: {type: number, default: 0.01, description: "fraction of flying pixels"}
+          outlier_range: {type: number, default: 1.0, description: "flying-pixel displacement along the ray, up to this x relief [m/m]"}
+          tilt_deg: {type: number, default: 5.0, description: "tilt of the ground plane in the cloud's frame"}
+          tilt_azimuth_deg: {type: number, default: 30.0, description: "direction of the tilt axis in the ground plane"}
+          offset: {type: array, items: {type: number}, minItems: 3, maxItems: 3, default: [0.013, -0.007, 0.05], description: "translation of the cloud's frame [m]"}
+          seed: {type: integer, default: 7, description: "random draws of the synthetic scan (noise, holes, drop-outs, outliers)"}
   seed: {type: integer, minimum: 0, maximum: 2000000, default: 1, description: "insertion and template seeds (made primes > 10000 + 1000 seed; the maximum keeps them below LIGGGHTS' int limit 2^31)"}
   g: {type: number, exclusiveMinimum: 0.0, maximum: 1000.0, default: 9.81, description: "gravity along -z, m/s2"}
   nprocs: {type: integer, minimum: 1, maximum: 1024, default: 1, description: "MPI ranks of each LIGGGHTS run"}

@@ -48,6 +48,7 @@ from pathlib import Path
 import numpy as np
 
 from ..io import atomic_path
+from ..schema_defaults import stage_defaults
 
 
 class CloudError(ValueError):
@@ -336,25 +337,10 @@ def reduce_cloud(points, max_points: int) -> tuple[np.ndarray, float | None]:
 # synthetic landscape and depth-camera scan
 # --------------------------------------------------------------------------------------------
 
-#: Settings of the synthetic scan (lengths in m, fractions of the patch, angles in degrees).
-SCAN_DEFAULTS = {
-    "width": 0.04,            # patch extent along x [m]
-    "length": 0.03,           # patch extent along y [m]
-    "relief": 0.004,          # hill height [m]; lake depth and letter height are fractions of it
-    "letters": "TUG",         # raised letters (T, U, G available), "" for none
-    "rays": [200, 150],       # camera pixels along x, y
-    "camera_height": 0.12,    # camera above the ground [m]
-    "noise": 1e-4,            # depth noise along the ray, standard deviation [m]
-    "holes": 4,               # dropped circular patches
-    "hole_radius": 0.05,      # their radius, fraction of the smaller extent
-    "dropout": 0.02,          # fraction of rays without a return
-    "outliers": 0.01,         # fraction of flying pixels
-    "outlier_range": 1.0,     # flying-pixel displacement along the ray, up to this x relief [m/m]
-    "tilt_deg": 5.0,          # tilt of the ground plane in the cloud's frame
-    "tilt_azimuth_deg": 30.0, # direction of the tilt axis in the ground plane
-    "offset": [0.013, -0.007, 0.05],  # translation of the cloud's frame [m]
-    "seed": 7,
-}
+#: Settings of the synthetic scan (lengths in m, fractions of the patch, angles in degrees), from
+#: the stage's schema (workflow/schemas/sandbox.schema.yaml ``surface.synthetic``, with each key's
+#: meaning); checked by :func:`synthetic_settings`.
+SCAN_DEFAULTS = stage_defaults("sandbox", "surface", "synthetic")
 
 # letter strokes as rectangles (x0, x1, y0, y1) in a unit box
 _GLYPHS = {

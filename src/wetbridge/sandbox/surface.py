@@ -66,36 +66,15 @@ from pathlib import Path
 import numpy as np
 
 from ..io import atomic_path, pyplot, save_figure, write_json
+from ..schema_defaults import stage_defaults
 from . import scan as _scan
 from .scan import CloudError
 
-#: Settings of :func:`build_surface` and their defaults (lengths in m), checked by
-#: :func:`settings_with_defaults` (the stage's schema leaves ``surface`` to it; check_config calls
+#: Settings of :func:`build_surface` and their defaults (lengths in m), from the stage's schema
+#: (workflow/schemas/sandbox.schema.yaml ``surface``: the one place they are written, with each
+#: key's meaning); checked, ranges included, by :func:`settings_with_defaults` (check_config calls
 #: it before any job); ``synthetic`` holds :data:`wetbridge.sandbox.scan.SCAN_DEFAULTS`.
-SURFACE_DEFAULTS = {
-    "input": "synthetic",      # "synthetic" or the path of a .csv/.xyz/.txt/.ply/.png scan
-    "up": [0.0, 0.0, 1.0],     # rough up direction (towards the camera) in the input's frame
-    "heightmap_pixel": 1e-4,   # PNG height map: pixel pitch [m]
-    "heightmap_height": 5e-3,  # PNG height map: height of the full grey level [m]
-    "heightmap_nodata": None,  # PNG height map: grey level meaning "no data" (or null)
-    "nonfinite": "drop",       # rows with NaN/inf: "drop" (counted in surface.json) or "refuse"
-    "min_points": 100,         # fewer finite points: refused
-    "max_points": 200000,      # more: voxel down-sampled to at most this many first
-    "neighbours": 16,          # k nearest neighbours for outliers and normals
-    "outlier_std_ratio": 3.0,  # statistical outlier removal threshold
-    "local_mad_ratio": 4.0,    # local median filter threshold (robust standard deviations)
-    "plane_threshold": None,   # RANSAC inlier distance [m]; null: 3 x the local noise
-    "ransac_iterations": 300,
-    "seed": 1,                 # RANSAC random draws
-    "method": "heightfield",   # "heightfield" or "poisson"
-    "cell": None,              # height-field grid spacing [m]; null: 2 x mean point spacing
-    "min_points_per_cell": 3,  # fewer points around a node: a hole, filled
-    "max_triangles": 20000,    # bound on the triangle count of the closed surface
-    "base_depth": 0.004,       # bottom of the sand body below the ground plane [m]
-    "poisson_depth": 8,        # octree depth of the screened Poisson reconstruction
-    "contour_interval": 5e-4,  # height between contour lines in contours.png [m]
-    "synthetic": dict(_scan.SCAN_DEFAULTS),
-}
+SURFACE_DEFAULTS = stage_defaults("sandbox", "surface")
 
 _RANGES = {  # key: (kind, low, high) for the numeric settings; None = unbounded
     "heightmap_pixel": (float, 0.0, None), "heightmap_height": (float, 0.0, None),
