@@ -1,5 +1,5 @@
-# wetbridge default study: a small demo of every stage (measured: 9 min 21 s for `make demo` in a fresh clone on an
-# idle 2-core machine, packages installed; most of it the regime demo's 11 CFD-DEM runs, see the cfddem section).
+# wetbridge default study: a small demo of every stage (measured: 9 min 08 s for `make demo` in a fresh clone on the
+# 2-core machine, packages installed; most of it the regime demo's 11 CFD-DEM runs, see the cfddem section).
 # Used only when no study file is given. A study file (`--config study=FILE` or `--configfile FILE`,
 # e.g. a copy of this file or of workflow/studies/*.yaml) is the whole study with the schema
 # defaults: nothing of this file is merged into it. `.venv/bin/snakemake -n` shows what would run.
@@ -176,8 +176,8 @@ cfddem:
 # Outputs: summary.json, bed.json, front.csv, saturation.png, front.png, particles.pvd. The LIGGGHTS cost
 # grows with the mesh's triangles (every particle checks the triangles near it, and the vibrating mesh
 # moves them all each step): 15k triangles cost 5x the CPU of 2k, hence max_triangles 2000.
-# Measured 2026-12-17 on that surface (run directly; the shared 2-core machine at load 11): 77 s wall,
-# 19 s CPU of LIGGGHTS; settled at t = 0.24 s, bed top 8.0 mm vs 6.5-8.3 mm for phi 0.64-0.50, liquid
+# Measured 2026-12-17 in `make demo` (fresh clone): surface 2 s, LIGGGHTS 28 s wall (CPU 6.1 s settling,
+# 11.7 s spreading); settled at t = 0.24 s, bed top 7.96 mm vs 6.5-8.3 mm for phi 0.64-0.50, liquid
 # error 1.3e-15.
 sandbox:
   enabled: true
