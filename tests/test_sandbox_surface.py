@@ -285,6 +285,31 @@ def test_voxel_downsampling_bounds_the_cloud():
     assert v is None and same is not None and len(same) == 1000
 
 
+def test_ten_million_points_are_reduced_and_reconstructed(tmp_path):
+    """A camera-size cloud of 10^7 points (binary PLY, as a depth camera exports it: a tilted
+    noisy hill field) goes through build_surface: voxel down-sampled to at most max_points
+    first, then cleaned and reconstructed to a closed surface whose heights follow the field.
+    Its cost is measured in scripts/bench_sandbox_surface.py (13 s CPU here), not here."""
+    rng = np.random.default_rng(11)
+    n = 10_000_000
+    x, y = rng.random(n) * 0.04, rng.random(n) * 0.03
+    truth = lambda x, y: 2e-3 * np.exp(-((x - 0.02) ** 2 + (y - 0.015) ** 2) / (2 * 0.006 ** 2))
+    p = np.column_stack([x, y, truth(x, y) + rng.normal(0, 5e-5, n)])
+    del x, y
+    R = S.rotation_tilt(3.0, 40.0)
+    path = tmp_path / "camera.ply"
+    S.write_ply(path, p @ R.T + np.array([0.01, 0.02, 0.1]), binary=True)
+    del p
+    res = SF.build_surface({"input": str(path), "max_triangles": 5000}, tmp_path / "out")
+    assert res["checks"]["watertight"] and res["checks"]["outward"] and res["triangles"] <= 5000
+    assert res["counts"]["points_read"] == n and res["counts"]["points_after_downsample"] <= 200_000
+    # the hill's top and the flat ground come back (within 0.2 mm: a 5000-triangle grid of 0.8 mm
+    # cells under a 2 mm hill of 6 mm width; measured 0.07 mm); the levelled footprint starts at
+    # (0, 0), where the untilted field started
+    h = SF.height_at(tmp_path / "out", np.array([0.02, 0.002]), np.array([0.015, 0.002]))
+    assert abs(h[0] - 2e-3) < 2e-4 and abs(h[1]) < 2e-4
+
+
 @pytest.mark.slow
 def test_poisson_is_selectable(tmp_path):
     pytest.importorskip("pymeshlab")
