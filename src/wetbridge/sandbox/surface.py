@@ -34,16 +34,23 @@ synthetic TUG landscape of :func:`wetbridge.sandbox.scan.synthetic_scan`: 40 x 3
     heightfield   noisy  0.064           0.79      +1.4 %       2.3         15334
     poisson (8)   clean  0.22            1.6       -0.6 %       22.8        20000
     poisson (8)   noisy  0.18            1.25      +10.6 %      19.4        20000
+    open3d (8)    clean  0.088           2.6       -0.6 %       9.2         20000
+    open3d (8)    noisy  0.053           0.67      +3.2 %       9.4         20000
     ============  =====  ==============  ========  ===========  ==========  ===========
 
 (whole CPU: build_surface including the synthetic scan and the comparison; the height-field
-reconstruction step itself takes 0.01 s CPU, Poisson's the difference, ~17-20 s.)
+reconstruction step itself takes 0.01 s CPU, Poisson's the difference, ~17-20 s. The open3d rows:
+open3d 0.20.0's screened Poisson and quadric decimation on the same wall- and bottom-augmented
+points, run in a separate environment, 6-7 s of its CPU; closed and outward too; it needs
+Debian's libusb-1.0-0 and adds 907 MB. Measured 2026-12-17, not a dependency of the project.)
 
 A sandbox seen from above by one camera is a height field, so the 2.5-D gridding loses nothing;
 it is 3-7x more accurate in height than Poisson (whose implicit function smooths sharp features
 and, on the noisy scan, follows the noise: +10.6 % area), closed and manifold by construction
 (Poisson's output needs topology-preserving decimation to stay closed, and is checked), about
-1000x cheaper, and needs no extra package (pymeshlab adds 280 MB to the venv). Poisson stays
+1000x cheaper, and needs no extra package (pymeshlab adds 280 MB to the venv, open3d 907 MB;
+open3d's Poisson is 17% closer on the noisy scan in RMS but 7x worse in its largest error on
+the clean one). Poisson stays
 selectable (``method: poisson``) for scans that are not height fields.
 
 Outputs of :func:`build_surface` (all written atomically through :mod:`wetbridge.io`):
