@@ -29,7 +29,7 @@ slurmtest() {
   missing=$(missing_packages $SLURM_TEST_PACKAGES)
   [ -z "$missing" ] && return 0
   echo "wetbridge: installing Debian packages for the SLURM test:$missing"
-  # no service of these packages is started (or enabled to start) by the installation
+  # no service of these packages is started by the installation (the test starts its own daemons)
   local rc=/usr/sbin/policy-rc.d had_rc=0
   [ -e "$rc" ] && had_rc=1
   if [ "$had_rc" -eq 0 ]; then
@@ -40,13 +40,24 @@ slurmtest() {
   apt-get update -qq
   apt-get install -y -qq --no-install-recommends $missing
   [ "$had_rc" -eq 1 ] || { rm -f "$rc"; trap - EXIT INT TERM; }
+  # under systemd, the services of the packages installed here are not enabled for the next boot
+  if [ -d /run/systemd/system ]; then
+    local p units=""
+    for p in $missing; do
+      case "$p" in
+        slurm-wlm) units="$units slurmctld slurmd" ;;
+        munge) units="$units munge" ;;
+        slurmdbd) units="$units slurmdbd" ;;
+        mariadb-server) units="$units mariadb" ;;
+      esac
+    done
+    [ -z "$units" ] || systemctl disable $units > /dev/null 2>&1 || true
+  fi
 }
 
 system() {
-  local missing=""
-  for p in $APT_PACKAGES; do
-    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"
-  done
+  local missing
+  missing=$(missing_packages $APT_PACKAGES)
   [ -z "$missing" ] && return 0
   echo "wetbridge: installing Debian packages:$missing"
   local sudo=""
