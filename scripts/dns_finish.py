@@ -15,7 +15,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from wetbridge.contracts import BRIDGE_COLUMNS, RUN_FAILED, RUN_OK  # noqa: E402
+from wetbridge.contracts import BRIDGE_FILE_COLUMNS, BRIDGE_RUPTURE_COLUMN, RUN_FAILED, RUN_OK  # noqa: E402
 from wetbridge.io import save_figure, write_csv, write_json  # noqa: E402
 
 
@@ -31,7 +31,7 @@ def _case_record(case_dir: Path, status: dict) -> dict:
 
 
 def failed(case_dir: Path, outdir: Path, status: dict) -> None:
-    write_csv(outdir / "bridge.csv", pd.DataFrame(columns=BRIDGE_COLUMNS))
+    write_csv(outdir / "bridge.csv", pd.DataFrame(columns=BRIDGE_FILE_COLUMNS))
     write_json(outdir / "case.json", _case_record(case_dir, status))
     fig, ax = plt.subplots(figsize=(5, 2))
     ax.axis("off")
@@ -52,16 +52,35 @@ def run_status(case_dir: Path) -> dict:
                 "reason": f"run error: run_status.json unreadable: {type(exc).__name__}: {exc}"[:500]}
 
 
+#: what case.json gets from the run status: the rupture classification and its levels
+#: (wetbridge.dns.recheck), the folder the series comes from, the cost
+RUN_KEYS = ("rupture", "rupture_levels", "result_dir", "cpu_s", "cpu_s_per_t_plus", "cpu_s_all_levels",
+            "t_reached_plus", "stop", "rupture_t_plus")
+
+
 def finish(case_dir: Path, outdir: Path) -> None:
     status = run_status(case_dir)
     if status.get("status") == RUN_OK:
+        # the series of the level the rupture re-check kept (wetbridge.dns.recheck; "." = the case itself)
+        source = (case_dir / status.get("result_dir", ".")).resolve()
+        if case_dir.resolve() not in (source, *source.parents):
+            status = {**status, "status": RUN_FAILED, "reason": f"result_dir {status.get('result_dir')!r} outside the case"}
+            failed(case_dir, outdir, status)
+            return
         # next to this script, not relative to the working directory (snakemake -d <dir> runs elsewhere)
         extract = Path(__file__).resolve().parent / "dns_extract.py"
-        r = subprocess.run([sys.executable, str(extract), str(case_dir), str(outdir), "--copy-case-json",
+        r = subprocess.run([sys.executable, str(extract), str(source), str(outdir), "--copy-case-json",
                             "--summary", str(outdir / "summary.json")], capture_output=True, text=True)
         sys.stdout.write(r.stdout)
         sys.stderr.write(r.stderr)
         if r.returncode == 0:
+            frame = pd.read_csv(outdir / "bridge.csv")
+            frame[BRIDGE_RUPTURE_COLUMN] = status.get("rupture") or ("unchecked" if status.get("stop") == "rupture" else "none")
+            write_csv(outdir / "bridge.csv", frame)
+            rec = json.loads((outdir / "case.json").read_text())
+            rec.update({k: status[k] for k in RUN_KEYS if k in status})
+            rec.setdefault("rupture", frame[BRIDGE_RUPTURE_COLUMN].iloc[0] if len(frame) else "none")
+            write_json(outdir / "case.json", rec)
             write_json(outdir / "status.json", status)
             return
         status = {**status, "status": RUN_FAILED, "reason": "extraction failed: " + (r.stderr.strip().splitlines() or ["?"])[-1]}

@@ -1,5 +1,8 @@
 """Thin entry point: dns_run.py CASE_DIR SETTINGS_JSON -> CASE_DIR/run_status.json.
 
+SETTINGS_JSON: the dns section's ``run`` keys (wetbridge.dns.run.run_case); its ``recheck``
+(levels, factor, tol) re-runs a ruptured case at finer neck resolution (wetbridge.dns.recheck).
+
 run_status.json is written for every result, "ok" or "failed" (deterministic failures: the sweep
 goes on). An interrupted run (a signal, the wall limit, a dead parent; wetbridge.dns.run) writes
 CASE_DIR/run_interrupted.json instead and exits 3, and a case folder in use by another live run
@@ -10,6 +13,7 @@ import sys
 import traceback
 from pathlib import Path
 
+from wetbridge.dns.recheck import run_with_recheck
 from wetbridge.dns.run import failed_status, run_case
 from wetbridge.procs import FolderBusy
 
@@ -20,7 +24,8 @@ if __name__ == "__main__":
         if "failed" in init:  # an earlier stage failed: record it, do not run
             st = failed_status(case_dir, init["failed"])
         else:
-            st = run_case(case_dir, **settings)
+            recheck = settings.pop("recheck", None) or {}
+            st = run_with_recheck(case_dir, run_case, **recheck, **settings)
     except FolderBusy as exc:  # another run owns the folder: not this case's result
         print(f"dns_run: {exc}", file=sys.stderr, flush=True)
         raise SystemExit(4)

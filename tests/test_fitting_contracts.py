@@ -45,7 +45,7 @@ def test_failed_dns_case_files_meet_the_fitting_contract(repo, tmp_path):
     r = subprocess.run([sys.executable, str(repo / "scripts" / "dns_finish.py"), str(case), str(out)],
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr[-2000:]
-    assert list(pd.read_csv(out / "bridge.csv").columns) == list(fitting.REQUIRED_COLUMNS) == contracts.BRIDGE_COLUMNS
+    assert list(pd.read_csv(out / "bridge.csv").columns) == list(fitting.REQUIRED_COLUMNS) + ["rupture"] == contracts.BRIDGE_FILE_COLUMNS
     assert json.loads((out / "status.json").read_text())["status"] == contracts.RUN_FAILED
     with pytest.raises(fitting.CaseSkipped, match="run_status.json unreadable"):
         fitting.read_case(out)

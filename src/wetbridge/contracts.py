@@ -22,6 +22,12 @@ BRIDGE_COLUMNS = [
     "h_neck2_plus",
 ]
 
+#: the column bridge.csv carries after :data:`BRIDGE_COLUMNS` (scripts/dns_finish.py): the case's
+#: film-rupture classification (wetbridge.dns.recheck.CLASSES: none, numerical, physical,
+#: unresolved, unchecked), the same in every row; empty in the failed form
+BRIDGE_RUPTURE_COLUMN = "rupture"
+BRIDGE_FILE_COLUMNS = BRIDGE_COLUMNS + [BRIDGE_RUPTURE_COLUMN]
+
 #: polar angles (degrees) of the mid-film pressure probes of a single-particle (verification) case
 FILM_PROBE_ANGLES_DEG = (15, 40, 65, 90, 115, 140, 165)
 

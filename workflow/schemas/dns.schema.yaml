@@ -33,6 +33,8 @@ $defs:
       sample_interval: {type: number, exclusiveMinimum: 0, maximum: 10000}
       max_co: {type: number, minimum: 0, maximum: 1}
       mesh_grading: {enum: [graded, uniform], description: "graded: dx at the films and bridge, coarser outward; uniform: dx over the whole domain (the thesis's meshes)"}
+      neck_cells: {type: number, minimum: 0, maximum: 40, description: "neck refinement (bodyfitted): wall-normal cells across the thinnest film expected at the end of the window (neck_film h_i); 0: off"}
+      neck_film: {type: number, minimum: 0.02, maximum: 1, description: "thinnest film expected at the end of the window over the initial film h_i (sets the wall cell: neck_film h_i / neck_cells)"}
       mesh_type: {enum: [bodyfitted, cartesian], description: "bodyfitted (config.yaml default): arc blocks, patched interFoam; cartesian: stair-stepped spheres, stock interFoam"}
       si:
         type: object
@@ -87,4 +89,13 @@ properties:
       poll: {type: number, minimum: 0.1, maximum: 60, default: 1.0}
       cpu_budget: {type: number, minimum: 0, maximum: 1.0e7, default: 0, description: "interFoam CPU seconds per case over all its runs (0: none); beyond: recorded as failed (a result, unlike wall_limit)"}
       progress_every: {type: number, minimum: 1, maximum: 3600, default: 60, description: "seconds between progress lines in the run's log"}
+      recheck:
+        type: object
+        additionalProperties: false
+        default: {}
+        description: "numerical against physical film rupture (docs/physics.md §2.1): a run that ruptures runs again from t+ 0 with wall cells `factor` times finer, up to `levels` times, in <case>/refine<k>; physical when a level ruptures within `tol` (relative) of the coarser one's time, numerical when it runs past it"
+        properties:
+          levels: {type: integer, minimum: 0, maximum: 4, default: 2}
+          factor: {type: number, minimum: 1.2, maximum: 4, default: 2.0}
+          tol: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.1}
       restart_every: {type: number, minimum: 0, maximum: 1.0e6, default: 300, description: "CPU seconds of interFoam between restart points (its fields written, the last two kept; 0: none): a killed run resumes from the last one"}

@@ -25,7 +25,8 @@ analysis:
 dns:
   enabled: true
   defaults: {R1: 1.0, R2: 1.0, Re: 1.0, rho_ratio: 100.0, mu_ratio: 50.0, initial_shape: cylinder,
-             mesh_type: bodyfitted, mesh_grading: graded, dx_over_h: 0.25, t_end: 50.0, dt: 1.0e-2}
+             mesh_type: bodyfitted, mesh_grading: graded, dx_over_h: 0.25, t_end: 100.0, dt: 1.0e-2,
+             neck_cells: 4, neck_film: 0.3}   # neck refinement: 4 wall cells across 0.3 h_i (docs/physics.md §2.1)
   cases:
     - {name: fig4_10, h1: 0.07, h2: 0.10, S: 0.0}     # thesis phi_m1 0.49, phi_m2 0.38
     - {name: fig4_11, h1: 0.09, h2: 0.10, S: 0.0}     # thesis 0.45 / 0.43
@@ -33,7 +34,7 @@ dns:
   verification: {dx_over_h: []}   # no single-sphere check here
   run:
     wall_alpha_dry: 0.05     # stop on film rupture (as the default study)
-    wall_limit: 1.0e+4       # s per run: ~700 CPU s per case at this grid (convergence study)
+    wall_limit: 2.0e+4       # s per job (all re-check levels of a case together)
 
 closures:
   enabled: true

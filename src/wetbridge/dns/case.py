@@ -104,7 +104,8 @@ def clear_run_output(case_dir: str | Path, initial: bool = False) -> list[str]:
         except ValueError:
             numeric = False
         stale = (numeric or name.startswith("processor") or name == "postProcessing" or name.startswith("log.")
-                 or name in ("run_status.json", SETUP_RECORD) or (initial and name in ("0", "init.json")))
+                 or name in ("run_status.json", SETUP_RECORD, LEVELS_FILE)
+                 or (name.startswith("refine") and p.is_dir()) or (initial and name in ("0", "init.json")))
         if stale:
             shutil.rmtree(p) if p.is_dir() else p.unlink()
             gone.append(name)
@@ -125,6 +126,10 @@ def setup_key(scene: Scene) -> str:
     d = {k: v for k, v in scene.to_dict().items() if k not in RUN_LENGTH_KEYS}
     return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
+
+#: the rupture re-check's record of the levels a case finished (wetbridge.dns.recheck); its
+#: refined levels live in the case's ``refine<k>`` folders. Both go with the run they belong to.
+LEVELS_FILE = "rupture_levels.json"
 
 #: where initialise_case records the setup it prepared ({"setup_key", "cells"}). Not a Snakemake
 #: output: Snakemake deletes a job's outputs (case.json, init.json) before it runs the job

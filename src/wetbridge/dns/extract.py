@@ -759,9 +759,10 @@ def extract_case(case_dir, neck_tol=0.25, rupture_tol=0.5, return_details=False,
                      "h_film_min2_plus": r.get("h_film_min2", math.nan) / length})
     full = pd.DataFrame(rows, columns=COLUMNS)
     diagnostics = pd.DataFrame(diag)
-    thr = rupture_tol * g["dx"] / length
-    thin1 = (full["h_neck1_plus"] < thr) | (diagnostics["h_film_min1_plus"] < thr)
-    thin2 = (full["h_neck2_plus"] < thr) | (diagnostics["h_film_min2_plus"] < thr)
+    # half a wall-normal cell of each particle's film band (dx without the neck refinement)
+    thr1, thr2 = (rupture_tol * g.get(f"dx_wall{i}", g["dx"]) / length for i in (1, 2))
+    thin1 = (full["h_neck1_plus"] < thr1) | (diagnostics["h_film_min1_plus"] < thr1)
+    thin2 = (full["h_neck2_plus"] < thr2) | (diagnostics["h_film_min2_plus"] < thr2)
     broken = thin1 | thin2
     t_rup, which = None, None
     if broken.any():

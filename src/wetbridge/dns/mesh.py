@@ -138,7 +138,9 @@ class Edge:
     a: str
     b: str
     n: int
-    grading: float = 1.0            # last/first in the direction a -> b
+    # last/first in the direction a -> b; or a multi-grading: ((length fraction, cell fraction,
+    # last/first), ...) in the direction a -> b (blockMesh's gradingDescriptors)
+    grading: float | tuple = 1.0
     kind: str = "line"              # line | arc | poly
     centre: tuple | None = None     # for arcs
     points: list = field(default_factory=list)  # for poly (interior points, 2-D)
@@ -366,7 +368,11 @@ def bodyfitted_layout(scene: Scene, ring_radius: float | None = None) -> Layout:
         c, R, d = g["c"], g["R"], g["d"]
         s = f"{i}_"
         Rf = R_f[i]
-        n_r1 = uniform(Rf - R, dx)[0]
+        # wall-normal edges of the film shells and the gap block (neck refinement: film_band)
+        d_wall, band = scene.neck_dx(i), scene.h1 if i == 1 else scene.h2
+        n_r1, g_r1 = film_band(Rf - R, band, d_wall, dx)
+        info.setdefault("neck_dx", {})[i] = d_wall
+        info.setdefault("radial_cells", {})[i] = n_r1
         far = dx if uniform_grid else scene.angular_far * dx
         nB1, gB1 = graded(R * math.pi / 4, dx, far)
         nB2, gB2 = uniform(R * math.pi / 4, far)
@@ -393,15 +399,15 @@ def bodyfitted_layout(scene: Scene, ring_radius: float | None = None) -> Layout:
                 add_edge(pole, s + "a_in", n_G, kind="arc", centre=ctr)
             nA = uniform(R * (math.pi / 2 - th_a[i]), dx)[0]
             # G: pole -> a_in -> ma -> m0
-            add_edge(s + "a_in", "ma", n_r1)
-            add_edge("m0", pole, n_r1)
+            add_edge(s + "a_in", "ma", n_r1, g_r1)
+            add_edge(pole, "m0", n_r1, g_r1)  # (the axis edge: length S or the flat gap, same fractions)
             blocks.append((f"G{i}", [pole, s + "a_in", "ma", "m0"]))
             patches["axis"].append(("m0", pole))
             patches[f"sphere{i}"].append((pole, s + "a_in"))
             # SA: a_in -> t_in -> t_out -> ma
             add_edge(s + "a_in", s + "t_in", nA, kind="arc", centre=ctr)
             add_edge("ma", s + "t_out", nA, kind="arc", centre=ctr)
-            add_edge(s + "t_in", s + "t_out", n_r1)
+            add_edge(s + "t_in", s + "t_out", n_r1, g_r1)
             blocks.append((f"SA{i}", [s + "a_in", s + "t_in", s + "t_out", "ma"]))
             patches[f"sphere{i}"].append((s + "a_in", s + "t_in"))
             # OA: ma -> t_out -> topc -> top0
@@ -416,9 +422,9 @@ def bodyfitted_layout(scene: Scene, ring_radius: float | None = None) -> Layout:
             pts[s + "q_in"], pts[s + "q_out"] = P(i, R, math.pi / 4), P(i, Rf, math.pi / 4)
             pts[s + "pside"] = (c + d * L, 0.0)
             pts[s + "pcorner"] = (c + d * L, L)
-            add_edge(s + "p_in", s + "p_out", n_r1)
-            add_edge(s + "q_in", s + "q_out", n_r1)
-            add_edge(s + "t_in", s + "t_out", n_r1)
+            add_edge(s + "p_in", s + "p_out", n_r1, g_r1)
+            add_edge(s + "q_in", s + "q_out", n_r1, g_r1)
+            add_edge(s + "t_in", s + "t_out", n_r1, g_r1)
             add_edge(s + "p_in", s + "q_in", nB2, kind="arc", centre=ctr)
             add_edge(s + "p_out", s + "q_out", nB2, kind="arc", centre=ctr)
             add_edge(s + "q_in", s + "t_in", nB1, 1.0 / gB1, kind="arc", centre=ctr)
@@ -438,12 +444,12 @@ def bodyfitted_layout(scene: Scene, ring_radius: float | None = None) -> Layout:
         # SB1: t_in -> c_in -> c_out -> t_out
         add_edge(s + "t_in", s + "c_in", nB1, gB1, kind="arc", centre=ctr)
         add_edge(s + "t_out", s + "c_out", nB1, gB1, kind="arc", centre=ctr)
-        add_edge(s + "c_in", s + "c_out", n_r1)
+        add_edge(s + "c_in", s + "c_out", n_r1, g_r1)
         blocks.append((f"SB1{i}", [s + "t_in", s + "c_in", s + "c_out", s + "t_out"]))
         # SB2: c_in -> f_in -> f_out -> c_out
         add_edge(s + "c_in", s + "f_in", nB2, gB2, kind="arc", centre=ctr)
         add_edge(s + "c_out", s + "f_out", nB2, gB2, kind="arc", centre=ctr)
-        add_edge(s + "f_in", s + "f_out", n_r1)
+        add_edge(s + "f_in", s + "f_out", n_r1, g_r1)
         blocks.append((f"SB2{i}", [s + "c_in", s + "f_in", s + "f_out", s + "c_out"]))
         # OB1: t_out -> c_out -> corner -> topc ; OB2: c_out -> f_out -> side -> corner
         add_edge(s + "c_out", s + "corner", n_r2, g_r2)
@@ -468,11 +474,42 @@ def topo_set_dict(centre_x: float, radius: float, name: str) -> str:
     return foam.render("dicts/topoSetDict", centre_x=centre_x, radius=radius, name=name)
 
 
-def _edge(lay: Layout, a: str, b: str) -> tuple[int, float]:
+def reverse_grading(g):
+    """The grading of an edge read the other way: 1/g, or the multi-grading's sections reversed."""
+    if isinstance(g, tuple):
+        return tuple((lf, cf, 1.0 / r) for lf, cf, r in reversed(g))
+    return 1.0 / g
+
+
+def _edge(lay: Layout, a: str, b: str) -> tuple[int, float | tuple]:
     e = lay.edges.get(frozenset((a, b)))
     if e is None:
         raise MeshError(f"no edge {a}-{b} defined")
-    return e.n, (e.grading if e.a == a else 1.0 / e.grading)
+    return e.n, (e.grading if e.a == a else reverse_grading(e.grading))
+
+
+def film_band(length: float, band: float, d_wall: float, dx: float, nominal: float | None = None):
+    """(cells, grading) of a wall-normal edge of ``length`` from the sphere wall outward with the
+    neck refinement: a film band of thickness ``band`` whose cells grow geometrically from
+    ``d_wall`` at the wall to at most ``dx``, then cells of ``dx`` (docs/physics.md §2.1).
+    ``nominal``: the length that sets the counts (the shell thickness R_f - R); an edge of another
+    length (the gap block's edge on the axis) gets the same cell and length fractions.
+    ``d_wall >= dx``: uniform at dx (no refinement)."""
+    nominal = length if nominal is None else nominal
+    if d_wall >= dx * (1 - 1e-12):
+        return uniform(nominal, dx)
+    band = min(band, 0.8 * nominal)
+    n1, _ = graded(band, d_wall, dx)
+    r1 = first_cell_grading(band, n1, d_wall)
+    n2 = uniform(nominal - band, dx)[0]
+    n = n1 + n2
+    return n, ((band / nominal, n1 / n, r1), (1.0 - band / nominal, n2 / n, 1.0))
+
+
+def _grading_text(g) -> str:
+    if isinstance(g, tuple):
+        return "(" + " ".join(f"({lf:.12g} {cf:.12g} {r:.12g})" for lf, cf, r in g) + ")"
+    return f"{g:.12g}"
 
 
 def cell_count(lay: Layout) -> int:
@@ -553,7 +590,7 @@ def block_mesh_dict(scene: Scene, lay: Layout | None = None, axis_eps: float = 0
             raise MeshError(f"block {name}: opposite edges have {n1}/{n1b} and {n2}/{n2b} cells")
         gr = [g01, g32, g32, g01, g03, g12, g12, g03, 1, 1, 1, 1]
         block_lines.append(
-            f"    hex ({' '.join(map(str, back + front))}) ({n1} {n2} 1) edgeGrading ({' '.join(num(g) for g in gr)})  // {name}"
+            f"    hex ({' '.join(map(str, back + front))}) ({n1} {n2} 1) edgeGrading ({' '.join(_grading_text(g) for g in gr)})  // {name}"
         )
     edge_lines = []
     for e in lay.edges.values():

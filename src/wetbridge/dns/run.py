@@ -431,9 +431,12 @@ def _run_locked(case_dir: Path, lock, *, wall_alpha_dry, growth_tol, growth_wind
     times = time_dirs(case_dir)
     t_last = max(times) if times else 0.0
     status["wall_time_s"] = time.time() - t0
+    # interFoam CPU seconds over all runs of the case (its ExecutionTime), and per simulated t+
+    status["cpu_s"] = cpu_before + cpu
     status["t_last_written_plus"] = t_last / t_ref
     m = re.findall(r"^Time = ([\d.eE+-]+)", tail, flags=re.M)
-    status["t_reached_plus"] = float(m[-1]) / t_ref if m else 0.0
+    status["t_reached_plus"] = float(m[-1]) / t_ref if m else max(t_now / t_ref, 0.0)
+    status["cpu_s_per_t_plus"] = status["cpu_s"] / status["t_reached_plus"] if status["t_reached_plus"] > 0 else None
     where = f"at t+ = {status['t_reached_plus']:.4g}, fields written at t+ = {status['t_last_written_plus']:.4g}"
     if stop and stop[0] == RUN_INTERRUPTED:
         status.update(status=RUN_INTERRUPTED, reason=f"{stop[1]} ({where}); run again to resume")

@@ -56,7 +56,7 @@ from pathlib import Path
 import numpy as np
 
 from . import foam, layouts
-from .scene import Scene
+from .scene import Scene, neck_wall_cell
 from .solver import run_utility
 
 SET_NAME = "bridgeSampling"
@@ -132,10 +132,14 @@ def scene_geometry(scene) -> dict:
     # Cartesian (stair-step) mesh keeps them whole
     flattens = layouts.get(_get(d, "mesh_type", default=DEFAULT_MESH_TYPE)).flattens_contact
     delta = flatten * dx if (S < flatten * dx and not single and flattens) else 0.0
+    # the wall-normal cell of each film band (neck refinement; dx without it)
+    nc, nf = float(_get(d, "neck_cells", default=0.0)), float(_get(d, "neck_film", default=0.3))
+    dx_wall = {i: neck_wall_cell(dx, h, nc, nf) for i, h in ((1, h1), (2, h2))}
     return {
         "R1": R1, "R2": R2, "h1": h1, "h2": h2, "S": S,
         # the verification scene ``single`` meshes sphere 2 alone, centred at the origin
         "c1": -(R1 + S), "c2": 0.0 if single else R2 + S, "dx": dx, "delta": delta,
+        "dx_wall1": dx_wall[1], "dx_wall2": dx_wall[2],
         "symmetric": bool(_get(d, "symmetric", default=False)),
         "single": single,
         "wedge_deg": float(_get(d, "wedge_deg", "wedge_angle_deg", default=2.0)),
@@ -280,6 +284,16 @@ def _points(g, opt, ds, shell, zp) -> Plan:
     theta = (np.arange(n_rays) + 0.5) * (math.pi / n_rays)
     n_off = max(4, int(math.ceil(shell / ds)))
     offsets = (np.arange(n_off) + 0.25) * (shell / n_off)
+    # neck refinement: the film band (1.5 film heights) sampled at the wall cell's spacing, so
+    # that a film thinner than a cell of dx is still seen across its cells
+    dsw = ds * min(g["dx_wall1"], g["dx_wall2"]) / g["dx"]
+    band = min(1.5 * max(g["h1"], g["h2"]), 0.5 * shell)
+    if dsw < ds * (1 - 1e-12):
+        n_b = int(math.ceil(band / dsw))
+        n_o = max(2, int(math.ceil((shell - band) / ds)))
+        offsets = np.concatenate([(np.arange(n_b) + 0.25) * (band / n_b),
+                                  band + (np.arange(n_o) + 0.25) * ((shell - band) / n_o)])
+        n_off = offsets.size
     plan = Plan(geometry=g, options=opt, ds=ds, shell=shell, theta=theta, ray_offsets=offsets,
                 x_stations=np.empty(0))
     fs = opt["_film_shell"]

@@ -72,6 +72,16 @@ def range_problem(key: str, v) -> str | None:
             f"{'<' if hi_open else '<='} {hi:g} ({SCHEMA_FILE})")
 
 
+def neck_wall_cell(dx: float, h_i: float, neck_cells: float, neck_film: float) -> float:
+    """The neck refinement's criterion (docs/physics.md §2.1): ``neck_cells`` wall-normal cells
+    across the thinnest film expected at the end of the window, ``neck_film`` times the initial
+    film h_i, so the wall cell is neck_film h_i / neck_cells; ``dx`` when the refinement is off
+    (neck_cells 0) or would make the wall cell larger than dx."""
+    if not neck_cells:
+        return dx
+    return min(dx, neck_film * h_i / neck_cells)
+
+
 @dataclass(frozen=True)
 class Scene:
     name: str = "case"
@@ -103,6 +113,11 @@ class Scene:
     # dx/h 0.33-0.1; cartesian (stair-stepped spheres, stock solver): -9 to -11%, not converging
     mesh_type: str = layouts.DEFAULT  # wetbridge.dns.layouts
     mesh_grading: str = "graded"  # graded (dx near films/bridge, coarser outward) | uniform (dx everywhere, the thesis's setup)
+    # neck refinement (bodyfitted; docs/physics.md §2.1): ``neck_cells`` wall-normal cells across the
+    # thinnest film expected at the end of the window, ``neck_film`` times the film height h_i of
+    # each sphere; 0: off (the film band keeps dx)
+    neck_cells: float = 0.0
+    neck_film: float = 0.3
     si: dict | None = field(default=None, compare=False)
 
     def __post_init__(self):
@@ -138,6 +153,9 @@ class Scene:
             p.append(layouts.problem(self.mesh_type))
         if self.mesh_grading not in GRADINGS:
             p.append(f"mesh_grading={self.mesh_grading!r} not allowed; allowed: one of {list(GRADINGS)}")
+        if self.neck_cells and not self.mesh_layout_faceted:
+            p.append(f"neck_cells={self.neck_cells!r}: the neck refinement needs mesh_type bodyfitted "
+                     "(wall-normal grading of the film shells); set neck_cells: 0 for a cartesian mesh")
         if self.flattens_contact and self.S == 0 and self.flatten == 0 and not self.single:
             p.append("S=0 (touching spheres) needs flatten > 0 (the contact point cannot be meshed)")
         if self.si is not None:
@@ -169,6 +187,14 @@ class Scene:
     def mesh_layout(self) -> layouts.MeshLayout:
         """The mesh layout of ``mesh_type`` (:mod:`wetbridge.dns.layouts`)."""
         return layouts.get(self.mesh_type)
+
+    @property
+    def mesh_layout_faceted(self) -> bool:
+        return self.mesh_type in layouts.LAYOUTS and self.mesh_layout.faceted_walls
+
+    def neck_dx(self, i: int) -> float:
+        """Wall-normal cell size at sphere ``i``'s wall in its film band (:func:`neck_wall_cell`)."""
+        return neck_wall_cell(self.dx, getattr(self, f"h{i}"), self.neck_cells, self.neck_film)
 
     @property
     def flattens_contact(self) -> bool:
@@ -229,6 +255,8 @@ class Scene:
     # ------------------------------------------------------------------ identity
     def to_dict(self) -> dict:
         d = dataclasses.asdict(self)
+        if not self.neck_cells:  # (a scene without the neck refinement keeps the keys, and so the
+            del d["neck_cells"], d["neck_film"]  # case setup, it had before these keys existed)
         return d
 
     @classmethod
@@ -247,6 +275,8 @@ class Scene:
         d = {k: getattr(self, k) for k in self.MESH_KEYS}
         if self.mesh_grading != "graded":  # (graded meshes keep the keys they had before this key existed)
             d["mesh_grading"] = self.mesh_grading
+        if self.neck_cells:  # (meshes without the neck refinement keep their keys)
+            d["neck_cells"], d["neck_film"] = self.neck_cells, self.neck_film
         return d
 
     def mesh_key(self) -> str:

@@ -1,0 +1,160 @@
+"""Numerical against physical film rupture (docs/physics.md §2.1).
+
+A film that breaks in a DNS may break because it is too thin for its cells (a numerical rupture:
+the thesis's Fig. 4.19 shows rupture moving from t+ ~175 at dx/h 0.17 to never at 0.12) or because
+the liquid really drains away (a physical one, which converges with the mesh). So a run that
+ruptures is run again from t+ 0 with the wall-normal cells of its film bands (the neck
+refinement, :func:`wetbridge.dns.scene.neck_wall_cell`) ``factor`` times finer, up to ``levels``
+times, each in its own case folder ``<case>/refine<k>`` (one solver per folder):
+
+* the refined run gets past the rupture time by more than ``tol`` and reaches its end (or stops
+  on growth): the rupture was **numerical**; the refined run's series is the case's result;
+* it ruptures within ``tol`` (relative) of the coarser level's rupture time: **physical**; the
+  finest run's series (cut at its rupture) is the result;
+* it ruptures at another time and no level is left: **unresolved**; the finest run's series is
+  kept, and the classification says it is not converged.
+
+A run that does not rupture is classified **none**; a rupture with re-checks off (``levels`` 0)
+**unchecked**. The levels done are recorded in
+:data:`LEVELS_FILE` (not a Snakemake output: it survives an interrupted job), so a resumed job
+does not run a finished level again. The whole chain shares the job's wall limit.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+from pathlib import Path
+
+from ..contracts import RUN_FAILED, RUN_INTERRUPTED, RUN_OK
+from ..io import write_json
+from .case import LEVELS_FILE, initialise_case, load_scene, render_case, render_mesh_case
+from .scene import Scene, schema_ranges
+from .solver import make_mesh
+
+# LEVELS_FILE (wetbridge.dns.case): the levels a case has finished, {"t_end": ..., "levels": [record, ...]}
+#: the classifications (bridge.csv column ``rupture``, case.json / run_status.json ``rupture``)
+CLASSES = ("none", "numerical", "physical", "unresolved", "unchecked")
+
+
+def refined_scene(scene: Scene, level: int, factor: float) -> Scene:
+    """``scene`` with wall cells ``factor**level`` times finer than its own: ``neck_cells`` scaled
+    (a scene without the refinement starts from the cells its thinner film has at dx)."""
+    if level == 0:
+        return scene
+    c0 = scene.neck_cells or scene.neck_film * scene.h / scene.dx
+    cells = c0 * factor**level
+    hi = schema_ranges()["neck_cells"][1]
+    if cells > hi:
+        raise ValueError(f"rupture re-check level {level}: neck_cells {cells:.3g} > {hi:g} (the schema's limit); "
+                         "use fewer run.recheck.levels or a smaller factor")
+    return dataclasses.replace(scene, neck_cells=cells)
+
+
+def _record(level: int, scene: Scene, st: dict, folder: str) -> dict:
+    return {"level": level, "folder": folder, "neck_cells": scene.neck_cells,
+            "neck_dx": [scene.neck_dx(1), scene.neck_dx(2)], "status": st.get("status"),
+            "stop": st.get("stop"), "rupture_t_plus": st.get("rupture_t_plus"),
+            "t_reached_plus": st.get("t_reached_plus"), "cpu_s": st.get("cpu_s"),
+            "cpu_s_per_t_plus": st.get("cpu_s_per_t_plus"), "reason": st.get("reason")}
+
+
+def _load_levels(case_dir: Path, t_end) -> list[dict]:
+    try:
+        d = json.loads((case_dir / LEVELS_FILE).read_text())
+    except (OSError, ValueError):
+        return []
+    if not isinstance(d, dict) or d.get("t_end") != t_end:  # another run length: the levels resume
+        return []
+    return list(d.get("levels") or [])
+
+
+def _prepare(scene: Scene, sub: Path) -> None:
+    """Render, mesh and initialise the refined case in ``sub`` (skipped when its setup is there)."""
+    render_case(scene, sub)  # keeps an earlier run of the same setup (it then resumes)
+    if (sub / "init.json").exists() and (sub / "constant" / "polyMesh" / "owner").exists():
+        return
+    mesh = sub / "mesh"
+    render_mesh_case(scene, mesh)
+    make_mesh(mesh)  # (raises unless checkMesh says the mesh is OK)
+    initialise_case(scene, sub, mesh)  # (writes init.json)
+
+
+def classify(t_prev: float, t_new: float | None, stop: str | None, tol: float) -> str | None:
+    """The classification after a refined level (None: undecided, refine again).
+
+    ``t_prev``: the coarser level's rupture time; ``t_new``/``stop``: the refined level's."""
+    if stop != "rupture":
+        return "numerical"
+    if abs(t_new - t_prev) <= tol * t_prev:
+        return "physical"
+    return None
+
+
+def run_with_recheck(case_dir: str | Path, run, levels: int = 2, factor: float = 2.0, tol: float = 0.1,
+                     wall_limit: float | None = None, **run_kw) -> dict:
+    """Run the case (``run(case_dir, wall_limit=..., **run_kw)``, i.e. :func:`wetbridge.dns.run.run_case`)
+    and, after a rupture, its refined levels; write and return the case's run_status.json with
+    ``rupture`` (one of :data:`CLASSES`), ``rupture_levels`` and ``result_dir`` (the folder,
+    relative to the case, whose series is the result)."""
+    case_dir = Path(case_dir)
+    t0 = time.time()
+    scene = load_scene(case_dir)
+    t_end = scene.t_end
+    done = _load_levels(case_dir, t_end)
+
+    def left():
+        return None if wall_limit is None else max(1.0, wall_limit - (time.time() - t0))
+
+    def save():
+        write_json(case_dir / LEVELS_FILE, {"t_end": t_end, "levels": done})
+
+    if done and done[0]["status"] == RUN_OK and (case_dir / "run_status.json").exists():
+        base = json.loads((case_dir / "run_status.json").read_text())
+    else:
+        done = []
+        base = run(case_dir, wall_limit=left(), **run_kw)
+        if base.get("status") != RUN_OK:
+            return base  # failed or interrupted: no classification
+        done.append(_record(0, scene, base, "."))
+        save()
+    cls, result, st = "none", ".", base
+    if base.get("stop") == "rupture":
+        cls = "unresolved" if levels > 0 else "unchecked"
+        for k in range(1, levels + 1):
+            sub = case_dir / f"refine{k}"
+            try:
+                sc = refined_scene(scene, k, factor)
+            except ValueError as exc:
+                st = {**st, "recheck_note": str(exc)}
+                break
+            if len(done) > k and done[k]["status"] == RUN_OK:
+                rec = done[k]
+                st_k = json.loads((sub / "run_status.json").read_text())
+            else:
+                del done[k:]
+                try:
+                    _prepare(sc, sub)
+                except Exception as exc:  # a refined mesh that cannot be built: the coarse rupture stays open
+                    st = {**st, "recheck_note": f"level {k} not prepared: {type(exc).__name__}: {exc}"[:400]}
+                    break
+                print(f"{case_dir.name}: film rupture at t+ = {done[-1]['rupture_t_plus']:.4g}; re-checking at level {k} "
+                      f"(wall cells {sc.neck_dx(1):.3g} / {sc.neck_dx(2):.3g})", flush=True)
+                st_k = run(sub, wall_limit=left(), **run_kw)
+                if st_k.get("status") == RUN_INTERRUPTED:
+                    return {**st_k, "reason": f"rupture re-check level {k}: {st_k.get('reason', '')}"}
+                rec = _record(k, sc, st_k, sub.name)
+                done.append(rec)
+                save()
+            if rec["status"] == RUN_FAILED:
+                st = {**st, "recheck_note": f"level {k} failed: {rec.get('reason')}"}
+                break
+            result, st = sub.name, st_k
+            c = classify(done[k - 1]["rupture_t_plus"], rec["rupture_t_plus"], rec["stop"], tol)
+            if c is not None:
+                cls = c
+                break
+    out = {**st, "case": base.get("case"), "rupture": cls, "rupture_levels": done, "result_dir": result,
+           "cpu_s_all_levels": sum(float(r.get("cpu_s") or 0.0) for r in done)}
+    write_json(case_dir / "run_status.json", out)
+    return out
