@@ -15,6 +15,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from wetbridge.dns.case import load_scene  # noqa: E402
 from wetbridge.contracts import BRIDGE_FILE_COLUMNS, BRIDGE_RUPTURE_COLUMN, RUN_FAILED, RUN_OK  # noqa: E402
 from wetbridge.io import save_figure, write_csv, write_json  # noqa: E402
 
@@ -80,6 +81,9 @@ def finish(case_dir: Path, outdir: Path) -> None:
             rec = json.loads((outdir / "case.json").read_text())
             rec.update({k: status[k] for k in RUN_KEYS if k in status})
             rec.setdefault("rupture", frame[BRIDGE_RUPTURE_COLUMN].iloc[0] if len(frame) else "none")
+            scene = load_scene(source)
+            if scene.neck_cells:  # the wall cell of each film band (the fitting's rupture threshold)
+                rec["neck_dx"] = [scene.neck_dx(1), scene.neck_dx(2)]
             write_json(outdir / "case.json", rec)
             write_json(outdir / "status.json", status)
             return

@@ -84,3 +84,17 @@ def test_initial_condition_window_smooths_a_jump():
     smooth = series_of(f, meta(0.07, 0.1, 0.0), ic_window=1.0)
     assert abs(plain.y0["V_b"] - 0.25) == pytest.approx(0.02, rel=1e-6)
     assert abs(smooth.y0["V_b"] - 0.25) < 0.006
+
+
+def test_neck_refined_case_ruptures_at_half_its_wall_cell():
+    """With the neck refinement (case.json neck_dx: the wall cell of each film band) the rupture
+    threshold is half that cell, not half of dx: a neck film of 0.3 dx is kept when the wall
+    cell is dx/4 and cut when it is dx."""
+    f = synthetic_frame(0.07, 0.10, 0.25, 0.49, 0.38, 0.025, t_end=20.0)
+    m = meta(0.07, 0.10, 0.0)
+    dx = m["dx_over_h"] * 0.07
+    f.loc[f["t_plus"] >= 10.0, "h_neck1_plus"] = 0.3 * dx
+    cut = series_of(f, m)
+    assert cut.t_rupture == pytest.approx(10.0) and cut.t[-1] < 10.0
+    kept = series_of(f, {**m, "neck_dx": [dx / 4, dx / 4]})
+    assert kept.t_rupture is None and kept.t[-1] == pytest.approx(20.0)

@@ -206,3 +206,27 @@ def test_study_dry_run(repo, tmp_path):
                        cwd=repo, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr[-2000:]
     assert "closures_fit_sweep" in r.stdout
+
+
+def test_compare_free_and_the_thesis_figure_columns(tmp_path):
+    """closures.a.compare_free: a series made with a = 0.04 (not the published 0.025) by the ODE
+    (tests/fitting_helpers.py), fitted with a fixed at 0.025 and with a free over the same window.
+    The free fit gets a back within 1% and phi_m1, phi_m2 within 1% (noise 1e-4 on 400 samples);
+    the fixed fit, forced to the wrong a, misses phi_m by more than 5%. The Fig. 4.10 scene gets
+    the thesis's fit of that figure (0.49 / 0.38) as columns; another scene gets none."""
+    h1, h2 = 0.07, 0.10
+    f = synthetic_frame(h1, h2, 0.25, 0.55, 0.45, 0.04, t_end=100.0, dt=0.25, noise=1e-4, seed=5)
+    cases = {"fig": write_case(tmp_path, "fig", f, meta(h1, h2, 0.0)),
+             "other": write_case(tmp_path, "other", synthetic_frame(0.08, 0.1, 0.3, 0.5, 0.45, 0.04, t_end=100.0, dt=0.25),
+                                 meta(0.08, 0.1, 0.0))}
+    table, fits, _ = fitting.fit_cases(cases, {"kind": "mono", "a": {"mode": "fixed", "value": 0.025, "compare_free": True}})
+    row = table.set_index("case").loc["fig"]
+    assert row["a"] == 0.025 and row["a_free"] == pytest.approx(0.04, rel=0.01)
+    assert row["phi_m1_free"] == pytest.approx(0.55, rel=0.01) and row["phi_m2_free"] == pytest.approx(0.45, rel=0.01)
+    assert row["phi_m1_free_lo"] <= row["phi_m1_free"] <= row["phi_m1_free_hi"]
+    assert abs(row["phi_m1"] - 0.55) > 0.05 * 0.55 or abs(row["phi_m2"] - 0.45) > 0.05 * 0.45
+    assert row["published_figure"] == "4.10" and (row["phi_m1_published"], row["phi_m2_published"]) == (0.49, 0.38)
+    assert pd.isna(table.set_index("case").loc["other"]["published_figure"])
+    # without compare_free: no *_free columns
+    t2, _, _ = fitting.fit_cases(cases, {"kind": "mono", "a": {"mode": "fixed", "value": 0.025}})
+    assert "a_free" not in t2.columns

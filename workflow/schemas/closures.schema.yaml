@@ -42,6 +42,7 @@ properties:
         enum: [fixed, free, shared]
         default: fixed
       value: {type: [number, "null"], exclusiveMinimum: 0.0, maximum: 10.0, default: null}
+      compare_free: {type: boolean, default: false, description: "mode fixed: also fit each case with a free; case_fits.csv gets the *_free columns beside the fixed ones"}
   bootstrap:
     type: object
     additionalProperties: false

@@ -33,7 +33,7 @@ closures:
   t_end: 100.0               # the thesis's window (sec. 5.4.2)
   min_points: 10
   ic_window: 0.5
-  a: {mode: fixed, value: 0.01}    # the thesis's chapter-5 filling rate
+  a: {mode: fixed, value: 0.01, compare_free: true}    # the thesis's chapter-5 filling rate, and a free beside it
   bootstrap: {n: 50, block: 20}
   collapse:                  # two cases cannot fix exponents: the thesis's m, n
     stage1: {m: published, n: published, powers: [0]}

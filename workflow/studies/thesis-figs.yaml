@@ -43,7 +43,7 @@ closures:
   t_end: 100.0               # all of the (short) run is fitted
   min_points: 10
   ic_window: 0.5             # initial state from a line over 1 <= t+ <= 1.5 (coarse grid: neck jumps)
-  a: {mode: fixed, value: 0.025}   # the thesis's filling rate (sec. 4.4.1)
+  a: {mode: fixed, value: 0.025, compare_free: true}   # the thesis's filling rate (sec. 4.4.1), and a free beside it
   bootstrap: {n: 50, block: 20}    # block-bootstrap intervals beside the Jacobian ones
   collapse:                  # three cases (h0+ 0.085/0.095) cannot fix an exponent: the thesis's n,
     stage1: {n: published, powers: [0, 1]}            # so the constants compare (K_V1 = 10.5 - 8 s, 4.15)

@@ -56,7 +56,7 @@ def _record(level: int, scene: Scene, st: dict, folder: str) -> dict:
             "neck_dx": [scene.neck_dx(1), scene.neck_dx(2)], "status": st.get("status"),
             "stop": st.get("stop"), "rupture_t_plus": st.get("rupture_t_plus"),
             "t_reached_plus": st.get("t_reached_plus"), "cpu_s": st.get("cpu_s"),
-            "cpu_s_per_t_plus": st.get("cpu_s_per_t_plus"), "reason": st.get("reason")}
+            "cpu_s_per_t_plus": st.get("cpu_s_per_t_plus"), "reason": st.get("reason"), "run": st}
 
 
 def _load_levels(case_dir: Path, t_end) -> list[dict]:
@@ -109,8 +109,8 @@ def run_with_recheck(case_dir: str | Path, run, levels: int = 2, factor: float =
     def save():
         write_json(case_dir / LEVELS_FILE, {"t_end": t_end, "levels": done})
 
-    if done and done[0]["status"] == RUN_OK and (case_dir / "run_status.json").exists():
-        base = json.loads((case_dir / "run_status.json").read_text())
+    if done and done[0]["status"] == RUN_OK and isinstance(done[0].get("run"), dict):
+        base = done[0]["run"]  # (run_status.json may hold the classified result by now)
     else:
         done = []
         base = run(case_dir, wall_limit=left(), **run_kw)
@@ -128,9 +128,9 @@ def run_with_recheck(case_dir: str | Path, run, levels: int = 2, factor: float =
             except ValueError as exc:
                 st = {**st, "recheck_note": str(exc)}
                 break
-            if len(done) > k and done[k]["status"] == RUN_OK:
+            if len(done) > k and done[k]["status"] == RUN_OK and isinstance(done[k].get("run"), dict):
                 rec = done[k]
-                st_k = json.loads((sub / "run_status.json").read_text())
+                st_k = rec["run"]
             else:
                 del done[k:]
                 try:
@@ -154,7 +154,8 @@ def run_with_recheck(case_dir: str | Path, run, levels: int = 2, factor: float =
             if c is not None:
                 cls = c
                 break
-    out = {**st, "case": base.get("case"), "rupture": cls, "rupture_levels": done, "result_dir": result,
+    levels_out = [{k: v for k, v in r.items() if k != "run"} for r in done]
+    out = {**st, "case": base.get("case"), "rupture": cls, "rupture_levels": levels_out, "result_dir": result,
            "cpu_s_all_levels": sum(float(r.get("cpu_s") or 0.0) for r in done)}
     write_json(case_dir / "run_status.json", out)
     return out

@@ -181,7 +181,8 @@ def fit_window(case: CaseData, t_start=1.0, t_end=None, min_points=10, rupture_c
 
     Rupture (docs/physics.md §3: data after rupture is discarded): the first sample at which either neck
     film ``h_neck_i+`` is below ``rupture_cells`` grid cells (``dx+ = dx_over_h * min(h1, h2)``
-    unless case.json gives ``dx``; the DNS extraction truncates at 0.5 cells the same way)
+    unless case.json gives ``dx``; with the neck refinement, the wall cell of each particle's film
+    band, case.json ``neck_dx``; the DNS extraction truncates at 0.5 cells the same way)
     ends the usable data. Raises :class:`FitInputError` for NaNs inside the window or a
     series that does not cover ``t_start``; :class:`CaseSkipped` if fewer than ``min_points``
     samples remain after ``t_start`` (e.g. an early rupture) or the liquid is not conserved
@@ -198,10 +199,16 @@ def fit_window(case: CaseData, t_start=1.0, t_end=None, min_points=10, rupture_c
         dx = float(case.meta["dx"]) / float(case.meta["R2"])
     else:
         dx = float(case.meta["dx_over_h"]) * min(float(case.meta["h1"]), float(case.meta["h2"])) / float(case.meta["R2"])
+    cells = [dx, dx]
+    if isinstance(case.meta.get("neck_dx"), list) and len(case.meta["neck_dx"]) == 2:
+        cells = [float(v) / float(case.meta["R2"]) for v in case.meta["neck_dx"]]
     t_rup = None
     if rupture_cells is not None and rupture_cells > 0:
-        neck = np.minimum(f["h_neck1_plus"].to_numpy(float), f["h_neck2_plus"].to_numpy(float))
-        below = np.flatnonzero(np.isfinite(neck) & (neck < rupture_cells * dx) & (t > 0))
+        thin = np.zeros(t.size, dtype=bool)
+        for i, cell in ((1, cells[0]), (2, cells[1])):
+            neck = f[f"h_neck{i}_plus"].to_numpy(float)
+            thin |= np.isfinite(neck) & (neck < rupture_cells * cell)
+        below = np.flatnonzero(thin & (t > 0))
         if below.size:
             t_rup = float(t[below[0]])
     keep = np.ones_like(t, dtype=bool) if t_rup is None else t < t_rup

@@ -8,9 +8,11 @@ from __future__ import annotations
 
 import datetime as _dt
 import math
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import yaml
 from scipy import stats
 
 from .. import closures as cl
@@ -32,7 +34,30 @@ def _geometric_volume(R1, h1, R2, h2, S):
     return V / R_eff**3, ""
 
 
-def case_row(case: CaseData, fit: CaseFit | None = None, reason: str = "") -> dict:
+#: the thesis's fits of single DNS cases (Figs. 4.10, 4.11, 4.13, 5.8), data/published_figure_fits.yaml
+FIGURE_FITS = yaml.safe_load((Path(cl.__file__).resolve().parent / "data" / "published_figure_fits.yaml").read_text())
+
+
+def figure_fit(R_r: float, h1: float, h2: float, S: float) -> dict | None:
+    """The thesis figure whose fitted case has this scene (within 1e-9), or None."""
+    for f in FIGURE_FITS:
+        if all(abs(float(f[k]) - v) <= 1e-9 for k, v in (("R_r", R_r), ("h1", h1), ("h2", h2), ("S", S))):
+            return f
+    return None
+
+
+def _fit_columns(fit: CaseFit, suffix: str = "") -> dict:
+    """a, phi_m1, phi_m2 with their standard errors and 95 % intervals (case_fits.csv columns)."""
+    row = {}
+    for p in ("a", "phi_m1", "phi_m2"):
+        row[f"{p}{suffix}"] = getattr(fit, p)
+        row[f"{p}{suffix}_se"] = fit.se.get(p, float("nan"))
+        lo, hi = fit.ci.get(p, (float("nan"), float("nan")))
+        row[f"{p}{suffix}_lo"], row[f"{p}{suffix}_hi"] = float(lo), float(hi)
+    return row
+
+
+def case_row(case: CaseData, fit: CaseFit | None = None, reason: str = "", free: CaseFit | None = None) -> dict:
     """One row of case_fits.csv."""
     m = case.meta
     R1, R2, h1, h2, S = (float(m[k]) for k in ("R1", "R2", "h1", "h2", "S"))
@@ -45,19 +70,18 @@ def case_row(case: CaseData, fit: CaseFit | None = None, reason: str = "") -> di
         # docs/physics.md §1 / eq. 5.2: lengths over R2, volumes (V_b0, L_p, V_bg) over R_eff^3 (= R^3 mono)
         "volume_scale": "R^3" if R1 == R2 else "R_eff^3",
     }
+    fig = figure_fit(R1 / R2, h1 / R2, h2 / R2, S / R2)
+    if fig is not None:  # the thesis's own fit of this scene
+        row.update({"published_figure": fig["figure"], "phi_m1_published": float(fig["phi_m1"]),
+                    "phi_m2_published": float(fig["phi_m2"]), "a_published_figure": float(fig["a"])})
     vbg, why = _geometric_volume(R1, h1, R2, h2, S)
     row["V_bg_plus"] = vbg
     if why:
         row["reason"] = "; ".join(x for x in (row["reason"], why) if x)
     if fit is None:
         return row
-    row.update({"a_mode": fit.a_mode, "a": fit.a})
-    for p in ("a", "phi_m1", "phi_m2"):
-        if p != "a":
-            row[p] = getattr(fit, p)
-        row[f"{p}_se"] = fit.se.get(p, float("nan"))
-        lo, hi = fit.ci.get(p, (float("nan"), float("nan")))
-        row[f"{p}_lo"], row[f"{p}_hi"] = float(lo), float(hi)
+    row["a_mode"] = fit.a_mode
+    row.update(_fit_columns(fit))
     row["ci_method"] = fit.ci_method
     at_bound = [f"{p} = {getattr(fit, p):.3g}" for p, (lo, hi) in (("phi_m1", _PHI_BOUNDS), ("phi_m2", _PHI_BOUNDS), ("a", _A_BOUNDS))
                 if getattr(fit, p) <= lo * 1.001 or getattr(fit, p) >= hi * 0.999]
@@ -72,6 +96,9 @@ def case_row(case: CaseData, fit: CaseFit | None = None, reason: str = "") -> di
     row.update({"t_first": float(s.t[0]), "t_last": float(s.t[-1]), "t_rupture": s.t_rupture if s.t_rupture is not None else float("nan"),
                 "conservation_error": s.conservation_error})
     row.update(fit.quality)
+    if free is not None:  # closures.a.compare_free: the same window with a free
+        row.update(_fit_columns(free, "_free"))
+        row.update({"r2_free": free.quality.get("r2"), "V_b0_plus_free": free.V_b0})
     return row
 
 
@@ -127,8 +154,12 @@ def fit_cases(cases: dict, settings: dict | None = None):
                 fits[name] = fit_case(ser, a, a_pub, keys, boot["n"], boot["block"], boot["seed"] + j)
                 if a_cfg["mode"] == "fixed":
                     fits[name].ci_method += f"; a fixed at {a:g}" + (" (published)" if a_cfg.get("value") is None else "")
+    free = {}
+    if a_cfg["mode"] == "fixed" and a_cfg.get("compare_free"):
+        for j, (name, ser) in enumerate(series.items()):
+            free[name] = fit_case(ser, "free", a_pub, keys, boot["n"], boot["block"], boot["seed"] + j)
     for name, f in fits.items():
-        rows[name] = case_row(data[name], f)
+        rows[name] = case_row(data[name], f, free=free.get(name))
     table = pd.DataFrame([rows[n] for n in cases])
     return table, fits, data
 
