@@ -66,6 +66,8 @@ dns:
     t_end: 3.0
     mesh_type: bodyfitted     # curved blocks, patched interFoam (README); cartesian: stair-stepped spheres (stock interFoam)
     mesh_grading: graded      # dx at the films and bridge, coarser outward; uniform: dx over the whole domain (thesis)
+    neck_cells: 0             # neck refinement: wall cells across the thinnest film (neck_film h_i, default 0.3)
+                              #   expected at the end of the window; 0: off (docs/physics.md §2.1)
   cases:                      # a table: each row overrides the defaults
     - {name: mono_S0.01_sym, h1: 0.1, h2: 0.1, S: 0.01, symmetric: true}   # mirror-symmetric half mesh
     - {name: mono_h0.07-0.1_S0, h1: 0.07, h2: 0.1, S: 0.0}                 # Fig. 4.10 scene
@@ -84,6 +86,8 @@ dns:
     wall_limit: 900           # wall s per job: then stopped with its fields written, the job fails and
                               #   the same command continues it (an interruption, not a result)
     restart_every: 300        # CPU s of interFoam between restart fields (0: none; the last two kept)
+    recheck: {levels: 2, factor: 2.0, tol: 0.1}  # a ruptured case runs again with wall cells 2x finer (refine<k>):
+                              #   numerical if that run gets past, physical if it ruptures within 10% of the time
     # cpu_budget: 0           # CPU s per case over all its runs; beyond: recorded as failed (0: none)
 
 # Closures (thesis 4.4, 5.4): the filling model (4.6-4.7) fitted to each DNS case for t+ >= 1
