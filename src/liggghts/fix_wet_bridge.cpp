@@ -56,6 +56,7 @@ FixWetBridge::FixWetBridge(LAMMPS *lmp, int narg, char **arg)
       touched(NULL), hot(NULL), moved(true), nmax(0), ncomm_max(0), list(NULL), es(NULL), es_cap(0), stale(false), pairs_ncalls(-1),
       nfbuf(0), simd(true), nformed(0), nruptured(0), nlost(0), last_vector_step(-1) {
   memset(&clo, 0, sizeof clo);
+  nchanged = 0;
   if (!atom->radius_flag) error->all(FLERR, "fix wet/bridge requires atom_style granular (radius)");
   int capset = -1, visset = -1;
   film_type.assign(atom->ntypes, -1.0);
@@ -300,7 +301,7 @@ void FixWetBridge::refresh_hot_owned() {
   for (int i = 0; i < nlocal; ++i) {
     if (liquid[i] < 0.0) init_liquid(i);
     Hot &h = hot[i];
-    h.R = atom->radius[i]; h.tag = atom->tag[i]; h.in = (atom->mask[i] & groupbit) != 0;
+    h.R = atom->radius[i]; h.tag = atom->tag[i]; h.in = (atom->mask[i] & groupbit) != 0; h.pend = 0;
     h.L0 = liquid[i]; h.n0 = nbridge[i]; h.share = nbridge[i] > 0 ? liquid[i] / h.n0 : 0.0;
     h.dl = 0.0; h.bl = 0.0;
     h.ob = NAN;                // out[i][1] written at the next step if i has entries or bridges
@@ -308,6 +309,7 @@ void FixWetBridge::refresh_hot_owned() {
     if (nbridge[i] == 0) out[i][1] = 0.0;
     out[i][2] = nbridge[i];
   }
+  nchanged = 0;                // no atom waits to be finished (pend cleared above)
 }
 
 void FixWetBridge::setup(int) {
@@ -392,6 +394,8 @@ void FixWetBridge::step_pairs() {
     const double touch = radsum + form_gap;
     const bool has = s[R_TAG] != 0.0;
     if (!has && rsq >= touch * touch) return;                    // no bridge, not touching
+    mark_changed(i);                                              // finished at the step's end
+    if (two) mark_changed(j);
     const double r = std::sqrt(rsq);
     const double D = r - radsum;
     const int tagi = hi.tag, tagj = hj.tag;
@@ -458,33 +462,16 @@ void FixWetBridge::step_pairs() {
   };
 
   // the active atoms in memory order (build_pairs), each with its entries: partners that are
-  // ghosts or found by tag (one side), and owned partners of larger index (both sides); an atom
-  // is finished after its own entries, and the pairs it shares with atoms of smaller index were
-  // done in their (earlier) iterations
+  // ghosts or found by tag (one side), and owned partners of larger index (both sides). Every
+  // atom a pair touched (or whose bridge was lost at the build) is in changed and is finished
+  // after the loop, when no pair reads its step-start values any more
   const int *pj = pnbr.data(), *ac = act.data();
   const double *et = etouch.data();
   const int nact = (int)act.size() / 3;
   const int PQ = 8;                     // prefetch distance (entries) for the partners' data
   const int nent = (int)pnbr.size();
-  // the step's change of an atom's liquid and bridge count, written once no pair reads its
-  // step-start values any more
-  auto commit = [&](const int i) __attribute__((always_inline)) {
-    Hot &h = H[i];
-    liquid[i] += h.dl;
-    h.dl = 0.0;
-    o0[3 * i] = liquid[i] > 0.0 ? liquid[i] : 0.0;
-    o0[3 * i + 2] = nbridge[i];
-    h.L0 = liquid[i];
-    h.n0 = nbridge[i];
-    h.share = nbridge[i] > 0 ? liquid[i] / h.n0 : 0.0;
-  };
-  int *const ch = changed.data();    // sized by build_pairs: each active atom once, each entry's
-  int nch = 0;                        // partner once
   for (int a = 0; a < nact; ++a) {
-    // i < 0: ~i is also the partner of a later atom's one-sided entry (build_pairs): its change
-    // waits for the end of the step
-    const int ie = ac[3 * a], i = ie < 0 ? ~ie : ie, q0 = ac[3 * a + 1], q1 = ac[3 * a + 2];
-    if (q0 < q1) {                    // (about half the active atoms: only partners of smaller ones)
+    const int i = ac[3 * a], q0 = ac[3 * a + 1], q1 = ac[3 * a + 2];
     const double xi = x0[3 * i], yi = x0[3 * i + 1], zi = x0[3 * i + 2];
     for (int q = q0; q < q1; ++q) {
       if (q + PQ < nent) {              // the partner's data for an entry PQ ahead (any atom's): its
@@ -505,32 +492,37 @@ void FixWetBridge::step_pairs() {
       if (!H[j].in) {                   // partner left the group (between runs): its bridge is lost
         if (s[R_TAG] != 0.0) {
           H[i].dl += 0.5 * s[R_V]; --nbridge[i]; ++nlost;
-          if (two) {                    // j is not visited (not in act): its change at step end
-            H[j].dl += 0.5 * s[R_V]; --nbridge[j]; ++nlost;
-            o0[3 * j + 2] = nbridge[j];
-            ch[nch++] = j;
-          }
+          mark_changed(i);
+          if (two) { H[j].dl += 0.5 * s[R_V]; --nbridge[j]; ++nlost; mark_changed(j); }
           s[R_TAG] = 0.0;
         }
         continue;
       }
       pair(i, j, two, s, dx, dy, dz, rsq);
     }
-    }
-    // all pairs of i are done: its bridge liquid (written only when it changed); atoms whose
-    // liquid or bridge count changed
-    Hot &hi = H[i];
-    const double ob = 0.5 * hi.bl;
-    hi.bl = 0.0;
-    if (!(ob == hi.ob)) { o0[3 * i + 1] = ob; hi.ob = ob; }
-    if (hi.dl != 0.0 || nbridge[i] != hi.n0) {
-      if (ie < 0) ch[nch++] = i;
-      else commit(i);   // every pair of i is done: those with atoms of smaller index before
-    }
   }
   flush_forces(f0);
-  // the deferred changes: every pair above read the step-start values
-  for (int c = 0; c < nch; ++c) commit(ch[c]);
+  // the touched atoms: bridge liquid (written only when it changed), and the step's change of
+  // liquid and bridge count (every pair above read the step-start values)
+  const int *const ch = changed.data();
+  for (int c = 0; c < nchanged; ++c) {
+    const int i = ch[c];
+    Hot &h = H[i];
+    h.pend = 0;
+    const double ob = 0.5 * h.bl;
+    h.bl = 0.0;
+    if (!(ob == h.ob)) { o0[3 * i + 1] = ob; h.ob = ob; }
+    if (h.dl != 0.0 || nbridge[i] != h.n0) {
+      liquid[i] += h.dl;
+      h.dl = 0.0;
+      o0[3 * i] = liquid[i] > 0.0 ? liquid[i] : 0.0;
+      o0[3 * i + 2] = nbridge[i];
+      h.L0 = liquid[i];
+      h.n0 = nbridge[i];
+      h.share = nbridge[i] > 0 ? liquid[i] / h.n0 : 0.0;
+    }
+  }
+  nchanged = 0;
 }
 
 /* Model C's bridge forces, FBATCH pairs at a time, in the order post_force queued them, added to
@@ -570,8 +562,8 @@ void FixWetBridge::flush_forces(double *f0) {
    found by tag as j (i's side only: each atom finds its own), or as -j-1 when j is owned, of larger
    index and its own closest image (both sides, done once). Each entry's bridge state (es) is
    copied from the records (i's copy); a bridge of the records without an entry is lost: its half
-   goes back to the atom (dl, applied with this step's changes). act: the atoms with entries in
-   either direction or bridges, in memory order. Needs the owned atoms' hot state (refresh_hot_owned). */
+   goes back to the atom (dl, applied with this step's changes; the atom in changed). act: the
+   atoms of the group with entries, in memory order. Needs the owned atoms' hot state (refresh_hot_owned). */
 void FixWetBridge::build_pairs() {
   // the records first: normally written back already (pre_exchange, or before the first copy of
   // an atom); a build not preceded by pre_exchange finds the atoms where the entries left them
@@ -705,21 +697,24 @@ void FixWetBridge::build_pairs() {
     for (int q = pstart[i]; q < pstart[i + 1]; ++q)
       if (eki[q] >= 0) memcpy(es + (size_t)q * ES, rec[i] + eki[q] * nb, nb * sizeof(double));
   // records without an entry: lost, their half back to the atom with this step's changes
+  changed.resize(std::max(nlocal, 1));   // step_pairs' list of touched atoms (each once)
   for (const int i : withb) {   // touched is zero beyond an atom's bridges
     char *t = touched + (size_t)i * cap;
     for (int k = nbridge[i] - 1; k >= 0; --k) {
       if (t[k]) { t[k] = 0; continue; }
       hot[i].dl += 0.5 * rec[i][k * nb + R_V];
+      mark_changed(i);
       remove_bridge(i, k);     // moves the last record (already reset) into k
       nlost += 1;
     }
   }
-  // act: seen marks every atom with list entries (either side) or bridges (extras, lost ones);
-  // with each of its entries' touching distance squared, as pair computes it (R_i + R_j + form_gap)^2
+  // act: the atoms of the group with entries (seen: every atom with list entries, either side, or
+  // bridges; the partners only are finished through changed), with each entry's touching distance
+  // squared, as pair computes it (R_i + R_j + form_gap)^2
   act.clear();
   etouch.resize(n);
   for (const int i : w_seenl)
-    if (mask[i] & groupbit) {
+    if ((mask[i] & groupbit) && pstart[i] < pstart[i + 1]) {
       act.push_back(i); act.push_back(pstart[i]); act.push_back(pstart[i + 1]);
       for (int q = pstart[i]; q < pstart[i + 1]; ++q) {
         const int e = pnbr[q], j = e < 0 ? -e - 1 : e;
@@ -727,14 +722,6 @@ void FixWetBridge::build_pairs() {
         etouch[q] = t * t;
       }
     }
-  // owned partners of one-sided entries (narrow mode's bridges by tag): read by pairs after their
-  // own iteration in step_pairs, which defers their change to the end of the step (act's ~i)
-  for (int a = 0; a < (int)act.size(); a += 3)
-    for (int q = act[a + 1]; q < act[a + 2]; ++q)
-      if (pnbr[q] >= 0 && pnbr[q] < nlocal) seen[pnbr[q]] = 2;
-  for (int a = 0; a < (int)act.size(); a += 3)
-    if (seen[act[a]] == 2) act[a] = ~act[a];
-  changed.resize(act.size() / 3 + n);   // step_pairs' list of changed atoms: room for all
   stale = false;               // records and entries agree
 }
 

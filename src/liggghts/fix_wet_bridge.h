@@ -86,8 +86,9 @@ class FixWetBridge : public Fix {
   char *touched;              // [nmax*maxb] (build_pairs only)
   // per atom (owned + ghost), one cache line: what a pair reads of its partner, and the
   // accumulators of an owned atom. Step-start values L0, n0, share of ghosts by forward comm;
-  // ob: the bridge liquid last written to out[i][1] (NaN: to be written)
-  struct Hot { double R, L0, n0, share, dl, bl; int tag, in; double ob; };
+  // ob: the bridge liquid last written to out[i][1] (NaN: to be written); in: in the group;
+  // pend: an owned atom in this step's list of atoms to finish (changed)
+  struct Hot { double R, L0, n0, share, dl, bl; int tag; char in, pend; double ob; };
   Hot *hot;
   bool moved;                 // atoms moved in memory (copy_arrays, unpack_exchange) since the last
                               // refresh of hot: radius, tag, group of the owned atoms read anew
@@ -109,11 +110,12 @@ class FixWetBridge : public Fix {
   std::vector<char> w_seen;
   void sync_records();
   void refresh_hot_owned();
-  std::vector<int> act;       // (i, first entry, end) of the owned atoms with entries or bridges
-                              // (~i: also the owned partner of a one-sided entry),
+  std::vector<int> act;       // (i, first entry, end) of the owned atoms of the group with entries,
                               // memory order (build_pairs)
   bool scan_all;              // new atoms or liquid written from outside: one pass over all atoms
-  std::vector<int> changed;   // atoms whose change of liquid or bridge count waits for the step's end
+  std::vector<int> changed;   // the atoms a pair or a lost bridge touched this step (each once,
+  int nchanged;               // Hot::pend): finished (bridge liquid, liquid, count) at the step's end
+  void mark_changed(int i) { if (!hot[i].pend) { hot[i].pend = 1; changed[nchanged++] = i; } }
   void reset_step_state(int i);
   // model C's force evaluations, queued by post_force's pair loop and done in batches
   // (structure of arrays; fj < 0: i's side only)
