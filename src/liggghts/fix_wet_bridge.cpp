@@ -187,8 +187,8 @@ template <class M>
 FixWetBridge::ModelOps FixWetBridge::ops_of() {
   ModelOps o;
   o.name = M::name(); o.nb = M::NB; o.shares = M::shares; o.needs_closure = M::needs_closure;
-  o.step = &FixWetBridge::step_pairs<M>;
-  o.swap_view = &M::swap_view; o.save = &M::save; o.load = &M::load; o.reset_dt = &M::reset_dt;
+  o.step = &FixWetBridge::step_pairs<M>; o.write_back = &FixWetBridge::write_back<M>;
+  o.save = &M::save; o.load = &M::load; o.reset_dt = &M::reset_dt;
   o.volume_bound = &M::volume_bound; o.check = &M::check;
   static_assert((int)M::NB <= (int)wb::REC_MAX, "a bridge record has at most REC_MAX doubles");
   return o;
@@ -266,13 +266,14 @@ int FixWetBridge::find(int i, int tagj) const {
 /* one bridge state s (entry layout, seen from atom i) appended to i's records; swap: s is the
    partner's view (model C: phi_self and phi_other exchanged; the step constants are in tag order
    and the force caches symmetric, both copies hold them as they are) */
-void FixWetBridge::append_record(int i, const double *s, int tagj, bool swap) {
+template <class M>
+inline void FixWetBridge::append_record(int i, const double *s, int tagj, bool swap) {
   const int k = nbridge[i];
   if (k >= maxb + 2) error->one(FLERR, "fix wet/bridge: bridge capacity (max_bridges + 2) exceeded on one particle; raise max_bridges");
-  double *r = rec[i] + k * nb;
-  for (int q = 0; q < nb; ++q) r[q] = s[q];
+  double *r = rec[i] + k * M::NB;
+  for (int q = 0; q < M::NB; ++q) r[q] = s[q];
   r[R_TAG] = tagj;
-  if (swap) ops->swap_view(r);
+  if (swap) M::swap_view(r);
   btag[i][k] = tagj;
   nbridge[i] = k + 1;
 }
@@ -379,6 +380,12 @@ void FixWetBridge::step_pairs() {
   Hot *const H = hot;
   const wb::Params &P = par;
   const bool forces = capillary || viscous;
+  // the atoms to finish after the loop (build_pairs may have listed some): each once
+  int *const ch = changed.data();
+  int nch = nchanged;
+  auto mark = [&](Hot &h, const int k) __attribute__((always_inline)) {
+    if (!h.pend) { h.pend = 1; ch[nch++] = k; }
+  };
   // One entry (i, j), i owned, with its bridge state s (partner tag 0: no bridge). two: j is owned
   // too and the pair is done once, here, for both atoms (its one bridge); otherwise (j a ghost, or
   // a bridge partner found by tag) only i's side: i updates its own copy of the bridge, its liquid
@@ -394,8 +401,8 @@ void FixWetBridge::step_pairs() {
     const double touch = radsum + form_gap;
     const bool has = s[R_TAG] != 0.0;
     if (!has && rsq >= touch * touch) return;                    // no bridge, not touching
-    mark_changed(i);                                              // finished at the step's end
-    if (two) mark_changed(j);
+    mark(hi, i);                                                  // finished at the step's end
+    if (two) mark(hj, j);
     const double r = std::sqrt(rsq);
     const double D = r - radsum;
     const int tagi = hi.tag, tagj = hj.tag;
@@ -492,8 +499,8 @@ void FixWetBridge::step_pairs() {
       if (!H[j].in) {                   // partner left the group (between runs): its bridge is lost
         if (s[R_TAG] != 0.0) {
           H[i].dl += 0.5 * s[R_V]; --nbridge[i]; ++nlost;
-          mark_changed(i);
-          if (two) { H[j].dl += 0.5 * s[R_V]; --nbridge[j]; ++nlost; mark_changed(j); }
+          mark(H[i], i);
+          if (two) { H[j].dl += 0.5 * s[R_V]; --nbridge[j]; ++nlost; mark(H[j], j); }
           s[R_TAG] = 0.0;
         }
         continue;
@@ -504,8 +511,7 @@ void FixWetBridge::step_pairs() {
   flush_forces(f0);
   // the touched atoms: bridge liquid (written only when it changed), and the step's change of
   // liquid and bridge count (every pair above read the step-start values)
-  const int *const ch = changed.data();
-  for (int c = 0; c < nchanged; ++c) {
+  for (int c = 0; c < nch; ++c) {
     const int i = ch[c];
     Hot &h = H[i];
     h.pend = 0;
@@ -703,7 +709,7 @@ void FixWetBridge::build_pairs() {
     for (int k = nbridge[i] - 1; k >= 0; --k) {
       if (t[k]) { t[k] = 0; continue; }
       hot[i].dl += 0.5 * rec[i][k * nb + R_V];
-      mark_changed(i);
+      if (!hot[i].pend) { hot[i].pend = 1; changed[nchanged++] = i; }
       remove_bridge(i, k);     // moves the last record (already reset) into k
       nlost += 1;
     }
@@ -729,6 +735,12 @@ void FixWetBridge::build_pairs() {
    before anything reads the records: exchange and sort of atoms, restart files, totals */
 void FixWetBridge::sync_records() {
   if (!stale) return;
+  (this->*ops->write_back)();
+  stale = false;
+}
+
+template <class M>
+void FixWetBridge::write_back() {
   // only the atoms seen at the last build (memory order) can have entries or bridges: the others
   // had none then, and a bridge forms only on an entry
   const std::vector<int> &sl = w_seenl;
@@ -742,12 +754,11 @@ void FixWetBridge::sync_records() {
       const double *s = es + (size_t)q * ES;
       if (s[R_TAG] == 0.0) continue;
       const bool two = pnbr[q] < 0;
-      append_record(i, s, (int)s[R_TAG], false);
-      if (two) append_record(-pnbr[q] - 1, s, tag[i], true);
+      append_record<M>(i, s, (int)s[R_TAG], false);
+      if (two) append_record<M>(-pnbr[q] - 1, s, tag[i], true);
     }
   for (int k = 0; k < n; ++k)
     if (nbridge[sl[k]] != count[k]) error->one(FLERR, "fix wet/bridge: bridge count and entries disagree (internal error)");
-  stale = false;
 }
 void FixWetBridge::update_output() {
   sync_records();
@@ -915,23 +926,26 @@ int FixWetBridge::size_restart(int i) { return 3 + NREC * nbridge[i]; }
 int FixWetBridge::maxsize_restart() { return 3 + NREC * (maxb + 2); }
 
 int FixWetBridge::pack_comm(int n, int *lst, double *buf, int, int *) {
-  int m = 0;
-  for (int q = 0; q < n; ++q) {
-    const int j = lst[q];
-    buf[m++] = hot[j].L0;
-    buf[m++] = hot[j].n0;
-    if (ops->shares) buf[m++] = hot[j].share;
-  }
+  const Hot *const h = hot;
+  if (ops->shares)
+    for (int q = 0; q < n; ++q, buf += 3) {
+      const Hot &x = h[lst[q]];
+      buf[0] = x.L0; buf[1] = x.n0; buf[2] = x.share;
+    }
+  else
+    for (int q = 0; q < n; ++q, buf += 2) {
+      const Hot &x = h[lst[q]];
+      buf[0] = x.L0; buf[1] = x.n0;
+    }
   return comm_forward;   // LIGGGHTS 3.8: values per atom
 }
 
 void FixWetBridge::unpack_comm(int n, int first, double *buf) {
-  int m = 0;
-  for (int i = first; i < first + n; ++i) {
-    hot[i].L0 = buf[m++];
-    hot[i].n0 = buf[m++];
-    if (ops->shares) hot[i].share = buf[m++];
-  }
+  Hot *const h = hot + first;
+  if (ops->shares)
+    for (int q = 0; q < n; ++q, buf += 3) { h[q].L0 = buf[0]; h[q].n0 = buf[1]; h[q].share = buf[2]; }
+  else
+    for (int q = 0; q < n; ++q, buf += 2) { h[q].L0 = buf[0]; h[q].n0 = buf[1]; }
 }
 
 double FixWetBridge::memory_usage() {

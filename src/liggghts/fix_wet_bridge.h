@@ -54,7 +54,7 @@ class FixWetBridge : public Fix {
     int nb;                         // doubles per bridge record
     bool shares, needs_closure;
     void (FixWetBridge::*step)();
-    void (*swap_view)(double *);
+    void (FixWetBridge::*write_back)();   // sync_records for this model
     void (*save)(const double *, double *);
     void (*load)(double *, const double *);
     void (*reset_dt)(double *);
@@ -63,6 +63,7 @@ class FixWetBridge : public Fix {
   };
   template <class M> static ModelOps ops_of();
   template <class M> void step_pairs();
+  template <class M> void write_back();
   static const ModelOps *models(int &n);
   const ModelOps *ops;        // the model of this fix
   enum { NREC = 4 };          // restart record per bridge: partner tag, V_b, the model's two values (save)
@@ -115,7 +116,6 @@ class FixWetBridge : public Fix {
   bool scan_all;              // new atoms or liquid written from outside: one pass over all atoms
   std::vector<int> changed;   // the atoms a pair or a lost bridge touched this step (each once,
   int nchanged;               // Hot::pend): finished (bridge liquid, liquid, count) at the step's end
-  void mark_changed(int i) { if (!hot[i].pend) { hot[i].pend = 1; changed[nchanged++] = i; } }
   void reset_step_state(int i);
   // model C's force evaluations, queued by post_force's pair loop and done in batches
   // (structure of arrays; fj < 0: i's side only)
@@ -133,7 +133,7 @@ class FixWetBridge : public Fix {
   double vector_totals[6];    // compute_vector's totals at last_vector_step (one set per fix)
 
   int find(int i, int tagj) const;
-  void append_record(int i, const double *s, int tagj, bool swap);
+  template <class M> void append_record(int i, const double *s, int tagj, bool swap);
   void remove_bridge(int i, int k);
   void init_liquid(int i);
   void update_output();
