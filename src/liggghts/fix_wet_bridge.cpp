@@ -356,8 +356,9 @@ void FixWetBridge::setup(int) {
 }
 
 void FixWetBridge::post_force(int) {
-  // step-start state of the owned atoms (hot): kept by the previous step's updates; written
-  // afresh after a neighbour build at which atoms moved in memory (exchange, sort: moved), new
+  // step-start state of the owned atoms (hot): kept by the previous step's updates (and moved
+  // with the atoms by copy_arrays); written afresh after a neighbour build at which atoms
+  // arrived from another process (unpack_exchange: moved), new
   // atoms (set_arrays) or a write access to the liquid (liquid_for_write)
   const bool rebuild = pairs_ncalls != neighbor->ncalls;
   if (scan_all || (rebuild && moved)) refresh_hot_owned();
@@ -380,6 +381,11 @@ void FixWetBridge::step_pairs() {
   Hot *const H = hot;
   const wb::Params &P = par;
   const bool forces = capillary || viscous;
+  // members the loop reads, as locals (no reload after each store through a pointer)
+  int *const nbr = nbridge;
+  double *const liq = liquid, *const es0 = es;
+  const double fgap = form_gap;
+  const int mb = maxb;
   // the atoms to finish after the loop (build_pairs may have listed some): each once
   int *const ch = changed.data();
   int nch = nchanged;
@@ -398,7 +404,7 @@ void FixWetBridge::step_pairs() {
     Hot &hi = H[i], &hj = H[j];
     const double Ri = hi.R, Rj = hj.R;
     const double radsum = Ri + Rj;
-    const double touch = radsum + form_gap;
+    const double touch = radsum + fgap;
     const bool has = s[R_TAG] != 0.0;
     if (!has && rsq >= touch * touch) return;                    // no bridge, not touching
     mark(hi, i);                                                  // finished at the step's end
@@ -413,9 +419,9 @@ void FixWetBridge::step_pairs() {
       V = s[R_V];
       if (wb::ruptured(D, M::rupture_d3(s, V, Reff, P))) {   // rupture (6.13): halves back
         hi.dl += 0.5 * V;
-        --nbridge[i];
+        --nbr[i];
         s[R_TAG] = 0.0;
-        if (two) { hj.dl += 0.5 * V; --nbridge[j]; }
+        if (two) { hj.dl += 0.5 * V; --nbr[j]; }
         if (ifirst || two) ++nruptured;
         return;
       }
@@ -427,7 +433,7 @@ void FixWetBridge::step_pairs() {
       }
     } else {
       // formation at contact; decisions use step-start data known to both processes
-      if (hi.n0 >= maxb || hj.n0 >= maxb) return;
+      if (hi.n0 >= mb || hj.n0 >= mb) return;
       const Hot &hp = ifirst ? hi : hj, &ho = ifirst ? hj : hi;   // p: the smaller tag
       const wb::Side sp = {hp.L0, hp.R, hp.n0}, so = {ho.L0, ho.R, ho.n0};
       double cp = 0.0, co = 0.0;
@@ -437,13 +443,13 @@ void FixWetBridge::step_pairs() {
       if (co < 0.0) co = 0.0;
       V = cp + co;
       if (!(V > 0.0)) return;
-      if (nbridge[i] >= cap || (two && nbridge[j] >= cap))
+      if (nbr[i] >= cap || (two && nbr[j] >= cap))
         error->one(FLERR, "fix wet/bridge: bridge capacity (max_bridges + 2) exceeded on one particle; raise max_bridges");
       s[R_TAG] = tagj; s[R_V] = V;
       M::init(s, V, Reff, ifirst, fm, P);
       hi.dl -= ifirst ? cp : co;
-      ++nbridge[i];
-      if (two) { hj.dl -= ifirst ? co : cp; ++nbridge[j]; }
+      ++nbr[i];
+      if (two) { hj.dl -= ifirst ? co : cp; ++nbr[j]; }
       if (ifirst || two) ++nformed;
     }
     hi.bl += V;
@@ -484,7 +490,7 @@ void FixWetBridge::step_pairs() {
       if (q + PQ < nent) {              // the partner's data for an entry PQ ahead (any atom's): its
         const int e = pj[q + PQ], jf = e < 0 ? -e - 1 : e;   // position; with a bridge also the rest
         __builtin_prefetch(x0 + 3 * jf, 0, 3);
-        if (es[(size_t)(q + PQ) * ES + R_TAG] != 0.0) {
+        if (es0[(size_t)(q + PQ) * ES + R_TAG] != 0.0) {
           __builtin_prefetch(H + jf, 1, 3);
           if (viscous) __builtin_prefetch(v0 + 3 * jf, 0, 3);
           if (e < 0 && forces) __builtin_prefetch(f0 + 3 * jf, 1, 3);
@@ -492,15 +498,15 @@ void FixWetBridge::step_pairs() {
       }
       const bool two = pj[q] < 0;
       const int j = two ? -pj[q] - 1 : pj[q];
-      double *s = es + (size_t)q * ES;
+      double *s = es0 + (size_t)q * ES;
       const double dx = xi - x0[3 * j], dy = yi - x0[3 * j + 1], dz = zi - x0[3 * j + 2];
       const double rsq = dx * dx + dy * dy + dz * dz;
       if (s[R_TAG] == 0.0 && rsq >= et[q]) continue;   // no bridge, not touching: pair's first test
       if (!H[j].in) {                   // partner left the group (between runs): its bridge is lost
         if (s[R_TAG] != 0.0) {
-          H[i].dl += 0.5 * s[R_V]; --nbridge[i]; ++nlost;
+          H[i].dl += 0.5 * s[R_V]; --nbr[i]; ++nlost;
           mark(H[i], i);
-          if (two) { H[j].dl += 0.5 * s[R_V]; --nbridge[j]; ++nlost; mark(H[j], j); }
+          if (two) { H[j].dl += 0.5 * s[R_V]; --nbr[j]; ++nlost; mark(H[j], j); }
           s[R_TAG] = 0.0;
         }
         continue;
@@ -518,14 +524,16 @@ void FixWetBridge::step_pairs() {
     const double ob = 0.5 * h.bl;
     h.bl = 0.0;
     if (!(ob == h.ob)) { o0[3 * i + 1] = ob; h.ob = ob; }
-    if (h.dl != 0.0 || nbridge[i] != h.n0) {
-      liquid[i] += h.dl;
+    const int n = nbr[i];
+    if (h.dl != 0.0 || n != h.n0) {
+      const double L = liq[i] + h.dl;
+      liq[i] = L;
       h.dl = 0.0;
-      o0[3 * i] = liquid[i] > 0.0 ? liquid[i] : 0.0;
-      o0[3 * i + 2] = nbridge[i];
-      h.L0 = liquid[i];
-      h.n0 = nbridge[i];
-      h.share = nbridge[i] > 0 ? liquid[i] / h.n0 : 0.0;
+      o0[3 * i] = L > 0.0 ? L : 0.0;
+      o0[3 * i + 2] = n;
+      h.L0 = L;
+      h.n0 = n;
+      h.share = n > 0 ? L / h.n0 : 0.0;
     }
   }
   nchanged = 0;
@@ -837,6 +845,7 @@ void FixWetBridge::grow_arrays(int nmax_new) {
     hot = (Hot *)p;
   }
   touched = (char *)memory->srealloc(touched, (size_t)nmax_new * cap, "wet/bridge:touched");
+  if (nmax_new > nmax) memset(touched + (size_t)nmax * cap, 0, (size_t)(nmax_new - nmax) * cap);
   for (int i = nmax; i < nmax_new; ++i) { nbridge[i] = 0; liquid[i] = -1.0; memset(hot + i, 0, sizeof(Hot)); }
   nmax = nmax_new;
   array_atom = out;
@@ -849,8 +858,9 @@ void FixWetBridge::copy_arrays(int i, int j, int) {
   memcpy(rec[j], rec[i], sizeof(double) * nb * nbridge[i]);
   memcpy(btag[j], btag[i], sizeof(int) * nbridge[i]);
   out[j][0] = out[i][0]; out[j][1] = out[i][1]; out[j][2] = out[i][2];
-  reset_step_state(j);
-  moved = true;
+  hot[j] = hot[i];             // the step-start state moves with the atom (between steps: nothing
+                               // accumulated, none pending), so a sort needs no refresh of hot;
+                               // touched: zero for every atom outside build_pairs (grow_arrays)
 }
 
 /* an atom whose arrays were just written: no record marked (its step-start state in hot is

@@ -91,8 +91,8 @@ class FixWetBridge : public Fix {
   // pend: an owned atom in this step's list of atoms to finish (changed)
   struct Hot { double R, L0, n0, share, dl, bl; int tag; char in, pend; double ob; };
   Hot *hot;
-  bool moved;                 // atoms moved in memory (copy_arrays, unpack_exchange) since the last
-                              // refresh of hot: radius, tag, group of the owned atoms read anew
+  bool moved;                 // atoms arrived (unpack_exchange) since the last refresh of hot:
+                              // radius, tag, group of the owned atoms read anew
   int nmax, ncomm_max;
   class NeighList *list;
   std::vector<int> pairs;     // (i, j) of the list entries that can matter until the next build
