@@ -57,6 +57,7 @@ FixWetBridge::FixWetBridge(LAMMPS *lmp, int narg, char **arg)
       nfbuf(0), simd(true), nformed(0), nruptured(0), nlost(0), last_vector_step(-1) {
   memset(&clo, 0, sizeof clo);
   nchanged = 0;
+  own_ghosts = false;
   if (!atom->radius_flag) error->all(FLERR, "fix wet/bridge requires atom_style granular (radius)");
   int capset = -1, visset = -1;
   film_type.assign(atom->ntypes, -1.0);
@@ -234,6 +235,7 @@ void FixWetBridge::init() {
   neighbor->requests[irequest]->half = 0;
   neighbor->requests[irequest]->gran = 1;   // same as pair gran's list: a copy, no extra build
   init_ghost_cutoff();
+  own_ghosts = comm->nprocs == 1 && atom->map_style != 0;
 }
 
 void FixWetBridge::init_list(int, NeighList *ptr) { list = ptr; }
@@ -364,7 +366,10 @@ void FixWetBridge::post_force(int) {
   if (scan_all || (rebuild && moved)) refresh_hot_owned();
   scan_all = false;
   if (rebuild) moved = false;
-  comm->forward_comm_fix(this);  // liquid, bridge count, share at step start, for ghosts
+  // liquid, bridge count, share at step start, for ghosts; on one process with an atom map every
+  // ghost is an image of an owned atom, whose state (unchanged until the pair loop's end) the
+  // pairs read instead (phot)
+  if (!own_ghosts) comm->forward_comm_fix(this);
   if (rebuild) build_pairs();     // the entries and their bridges from the records
   stale = true;
   if (par.dt > 0.0 && par.dt != update->dt) reset_dt();  // a `timestep` between runs: new step constants
@@ -399,9 +404,9 @@ void FixWetBridge::step_pairs() {
   // (liquid, bridge counts, positions, velocities) with the kernels evaluated in tag order, so
   // both copies of a bridge stay bit-identical however the pair is split between processes.
   // (inlined into the loop below: as a call it cost 3-4% more instructions on the bridged beds)
-  auto pair = [&](const int i, const int j, const bool two, double *s, const double dx, const double dy,
+  auto pair = [&](const int i, const int j, Hot &hj, const bool two, double *s, const double dx, const double dy,
                   const double dz, const double rsq) __attribute__((always_inline)) {
-    Hot &hi = H[i], &hj = H[j];
+    Hot &hi = H[i];
     const double Ri = hi.R, Rj = hj.R;
     const double radsum = Ri + Rj;
     const double touch = radsum + fgap;
@@ -478,7 +483,7 @@ void FixWetBridge::step_pairs() {
   // ghosts or found by tag (one side), and owned partners of larger index (both sides). Every
   // atom a pair touched (or whose bridge was lost at the build) is in changed and is finished
   // after the loop, when no pair reads its step-start values any more
-  const int *pj = pnbr.data(), *ac = act.data();
+  const int *pj = pnbr.data(), *ac = act.data(), *ph = phot.data();
   const double *et = etouch.data();
   const int nact = (int)act.size() / 3;
   const int PQ = 8;                     // prefetch distance (entries) for the partners' data
@@ -491,7 +496,7 @@ void FixWetBridge::step_pairs() {
         const int e = pj[q + PQ], jf = e < 0 ? -e - 1 : e;   // position; with a bridge also the rest
         __builtin_prefetch(x0 + 3 * jf, 0, 3);
         if (es0[(size_t)(q + PQ) * ES + R_TAG] != 0.0) {
-          __builtin_prefetch(H + jf, 1, 3);
+          __builtin_prefetch(H + ph[q + PQ], 1, 3);
           if (viscous) __builtin_prefetch(v0 + 3 * jf, 0, 3);
           if (e < 0 && forces) __builtin_prefetch(f0 + 3 * jf, 1, 3);
         }
@@ -502,16 +507,17 @@ void FixWetBridge::step_pairs() {
       const double dx = xi - x0[3 * j], dy = yi - x0[3 * j + 1], dz = zi - x0[3 * j + 2];
       const double rsq = dx * dx + dy * dy + dz * dz;
       if (s[R_TAG] == 0.0 && rsq >= et[q]) continue;   // no bridge, not touching: pair's first test
-      if (!H[j].in) {                   // partner left the group (between runs): its bridge is lost
+      Hot &hj = H[ph[q]];
+      if (!hj.in) {                     // partner left the group (between runs): its bridge is lost
         if (s[R_TAG] != 0.0) {
           H[i].dl += 0.5 * s[R_V]; --nbr[i]; ++nlost;
           mark(H[i], i);
-          if (two) { H[j].dl += 0.5 * s[R_V]; --nbr[j]; ++nlost; mark(H[j], j); }
+          if (two) { hj.dl += 0.5 * s[R_V]; --nbr[j]; ++nlost; mark(hj, j); }
           s[R_TAG] = 0.0;
         }
         continue;
       }
-      pair(i, j, two, s, dx, dy, dz, rsq);
+      pair(i, j, hj, two, s, dx, dy, dz, rsq);
     }
   }
   flush_forces(f0);
@@ -727,6 +733,7 @@ void FixWetBridge::build_pairs() {
   // squared, as pair computes it (R_i + R_j + form_gap)^2
   act.clear();
   etouch.resize(n);
+  phot.resize(n);
   for (const int i : w_seenl)
     if ((mask[i] & groupbit) && pstart[i] < pstart[i + 1]) {
       act.push_back(i); act.push_back(pstart[i]); act.push_back(pstart[i + 1]);
@@ -734,6 +741,12 @@ void FixWetBridge::build_pairs() {
         const int e = pnbr[q], j = e < 0 ? -e - 1 : e;
         const double t = hot[i].R + hot[j].R + form_gap;
         etouch[q] = t * t;
+        int h = j;
+        if (own_ghosts && j >= nlocal) {   // a periodic image: its owned atom (atom map)
+          h = atom->map(tag[j]);
+          if (h < 0 || h >= nlocal) error->one(FLERR, "fix wet/bridge: a ghost without its owned atom in a serial run (internal error)");
+        }
+        phot[q] = h;
       }
     }
   stale = false;               // records and entries agree

@@ -98,6 +98,9 @@ class FixWetBridge : public Fix {
   std::vector<int> pairs;     // (i, j) of the list entries that can matter until the next build
   std::vector<int> pstart, pnbr;   // entries of each owned atom (CSR) from pairs
   std::vector<double> etouch;      // per entry: (R_i + R_j + form_gap)^2, the touching test
+  std::vector<int> phot;           // per entry: where j's step-start state is in hot (j; on one
+                                   // process, for a ghost j, the owned atom it images)
+  bool own_ghosts;                 // one process and an atom map: phot, no forward communication
   // the state of each entry's bridge (ES doubles per entry, layout of rec; partner tag 0: none):
   // a pair of two owned atoms holds its one bridge here; a one-sided entry its own copy
   enum { ES = wetbridge::REC_MAX };
