@@ -39,10 +39,10 @@ of pair gran's list, (R_i + R_j) F + skin), i.e. its bridges break at a gap of a
 D_rup. fix wet/bridge at its default keeps pair gran's list narrow (F = 1, as plain) and finds
 bridge partners beyond it by tag among the ghosts, whose cutoff it raises to 2 R_max F + skin (the
 same ghost shell as easo's). ``--cutoff wide``: wet/bridge also widens the list to F (cutoff_factor
-F, the behaviour before the narrow mode). ``--cutoff own``: easo ratio 1.1, wet/bridge default. ``--before LIBDIR``: also runs A and C with another build of
+F, the behaviour before the narrow mode). ``--cutoff own``: easo ratio 1.1, wet/bridge default. ``--before LIBDIR``: also runs A, B and C with another build of
 libwetbridge_liggghts.so (e.g. an older commit), for a before/after comparison in the same run
-(their closure keyword written without the constants' names, as libraries before the named
-closure keywords read it).
+(for a library from before the named closure keywords, which has not their error message, the
+closure keyword written without the constants' names, as it reads it).
 
 ``--callgrind``: also counts the instructions of each variant's timed steps (valgrind callgrind,
 1 rank, collection only inside the driver's wetbridge_timed_input, which runs timed_cg.in):
@@ -80,7 +80,7 @@ CLUSTER = 30          # particles per agglomerate of the clustered scenes
 D_P = 1.45e-4
 DEFAULT_SCENES = "20k_dense,64k_dense,20k,64k"   # bridged beds first, the dilute ones as a second block
 VARIANTS = ["plain", "easo", "A", "B", "C", "C_scalar", "C_noforce"]
-BEFORE = ["A_before", "C_before"]
+BEFORE = ["A_before", "B_before", "C_before"]
 H0 = 0.05
 
 
@@ -163,7 +163,13 @@ def clustered_input(text: str, d: Path, scene: str, rho_p=1600.0) -> str:
     return "\n".join(out) + "\n"
 
 
-def case(root: Path, scene, variant, steps, warm, factor=None, wet_factor=None, cg_steps=100):
+def named_closure(libdir) -> bool:
+    """Whether the library in libdir reads the closure constants by name (its message for a
+    missing one is in the binary)."""
+    return b"closure constant %s missing" in (Path(libdir) / "libwetbridge_liggghts.so").read_bytes()
+
+
+def case(root: Path, scene, variant, steps, warm, factor=None, wet_factor=None, cg_steps=100, named=True):
     sig, mu = inputs.liquid_from_groups(1.0, 1.0)
     h0 = H0
     base = variant.replace("_before", "")
@@ -176,7 +182,7 @@ def case(root: Path, scene, variant, steps, warm, factor=None, wet_factor=None, 
     text = inp.read_text()
     if scene.endswith("_clustered"):
         text = clustered_input(text, d, scene)
-    if variant.endswith("_before"):   # a library from before the closure keywords: the values only
+    if variant.endswith("_before") and not named:   # a library from before the closure keywords: the values only
         names = "|".join(inputs.CLOSURE_KEYS)
         text = re.sub(rf"closure (mono|poly)((?: (?:{names}) \S+)+)",
                       lambda m: "closure " + m.group(1) + " " + " ".join(m.group(2).split()[1::2]), text)
@@ -274,7 +280,7 @@ def main():
     ap.add_argument("--repeat-64k", type=int, default=None, help="N runs for the 64k scenes (default: --repeat)")
     ap.add_argument("--cutoff", choices=["common", "wide", "own"], default="common",
                     help="common: one neighbour contact factor for wet/bridge and easo (see the docstring)")
-    ap.add_argument("--before", default=None, help="folder with another libwetbridge_liggghts.so: adds A_before, C_before")
+    ap.add_argument("--before", default=None, help="folder with another libwetbridge_liggghts.so: adds A_before, B_before, C_before")
     ap.add_argument("--callgrind", action="store_true", help="also count each variant's instructions (1 rank)")
     ap.add_argument("--callgrind-steps", type=int, default=100, help="timed steps under callgrind (after --warm)")
     a = ap.parse_args()
@@ -283,12 +289,13 @@ def main():
     factor = common_factor() if a.cutoff in ("common", "wide") else None
     wet_factor = factor if a.cutoff == "wide" else None
     variants = a.variants.split(",") + (BEFORE if a.before else [])
+    named = named_closure(a.before) if a.before else True
     dilute_steps = a.dilute_steps or 4 * a.steps
     rows, loads = [], []
     for scene in a.scenes.split(","):
         for ranks in [int(r) for r in a.ranks.split(",")]:
             steps = dilute_steps if scene in ("20k", "64k") else a.steps   # bridged (dense, clustered) or dilute
-            cases = {v: case(root / "cases", scene, v, steps, a.warm, factor, wet_factor, a.callgrind_steps) for v in variants}
+            cases = {v: case(root / "cases", scene, v, steps, a.warm, factor, wet_factor, a.callgrind_steps, named) for v in variants}
             best, runs = {}, {}
             nrep = a.repeat_64k if (a.repeat_64k and scene.startswith("64k")) else a.repeat
             for rep in range(nrep):              # interleaved repetitions, median and best kept

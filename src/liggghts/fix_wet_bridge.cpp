@@ -529,7 +529,7 @@ void FixWetBridge::step_pairs() {
     h.pend = 0;
     const double ob = 0.5 * h.bl;
     h.bl = 0.0;
-    if (!(ob == h.ob)) { o0[3 * i + 1] = ob; h.ob = ob; }
+    if (h.in && !(ob == h.ob)) { o0[3 * i + 1] = ob; h.ob = ob; }   // (outside the group: as it was)
     const int n = nbr[i];
     if (h.dl != 0.0 || n != h.n0) {
       const double L = liq[i] + h.dl;
