@@ -56,6 +56,8 @@ FixWetBridge::FixWetBridge(LAMMPS *lmp, int narg, char **arg)
       touched(NULL), hot(NULL), moved(true), nmax(0), ncomm_max(0), list(NULL), es(NULL), es_cap(0), stale(false), pairs_ncalls(-1),
       nfbuf(0), simd(true), nformed(0), nruptured(0), nlost(0), last_vector_step(-1) {
   memset(&clo, 0, sizeof clo);
+  nchanged = 0;
+  own_ghosts = false;
   if (!atom->radius_flag) error->all(FLERR, "fix wet/bridge requires atom_style granular (radius)");
   int capset = -1, visset = -1;
   film_type.assign(atom->ntypes, -1.0);
@@ -186,8 +188,8 @@ template <class M>
 FixWetBridge::ModelOps FixWetBridge::ops_of() {
   ModelOps o;
   o.name = M::name(); o.nb = M::NB; o.shares = M::shares; o.needs_closure = M::needs_closure;
-  o.step = &FixWetBridge::step_pairs<M>;
-  o.swap_view = &M::swap_view; o.save = &M::save; o.load = &M::load; o.reset_dt = &M::reset_dt;
+  o.step = &FixWetBridge::step_pairs<M>; o.write_back = &FixWetBridge::write_back<M>;
+  o.save = &M::save; o.load = &M::load; o.reset_dt = &M::reset_dt;
   o.volume_bound = &M::volume_bound; o.check = &M::check;
   static_assert((int)M::NB <= (int)wb::REC_MAX, "a bridge record has at most REC_MAX doubles");
   return o;
@@ -233,6 +235,7 @@ void FixWetBridge::init() {
   neighbor->requests[irequest]->half = 0;
   neighbor->requests[irequest]->gran = 1;   // same as pair gran's list: a copy, no extra build
   init_ghost_cutoff();
+  own_ghosts = comm->nprocs == 1 && atom->map_style != 0;
 }
 
 void FixWetBridge::init_list(int, NeighList *ptr) { list = ptr; }
@@ -265,13 +268,14 @@ int FixWetBridge::find(int i, int tagj) const {
 /* one bridge state s (entry layout, seen from atom i) appended to i's records; swap: s is the
    partner's view (model C: phi_self and phi_other exchanged; the step constants are in tag order
    and the force caches symmetric, both copies hold them as they are) */
-void FixWetBridge::append_record(int i, const double *s, int tagj, bool swap) {
+template <class M>
+inline void FixWetBridge::append_record(int i, const double *s, int tagj, bool swap) {
   const int k = nbridge[i];
   if (k >= maxb + 2) error->one(FLERR, "fix wet/bridge: bridge capacity (max_bridges + 2) exceeded on one particle; raise max_bridges");
-  double *r = rec[i] + k * nb;
-  for (int q = 0; q < nb; ++q) r[q] = s[q];
+  double *r = rec[i] + k * M::NB;
+  for (int q = 0; q < M::NB; ++q) r[q] = s[q];
   r[R_TAG] = tagj;
-  if (swap) ops->swap_view(r);
+  if (swap) M::swap_view(r);
   btag[i][k] = tagj;
   nbridge[i] = k + 1;
 }
@@ -300,7 +304,7 @@ void FixWetBridge::refresh_hot_owned() {
   for (int i = 0; i < nlocal; ++i) {
     if (liquid[i] < 0.0) init_liquid(i);
     Hot &h = hot[i];
-    h.R = atom->radius[i]; h.tag = atom->tag[i]; h.in = (atom->mask[i] & groupbit) != 0;
+    h.R = atom->radius[i]; h.tag = atom->tag[i]; h.in = (atom->mask[i] & groupbit) != 0; h.pend = 0;
     h.L0 = liquid[i]; h.n0 = nbridge[i]; h.share = nbridge[i] > 0 ? liquid[i] / h.n0 : 0.0;
     h.dl = 0.0; h.bl = 0.0;
     h.ob = NAN;                // out[i][1] written at the next step if i has entries or bridges
@@ -308,6 +312,7 @@ void FixWetBridge::refresh_hot_owned() {
     if (nbridge[i] == 0) out[i][1] = 0.0;
     out[i][2] = nbridge[i];
   }
+  nchanged = 0;                // no atom waits to be finished (pend cleared above)
 }
 
 void FixWetBridge::setup(int) {
@@ -353,14 +358,18 @@ void FixWetBridge::setup(int) {
 }
 
 void FixWetBridge::post_force(int) {
-  // step-start state of the owned atoms (hot): kept by the previous step's updates; written
-  // afresh after a neighbour build at which atoms moved in memory (exchange, sort: moved), new
+  // step-start state of the owned atoms (hot): kept by the previous step's updates (and moved
+  // with the atoms by copy_arrays); written afresh after a neighbour build at which atoms
+  // arrived from another process (unpack_exchange: moved), new
   // atoms (set_arrays) or a write access to the liquid (liquid_for_write)
   const bool rebuild = pairs_ncalls != neighbor->ncalls;
   if (scan_all || (rebuild && moved)) refresh_hot_owned();
   scan_all = false;
   if (rebuild) moved = false;
-  comm->forward_comm_fix(this);  // liquid, bridge count, share at step start, for ghosts
+  // liquid, bridge count, share at step start, for ghosts; on one process with an atom map every
+  // ghost is an image of an owned atom, whose state (unchanged until the pair loop's end) the
+  // pairs read instead (phot)
+  if (!own_ghosts) comm->forward_comm_fix(this);
   if (rebuild) build_pairs();     // the entries and their bridges from the records
   stale = true;
   if (par.dt > 0.0 && par.dt != update->dt) reset_dt();  // a `timestep` between runs: new step constants
@@ -377,6 +386,17 @@ void FixWetBridge::step_pairs() {
   Hot *const H = hot;
   const wb::Params &P = par;
   const bool forces = capillary || viscous;
+  // members the loop reads, as locals (no reload after each store through a pointer)
+  int *const nbr = nbridge;
+  double *const liq = liquid, *const es0 = es;
+  const double fgap = form_gap;
+  const int mb = maxb;
+  // the atoms to finish after the loop (build_pairs may have listed some): each once
+  int *const ch = changed.data();
+  int nch = nchanged;
+  auto mark = [&](Hot &h, const int k) __attribute__((always_inline)) {
+    if (!h.pend) { h.pend = 1; ch[nch++] = k; }
+  };
   // One entry (i, j), i owned, with its bridge state s (partner tag 0: no bridge). two: j is owned
   // too and the pair is done once, here, for both atoms (its one bridge); otherwise (j a ghost, or
   // a bridge partner found by tag) only i's side: i updates its own copy of the bridge, its liquid
@@ -384,14 +404,16 @@ void FixWetBridge::step_pairs() {
   // (liquid, bridge counts, positions, velocities) with the kernels evaluated in tag order, so
   // both copies of a bridge stay bit-identical however the pair is split between processes.
   // (inlined into the loop below: as a call it cost 3-4% more instructions on the bridged beds)
-  auto pair = [&](const int i, const int j, const bool two, double *s, const double dx, const double dy,
+  auto pair = [&](const int i, const int j, Hot &hj, const bool two, double *s, const double dx, const double dy,
                   const double dz, const double rsq) __attribute__((always_inline)) {
-    Hot &hi = H[i], &hj = H[j];
+    Hot &hi = H[i];
     const double Ri = hi.R, Rj = hj.R;
     const double radsum = Ri + Rj;
-    const double touch = radsum + form_gap;
+    const double touch = radsum + fgap;
     const bool has = s[R_TAG] != 0.0;
     if (!has && rsq >= touch * touch) return;                    // no bridge, not touching
+    mark(hi, i);                                                  // finished at the step's end
+    if (two) mark(hj, j);
     const double r = std::sqrt(rsq);
     const double D = r - radsum;
     const int tagi = hi.tag, tagj = hj.tag;
@@ -402,9 +424,9 @@ void FixWetBridge::step_pairs() {
       V = s[R_V];
       if (wb::ruptured(D, M::rupture_d3(s, V, Reff, P))) {   // rupture (6.13): halves back
         hi.dl += 0.5 * V;
-        --nbridge[i];
+        --nbr[i];
         s[R_TAG] = 0.0;
-        if (two) { hj.dl += 0.5 * V; --nbridge[j]; }
+        if (two) { hj.dl += 0.5 * V; --nbr[j]; }
         if (ifirst || two) ++nruptured;
         return;
       }
@@ -416,7 +438,7 @@ void FixWetBridge::step_pairs() {
       }
     } else {
       // formation at contact; decisions use step-start data known to both processes
-      if (hi.n0 >= maxb || hj.n0 >= maxb) return;
+      if (hi.n0 >= mb || hj.n0 >= mb) return;
       const Hot &hp = ifirst ? hi : hj, &ho = ifirst ? hj : hi;   // p: the smaller tag
       const wb::Side sp = {hp.L0, hp.R, hp.n0}, so = {ho.L0, ho.R, ho.n0};
       double cp = 0.0, co = 0.0;
@@ -426,13 +448,13 @@ void FixWetBridge::step_pairs() {
       if (co < 0.0) co = 0.0;
       V = cp + co;
       if (!(V > 0.0)) return;
-      if (nbridge[i] >= cap || (two && nbridge[j] >= cap))
+      if (nbr[i] >= cap || (two && nbr[j] >= cap))
         error->one(FLERR, "fix wet/bridge: bridge capacity (max_bridges + 2) exceeded on one particle; raise max_bridges");
       s[R_TAG] = tagj; s[R_V] = V;
       M::init(s, V, Reff, ifirst, fm, P);
       hi.dl -= ifirst ? cp : co;
-      ++nbridge[i];
-      if (two) { hj.dl -= ifirst ? co : cp; ++nbridge[j]; }
+      ++nbr[i];
+      if (two) { hj.dl -= ifirst ? co : cp; ++nbr[j]; }
       if (ifirst || two) ++nformed;
     }
     hi.bl += V;
@@ -458,79 +480,69 @@ void FixWetBridge::step_pairs() {
   };
 
   // the active atoms in memory order (build_pairs), each with its entries: partners that are
-  // ghosts or found by tag (one side), and owned partners of larger index (both sides); an atom
-  // is finished after its own entries, and the pairs it shares with atoms of smaller index were
-  // done in their (earlier) iterations
-  const int *pj = pnbr.data(), *ac = act.data();
+  // ghosts or found by tag (one side), and owned partners of larger index (both sides). Every
+  // atom a pair touched (or whose bridge was lost at the build) is in changed and is finished
+  // after the loop, when no pair reads its step-start values any more
+  const int *pj = pnbr.data(), *ac = act.data(), *ph = phot.data();
   const double *et = etouch.data();
   const int nact = (int)act.size() / 3;
   const int PQ = 8;                     // prefetch distance (entries) for the partners' data
   const int nent = (int)pnbr.size();
-  // the step's change of an atom's liquid and bridge count, written once no pair reads its
-  // step-start values any more
-  auto commit = [&](const int i) __attribute__((always_inline)) {
-    Hot &h = H[i];
-    liquid[i] += h.dl;
-    h.dl = 0.0;
-    o0[3 * i] = liquid[i] > 0.0 ? liquid[i] : 0.0;
-    o0[3 * i + 2] = nbridge[i];
-    h.L0 = liquid[i];
-    h.n0 = nbridge[i];
-    h.share = nbridge[i] > 0 ? liquid[i] / h.n0 : 0.0;
-  };
-  int *const ch = changed.data();    // sized by build_pairs: each active atom once, each entry's
-  int nch = 0;                        // partner once
   for (int a = 0; a < nact; ++a) {
-    // i < 0: ~i is also the partner of a later atom's one-sided entry (build_pairs): its change
-    // waits for the end of the step
-    const int ie = ac[3 * a], i = ie < 0 ? ~ie : ie, q0 = ac[3 * a + 1], q1 = ac[3 * a + 2];
-    if (q0 < q1) {                    // (about half the active atoms: only partners of smaller ones)
+    const int i = ac[3 * a], q0 = ac[3 * a + 1], q1 = ac[3 * a + 2];
     const double xi = x0[3 * i], yi = x0[3 * i + 1], zi = x0[3 * i + 2];
     for (int q = q0; q < q1; ++q) {
       if (q + PQ < nent) {              // the partner's data for an entry PQ ahead (any atom's): its
         const int e = pj[q + PQ], jf = e < 0 ? -e - 1 : e;   // position; with a bridge also the rest
         __builtin_prefetch(x0 + 3 * jf, 0, 3);
-        if (es[(size_t)(q + PQ) * ES + R_TAG] != 0.0) {
-          __builtin_prefetch(H + jf, 1, 3);
+        if (es0[(size_t)(q + PQ) * ES + R_TAG] != 0.0) {
+          __builtin_prefetch(H + ph[q + PQ], 1, 3);
           if (viscous) __builtin_prefetch(v0 + 3 * jf, 0, 3);
           if (e < 0 && forces) __builtin_prefetch(f0 + 3 * jf, 1, 3);
         }
       }
       const bool two = pj[q] < 0;
       const int j = two ? -pj[q] - 1 : pj[q];
-      double *s = es + (size_t)q * ES;
+      double *s = es0 + (size_t)q * ES;
       const double dx = xi - x0[3 * j], dy = yi - x0[3 * j + 1], dz = zi - x0[3 * j + 2];
       const double rsq = dx * dx + dy * dy + dz * dz;
       if (s[R_TAG] == 0.0 && rsq >= et[q]) continue;   // no bridge, not touching: pair's first test
-      if (!H[j].in) {                   // partner left the group (between runs): its bridge is lost
+      Hot &hj = H[ph[q]];
+      if (!hj.in) {                     // partner left the group (between runs): its bridge is lost
         if (s[R_TAG] != 0.0) {
-          H[i].dl += 0.5 * s[R_V]; --nbridge[i]; ++nlost;
-          if (two) {                    // j is not visited (not in act): its change at step end
-            H[j].dl += 0.5 * s[R_V]; --nbridge[j]; ++nlost;
-            o0[3 * j + 2] = nbridge[j];
-            ch[nch++] = j;
-          }
+          H[i].dl += 0.5 * s[R_V]; --nbr[i]; ++nlost;
+          mark(H[i], i);
+          if (two) { hj.dl += 0.5 * s[R_V]; --nbr[j]; ++nlost; mark(hj, j); }
           s[R_TAG] = 0.0;
         }
         continue;
       }
-      pair(i, j, two, s, dx, dy, dz, rsq);
-    }
-    }
-    // all pairs of i are done: its bridge liquid (written only when it changed); atoms whose
-    // liquid or bridge count changed
-    Hot &hi = H[i];
-    const double ob = 0.5 * hi.bl;
-    hi.bl = 0.0;
-    if (!(ob == hi.ob)) { o0[3 * i + 1] = ob; hi.ob = ob; }
-    if (hi.dl != 0.0 || nbridge[i] != hi.n0) {
-      if (ie < 0) ch[nch++] = i;
-      else commit(i);   // every pair of i is done: those with atoms of smaller index before
+      pair(i, j, hj, two, s, dx, dy, dz, rsq);
     }
   }
   flush_forces(f0);
-  // the deferred changes: every pair above read the step-start values
-  for (int c = 0; c < nch; ++c) commit(ch[c]);
+  // the touched atoms: bridge liquid (written only when it changed), and the step's change of
+  // liquid and bridge count (every pair above read the step-start values)
+  for (int c = 0; c < nch; ++c) {
+    const int i = ch[c];
+    Hot &h = H[i];
+    h.pend = 0;
+    const double ob = 0.5 * h.bl;
+    h.bl = 0.0;
+    if (h.in && !(ob == h.ob)) { o0[3 * i + 1] = ob; h.ob = ob; }   // (outside the group: as it was)
+    const int n = nbr[i];
+    if (h.dl != 0.0 || n != h.n0) {
+      const double L = liq[i] + h.dl;
+      liq[i] = L;
+      h.dl = 0.0;
+      o0[3 * i] = L > 0.0 ? L : 0.0;
+      o0[3 * i + 2] = n;
+      h.L0 = L;
+      h.n0 = n;
+      h.share = n > 0 ? L / h.n0 : 0.0;
+    }
+  }
+  nchanged = 0;
 }
 
 /* Model C's bridge forces, FBATCH pairs at a time, in the order post_force queued them, added to
@@ -570,8 +582,8 @@ void FixWetBridge::flush_forces(double *f0) {
    found by tag as j (i's side only: each atom finds its own), or as -j-1 when j is owned, of larger
    index and its own closest image (both sides, done once). Each entry's bridge state (es) is
    copied from the records (i's copy); a bridge of the records without an entry is lost: its half
-   goes back to the atom (dl, applied with this step's changes). act: the atoms with entries in
-   either direction or bridges, in memory order. Needs the owned atoms' hot state (refresh_hot_owned). */
+   goes back to the atom (dl, applied with this step's changes; the atom in changed). act: the
+   atoms of the group with entries, in memory order. Needs the owned atoms' hot state (refresh_hot_owned). */
 void FixWetBridge::build_pairs() {
   // the records first: normally written back already (pre_exchange, or before the first copy of
   // an atom); a build not preceded by pre_exchange finds the atoms where the entries left them
@@ -705,36 +717,38 @@ void FixWetBridge::build_pairs() {
     for (int q = pstart[i]; q < pstart[i + 1]; ++q)
       if (eki[q] >= 0) memcpy(es + (size_t)q * ES, rec[i] + eki[q] * nb, nb * sizeof(double));
   // records without an entry: lost, their half back to the atom with this step's changes
+  changed.resize(std::max(nlocal, 1));   // step_pairs' list of touched atoms (each once)
   for (const int i : withb) {   // touched is zero beyond an atom's bridges
     char *t = touched + (size_t)i * cap;
     for (int k = nbridge[i] - 1; k >= 0; --k) {
       if (t[k]) { t[k] = 0; continue; }
       hot[i].dl += 0.5 * rec[i][k * nb + R_V];
+      if (!hot[i].pend) { hot[i].pend = 1; changed[nchanged++] = i; }
       remove_bridge(i, k);     // moves the last record (already reset) into k
       nlost += 1;
     }
   }
-  // act: seen marks every atom with list entries (either side) or bridges (extras, lost ones);
-  // with each of its entries' touching distance squared, as pair computes it (R_i + R_j + form_gap)^2
+  // act: the atoms of the group with entries (seen: every atom with list entries, either side, or
+  // bridges; the partners only are finished through changed), with each entry's touching distance
+  // squared, as pair computes it (R_i + R_j + form_gap)^2
   act.clear();
   etouch.resize(n);
+  phot.resize(n);
   for (const int i : w_seenl)
-    if (mask[i] & groupbit) {
+    if ((mask[i] & groupbit) && pstart[i] < pstart[i + 1]) {
       act.push_back(i); act.push_back(pstart[i]); act.push_back(pstart[i + 1]);
       for (int q = pstart[i]; q < pstart[i + 1]; ++q) {
         const int e = pnbr[q], j = e < 0 ? -e - 1 : e;
         const double t = hot[i].R + hot[j].R + form_gap;
         etouch[q] = t * t;
+        int h = j;
+        if (own_ghosts && j >= nlocal) {   // a periodic image: its owned atom (atom map)
+          h = atom->map(tag[j]);
+          if (h < 0 || h >= nlocal) error->one(FLERR, "fix wet/bridge: a ghost without its owned atom in a serial run (internal error)");
+        }
+        phot[q] = h;
       }
     }
-  // owned partners of one-sided entries (narrow mode's bridges by tag): read by pairs after their
-  // own iteration in step_pairs, which defers their change to the end of the step (act's ~i)
-  for (int a = 0; a < (int)act.size(); a += 3)
-    for (int q = act[a + 1]; q < act[a + 2]; ++q)
-      if (pnbr[q] >= 0 && pnbr[q] < nlocal) seen[pnbr[q]] = 2;
-  for (int a = 0; a < (int)act.size(); a += 3)
-    if (seen[act[a]] == 2) act[a] = ~act[a];
-  changed.resize(act.size() / 3 + n);   // step_pairs' list of changed atoms: room for all
   stale = false;               // records and entries agree
 }
 
@@ -742,6 +756,12 @@ void FixWetBridge::build_pairs() {
    before anything reads the records: exchange and sort of atoms, restart files, totals */
 void FixWetBridge::sync_records() {
   if (!stale) return;
+  (this->*ops->write_back)();
+  stale = false;
+}
+
+template <class M>
+void FixWetBridge::write_back() {
   // only the atoms seen at the last build (memory order) can have entries or bridges: the others
   // had none then, and a bridge forms only on an entry
   const std::vector<int> &sl = w_seenl;
@@ -755,12 +775,11 @@ void FixWetBridge::sync_records() {
       const double *s = es + (size_t)q * ES;
       if (s[R_TAG] == 0.0) continue;
       const bool two = pnbr[q] < 0;
-      append_record(i, s, (int)s[R_TAG], false);
-      if (two) append_record(-pnbr[q] - 1, s, tag[i], true);
+      append_record<M>(i, s, (int)s[R_TAG], false);
+      if (two) append_record<M>(-pnbr[q] - 1, s, tag[i], true);
     }
   for (int k = 0; k < n; ++k)
     if (nbridge[sl[k]] != count[k]) error->one(FLERR, "fix wet/bridge: bridge count and entries disagree (internal error)");
-  stale = false;
 }
 void FixWetBridge::update_output() {
   sync_records();
@@ -839,6 +858,7 @@ void FixWetBridge::grow_arrays(int nmax_new) {
     hot = (Hot *)p;
   }
   touched = (char *)memory->srealloc(touched, (size_t)nmax_new * cap, "wet/bridge:touched");
+  if (nmax_new > nmax) memset(touched + (size_t)nmax * cap, 0, (size_t)(nmax_new - nmax) * cap);
   for (int i = nmax; i < nmax_new; ++i) { nbridge[i] = 0; liquid[i] = -1.0; memset(hot + i, 0, sizeof(Hot)); }
   nmax = nmax_new;
   array_atom = out;
@@ -851,8 +871,9 @@ void FixWetBridge::copy_arrays(int i, int j, int) {
   memcpy(rec[j], rec[i], sizeof(double) * nb * nbridge[i]);
   memcpy(btag[j], btag[i], sizeof(int) * nbridge[i]);
   out[j][0] = out[i][0]; out[j][1] = out[i][1]; out[j][2] = out[i][2];
-  reset_step_state(j);
-  moved = true;
+  hot[j] = hot[i];             // the step-start state moves with the atom (between steps: nothing
+                               // accumulated, none pending), so a sort needs no refresh of hot;
+                               // touched: zero for every atom outside build_pairs (grow_arrays)
 }
 
 /* an atom whose arrays were just written: no record marked (its step-start state in hot is
@@ -928,23 +949,26 @@ int FixWetBridge::size_restart(int i) { return 3 + NREC * nbridge[i]; }
 int FixWetBridge::maxsize_restart() { return 3 + NREC * (maxb + 2); }
 
 int FixWetBridge::pack_comm(int n, int *lst, double *buf, int, int *) {
-  int m = 0;
-  for (int q = 0; q < n; ++q) {
-    const int j = lst[q];
-    buf[m++] = hot[j].L0;
-    buf[m++] = hot[j].n0;
-    if (ops->shares) buf[m++] = hot[j].share;
-  }
+  const Hot *const h = hot;
+  if (ops->shares)
+    for (int q = 0; q < n; ++q, buf += 3) {
+      const Hot &x = h[lst[q]];
+      buf[0] = x.L0; buf[1] = x.n0; buf[2] = x.share;
+    }
+  else
+    for (int q = 0; q < n; ++q, buf += 2) {
+      const Hot &x = h[lst[q]];
+      buf[0] = x.L0; buf[1] = x.n0;
+    }
   return comm_forward;   // LIGGGHTS 3.8: values per atom
 }
 
 void FixWetBridge::unpack_comm(int n, int first, double *buf) {
-  int m = 0;
-  for (int i = first; i < first + n; ++i) {
-    hot[i].L0 = buf[m++];
-    hot[i].n0 = buf[m++];
-    if (ops->shares) hot[i].share = buf[m++];
-  }
+  Hot *const h = hot + first;
+  if (ops->shares)
+    for (int q = 0; q < n; ++q, buf += 3) { h[q].L0 = buf[0]; h[q].n0 = buf[1]; h[q].share = buf[2]; }
+  else
+    for (int q = 0; q < n; ++q, buf += 2) { h[q].L0 = buf[0]; h[q].n0 = buf[1]; }
 }
 
 double FixWetBridge::memory_usage() {

@@ -54,7 +54,7 @@ class FixWetBridge : public Fix {
     int nb;                         // doubles per bridge record
     bool shares, needs_closure;
     void (FixWetBridge::*step)();
-    void (*swap_view)(double *);
+    void (FixWetBridge::*write_back)();   // sync_records for this model
     void (*save)(const double *, double *);
     void (*load)(double *, const double *);
     void (*reset_dt)(double *);
@@ -63,6 +63,7 @@ class FixWetBridge : public Fix {
   };
   template <class M> static ModelOps ops_of();
   template <class M> void step_pairs();
+  template <class M> void write_back();
   static const ModelOps *models(int &n);
   const ModelOps *ops;        // the model of this fix
   enum { NREC = 4 };          // restart record per bridge: partner tag, V_b, the model's two values (save)
@@ -86,16 +87,20 @@ class FixWetBridge : public Fix {
   char *touched;              // [nmax*maxb] (build_pairs only)
   // per atom (owned + ghost), one cache line: what a pair reads of its partner, and the
   // accumulators of an owned atom. Step-start values L0, n0, share of ghosts by forward comm;
-  // ob: the bridge liquid last written to out[i][1] (NaN: to be written)
-  struct Hot { double R, L0, n0, share, dl, bl; int tag, in; double ob; };
+  // ob: the bridge liquid last written to out[i][1] (NaN: to be written); in: in the group;
+  // pend: an owned atom in this step's list of atoms to finish (changed)
+  struct Hot { double R, L0, n0, share, dl, bl; int tag; char in, pend; double ob; };
   Hot *hot;
-  bool moved;                 // atoms moved in memory (copy_arrays, unpack_exchange) since the last
-                              // refresh of hot: radius, tag, group of the owned atoms read anew
+  bool moved;                 // atoms arrived (unpack_exchange) since the last refresh of hot:
+                              // radius, tag, group of the owned atoms read anew
   int nmax, ncomm_max;
   class NeighList *list;
   std::vector<int> pairs;     // (i, j) of the list entries that can matter until the next build
   std::vector<int> pstart, pnbr;   // entries of each owned atom (CSR) from pairs
   std::vector<double> etouch;      // per entry: (R_i + R_j + form_gap)^2, the touching test
+  std::vector<int> phot;           // per entry: where j's step-start state is in hot (j; on one
+                                   // process, for a ghost j, the owned atom it images)
+  bool own_ghosts;                 // one process and an atom map: phot, no forward communication
   // the state of each entry's bridge (ES doubles per entry, layout of rec; partner tag 0: none):
   // a pair of two owned atoms holds its one bridge here; a one-sided entry its own copy
   enum { ES = wetbridge::REC_MAX };
@@ -109,11 +114,11 @@ class FixWetBridge : public Fix {
   std::vector<char> w_seen;
   void sync_records();
   void refresh_hot_owned();
-  std::vector<int> act;       // (i, first entry, end) of the owned atoms with entries or bridges
-                              // (~i: also the owned partner of a one-sided entry),
+  std::vector<int> act;       // (i, first entry, end) of the owned atoms of the group with entries,
                               // memory order (build_pairs)
   bool scan_all;              // new atoms or liquid written from outside: one pass over all atoms
-  std::vector<int> changed;   // atoms whose change of liquid or bridge count waits for the step's end
+  std::vector<int> changed;   // the atoms a pair or a lost bridge touched this step (each once,
+  int nchanged;               // Hot::pend): finished (bridge liquid, liquid, count) at the step's end
   void reset_step_state(int i);
   // model C's force evaluations, queued by post_force's pair loop and done in batches
   // (structure of arrays; fj < 0: i's side only)
@@ -131,7 +136,7 @@ class FixWetBridge : public Fix {
   double vector_totals[6];    // compute_vector's totals at last_vector_step (one set per fix)
 
   int find(int i, int tagj) const;
-  void append_record(int i, const double *s, int tagj, bool swap);
+  template <class M> void append_record(int i, const double *s, int tagj, bool swap);
   void remove_bridge(int i, int k);
   void init_liquid(int i);
   void update_output();
