@@ -84,6 +84,9 @@ def finish(case_dir: Path, outdir: Path) -> None:
             scene = load_scene(source)
             if scene.neck_cells:  # the wall cell of each film band (the fitting's rupture threshold)
                 rec["neck_dx"] = [scene.neck_dx(1), scene.neck_dx(2)]
+            # the criterion, measured: wall cells across each particle's neck film at the last sample
+            if len(frame):
+                rec["neck_cells_end"] = [float(frame[f"h_neck{i}_plus"].iloc[-1]) * scene.R2 / scene.neck_dx(i) for i in (1, 2)]
             write_json(outdir / "case.json", rec)
             write_json(outdir / "status.json", status)
             return

@@ -161,6 +161,9 @@ def test_coarse_rupture_is_rechecked_and_found_numerical(tmp_path):
     assert set(df["rupture"]) == {"numerical"} and df["t_plus"].iloc[-1] > lv[0]["rupture_t_plus"] + 2
     rec = json.loads((out / "case.json").read_text())
     assert rec["rupture"] == "numerical" and rec["neck_cells"] > 0 and len(rec["rupture_levels"]) == 2
+    # the measured criterion: wall cells across the neck film at the end, above the half cell of a rupture
+    assert rec["neck_cells_end"][0] == pytest.approx(df["h_neck1_plus"].iloc[-1] / (s.dx / 2), rel=1e-9)
+    assert min(rec["neck_cells_end"]) > 0.5
     # a second call (a resumed job) runs no level again
     cpu = st["cpu_s_all_levels"]
     again = recheck.run_with_recheck(case, run_case, levels=1, factor=2.0, tol=0.1, poll=0.5, check_every=2.0)
