@@ -6,6 +6,7 @@
 #define WETBRIDGE_CFD_KERNELS_H
 
 #include <cmath>
+#include <cstring>
 #include <emmintrin.h>
 
 // glibc libmvec (x86-64 vector ABI, SSE2 variants: any x86-64 CPU; linked as -lmvec)
@@ -71,9 +72,10 @@ inline double beetstra_F(double phi, double Re) { return beetstra_F_t<double>(ph
 __attribute__((target("avx2"))) inline void beetstra_F_batch_avx2(int n, const double *phi, const double *Re, double *F) {
   int i = 0;
   for (; i + 4 <= n; i += 4) {
-    const v4d p = {phi[i], phi[i + 1], phi[i + 2], phi[i + 3]}, r = {Re[i], Re[i + 1], Re[i + 2], Re[i + 3]};
+    v4d p, r;                               // unaligned loads and store (memcpy)
+    std::memcpy(&p, phi + i, sizeof p); std::memcpy(&r, Re + i, sizeof r);
     const v4d f = beetstra_F_t<v4d>(p, r);
-    F[i] = f[0]; F[i + 1] = f[1]; F[i + 2] = f[2]; F[i + 3] = f[3];
+    std::memcpy(F + i, &f, sizeof f);
   }
   if (i < n) {
     v4d p = {0.0, 0.0, 0.0, 0.0}, r = p;
@@ -91,9 +93,10 @@ inline void beetstra_F_batch(int n, const double *phi, const double *Re, double 
   if (avx2 && cpu_has_avx2()) { beetstra_F_batch_avx2(n, phi, Re, F); return; }
   int i = 0;
   for (; i + 2 <= n; i += 2) {
-    const v2d p = {phi[i], phi[i + 1]}, r = {Re[i], Re[i + 1]};
+    v2d p, r;
+    std::memcpy(&p, phi + i, sizeof p); std::memcpy(&r, Re + i, sizeof r);
     const v2d f = beetstra_F_t<v2d>(p, r);
-    F[i] = f[0]; F[i + 1] = f[1];
+    std::memcpy(F + i, &f, sizeof f);
   }
   if (i < n) {
     const v2d p = {phi[i], 0.0}, r = {Re[i], 0.0};

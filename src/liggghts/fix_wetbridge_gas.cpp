@@ -46,8 +46,10 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <cstdint>
 #include <ctime>
 #include <algorithm>
+#include <immintrin.h>
 
 #include "atom.h"
 #include "comm.h"
@@ -68,6 +70,8 @@ namespace {
    without -mfma). v2du: the same at 8-byte alignment (the deposit's 5 doubles per cell). */
 using wetbridge::v2d;
 typedef double v2du __attribute__((vector_size(16), aligned(8)));
+/* the first 64-byte boundary at or after p (vectors allocated 8 doubles longer): cell lines of 8 doubles */
+double *align64(double *p) { return (double *)(((uintptr_t)p + 63) & ~(uintptr_t)63); }
 double cpu_now() {
   timespec t;
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
@@ -177,7 +181,16 @@ FixWetbridgeGas::FixWetbridgeGas(LAMMPS *lmp, int narg, char **arg)
       }
   dep.assign(5 * (size_t)nc + 8, 0.0);
   spec_build();
-  gath.assign(8 * (size_t)nc, 0.0);
+  for (int d = 0; d < 3; ++d) {   // the lanes of weights_fast: x, y, z (the fourth lane idle)
+    glanes.lo[d] = lo[d]; glanes.ih[d] = ih[d]; glanes.n[d] = d == 0 ? nx : d == 1 ? ny : nz;
+    glanes.ni[d] = (int)glanes.n[d];
+  }
+  glanes.lo[3] = 0.0; glanes.ih[3] = 1.0; glanes.n[3] = 1.0; glanes.ni[3] = 1;
+  glanes.str[0] = 8; glanes.str[1] = 8 * nx; glanes.str[2] = 8 * nx * ny; glanes.str[3] = 0;
+  dep8.assign(8 * (size_t)nc + 8, 0.0);
+  gath.assign(8 * (size_t)nc + 8, 0.0);
+  d8p = align64(dep8.data());
+  g8p = align64(gath.data());
 
   vector_flag = 1; size_vector = NVEC; global_freq = 1; extvector = 0;
   peratom_flag = 1; size_peratom_cols = 3; peratom_freq = 1;
@@ -205,6 +218,8 @@ void FixWetbridgeGas::init() {
 
 /* ---------------- grid helpers ---------------- */
 
+/* trilinear weights w[q] and cells of a point, corner q = a + 2 b + 4 c: cell (i_a, j_b, k_c);
+   cell[q] = 8 (i + nx (j + ny k)), the offset of the cell in the arrays of 8 doubles per cell */
 inline void FixWetbridgeGas::weights(const double *x, int *cell, double *w) const {
   int i0, i1, j0, j1, k0, k1;
   double wx, wy, wz;
@@ -217,9 +232,17 @@ inline void FixWetbridgeGas::weights(const double *x, int *cell, double *w) cons
   const v2d WX = {1.0 - wx, wx};
   const v2d xy0 = WX * (1.0 - wy), xy1 = WX * wy;
   const double wz0 = 1.0 - wz;
-  for (int q = 0; q < 4; ++q) { cell[2 * q] = i0 + r[q]; cell[2 * q + 1] = i1 + r[q]; }
+  for (int q = 0; q < 4; ++q) { cell[2 * q] = 8 * (i0 + r[q]); cell[2 * q + 1] = 8 * (i1 + r[q]); }
   *(v2du *)(w + 0) = xy0 * wz0; *(v2du *)(w + 2) = xy1 * wz0;
   *(v2du *)(w + 4) = xy0 * wz; *(v2du *)(w + 6) = xy1 * wz;
+}
+
+/* the deposit (8 per cell) packed into dep (5 per cell: V, K, K v; the allreduced buffer) */
+void FixWetbridgeGas::pack_deposit() {
+  const double *d8 = d8p;
+  double *d5 = dep.data();
+  for (int c = 0; c < nc; ++c)
+    for (int k = 0; k < 5; ++k) d5[5 * c + k] = d8[8 * c + k];
 }
 
 /* cell-centred gradient (central differences; sums to zero over the periodic grid) */
@@ -246,20 +269,22 @@ void FixWetbridgeGas::init_gas() {
   double **x = atom->x, **v = atom->v, *radius = atom->radius, *rmass = atom->rmass;
   const int nlocal = atom->nlocal, *mask = atom->mask;
   std::fill(dep.begin(), dep.end(), 0.0);
-  double *vol = dep.data(), *tail = dep.data() + 5 * (size_t)nc;
+  std::fill(dep8.begin(), dep8.end(), 0.0);
+  double *vol = d8p, *tail = dep.data() + 5 * (size_t)nc;   // the volume: first of 8 per cell
   int cell[8]; double w[8];
   for (int i = 0; i < nlocal; ++i) {
     if (!(mask[i] & groupbit)) continue;
     const double Vp = 4.0 / 3.0 * M_PI * radius[i] * radius[i] * radius[i];
     weights(x[i], cell, w);
-    for (int q = 0; q < 8; ++q) vol[5 * cell[q]] += w[q] * Vp;
+    for (int q = 0; q < 8; ++q) vol[cell[q]] += w[q] * Vp;
     for (int d = 0; d < 3; ++d) tail[d] += rmass[i] * v[i][d];
   }
+  pack_deposit();
   MPI_Allreduce(MPI_IN_PLACE, dep.data(), (int)dep.size(), MPI_DOUBLE, MPI_SUM, world);
   const double Vc = h[0] * h[1] * h[2];
   double gasvol = 0.0;
   for (int c = 0; c < nc; ++c) {
-    eps[c] = 1.0 - vol[5 * c] / Vc;
+    eps[c] = 1.0 - dep[5 * c] / Vc;
     if (!(eps[c] > 0.0)) error->all(FLERR, "fix wetbridge/gas: solids fraction >= 1 in a cell (grid too fine for the particles)");
     gasvol += eps[c] * Vc;
   }
@@ -329,43 +354,89 @@ void FixWetbridgeGas::apply_held() {
 
 /* the particle passes, on vectors V of two (SSE2) or four (AVX2) doubles: the same arithmetic per
    lane in the same order whichever V (bitwise the same results); always inlined, so that the AVX2
-   callers compile them with AVX2 */
+   callers compile them with AVX2. Grid arrays with 8 doubles (one cache line) per cell, cell
+   offsets 8 c from weights(): gather eps, u (deposit) or u, grad p' (force), deposit V, K, K v. */
 namespace {
-template <class V> inline __attribute__((always_inline)) V loadu(const double *p) {
-  V x;
-  memcpy(&x, p, sizeof x);
-  return x;
-}
-template <class V> inline __attribute__((always_inline)) void storeu(double *p, const V &x) { memcpy(p, &x, sizeof x); }
-/* out[0 .. N L) = sum over the 8 corners q of w[q] g[stride cell[q] + (0 .. N L)] */
+/* unaligned loads and stores as double accesses (a memcpy would be a char access, which may alias
+   anything and makes the compiler reload the particle's data after every deposit store) */
+typedef wetbridge::v4d v4du __attribute__((aligned(8)));
+template <class V> struct Unal;
+template <> struct Unal<v2d> { typedef v2du T; };
+template <> struct Unal<wetbridge::v4d> { typedef v4du T; };
+template <class V> inline __attribute__((always_inline)) V loadu(const double *p) { return *(const typename Unal<V>::T *)p; }
+template <class V> inline __attribute__((always_inline)) void storeu(double *p, const V &x) { *(typename Unal<V>::T *)p = x; }
+/* x in every lane */
+template <class V> V bcast(double x);
+template <> inline __attribute__((always_inline)) v2d bcast<v2d>(double x) { return v2d{x, x}; }
+template <> inline __attribute__((always_inline)) wetbridge::v4d bcast<wetbridge::v4d>(double x) { return wetbridge::v4d{x, x, x, x}; }
+/* out[0 .. N L) = sum over the 8 corners q of w[q] g[cell[q] + (0 .. N L)] */
 template <class V, int N>
-inline __attribute__((always_inline)) void gather8(const double *g, int stride, const int *cell, const double *w, double *out) {
+inline __attribute__((always_inline)) void gather8(const double *g, const int *cell, const double *w, double *out) {
   const int L = sizeof(V) / sizeof(double);
   V acc[N];
   for (int n = 0; n < N; ++n) acc[n] = V{};
   for (int q = 0; q < 8; ++q) {
-    const V wq = V{} + w[q];
-    const double *gq = g + stride * cell[q];
+    const V wq = bcast<V>(w[q]);
+    const double *gq = g + cell[q];
     for (int n = 0; n < N; ++n) acc[n] += wq * loadu<V>(gq + n * L);
   }
   for (int n = 0; n < N; ++n) storeu<V>(out + n * L, acc[n]);
 }
+
+/* the trilinear weights of FixWetbridgeGas::weights with the three directions in the lanes of one
+   AVX2 register (the same operations per direction: bitwise the same weights and cells); false
+   for a point more than a period outside the box (the scalar code then wraps it). The SSE2
+   variant (V = v2d) is the scalar code. */
+inline bool weights_fast(const v2d *, const FixWetbridgeGas::GridLanes &, const double *, int *, double *) { return false; }
+__attribute__((target("avx2"))) inline bool weights_fast(const wetbridge::v4d *, const FixWetbridgeGas::GridLanes &g, const double *xi, int *cell, double *w) {
+  const __m256d N = _mm256_loadu_pd(g.n), one = _mm256_set1_pd(1.0);
+  const __m256d X = _mm256_maskload_pd(xi, _mm256_set_epi64x(0, -1, -1, -1));
+  // t = (x - lo) / h - 1/2; k = (int)(t + n) - n where t + n > 0, else floor(t) (cic_1d); w1 = t - k
+  const __m256d T = _mm256_sub_pd(_mm256_mul_pd(_mm256_sub_pd(X, _mm256_loadu_pd(g.lo)), _mm256_loadu_pd(g.ih)),
+                                  _mm256_set1_pd(0.5));
+  const __m256d TN = _mm256_add_pd(T, N);
+  const __m256d Kt = _mm256_sub_pd(_mm256_round_pd(TN, _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC), N);
+  const __m256d K = _mm256_blendv_pd(_mm256_floor_pd(T), Kt, _mm256_cmp_pd(TN, _mm256_setzero_pd(), _CMP_GT_OQ));
+  const __m256d W1 = _mm256_sub_pd(T, K), W0 = _mm256_sub_pd(one, W1);
+  const __m128i NI = _mm_loadu_si128((const __m128i *)g.ni), zero = _mm_setzero_si128();
+  __m128i k = _mm256_cvtpd_epi32(K);                                   // integers: exact
+  k = _mm_add_epi32(k, _mm_and_si128(NI, _mm_cmplt_epi32(k, zero)));   // wrap by one period
+  k = _mm_sub_epi32(k, _mm_and_si128(NI, _mm_cmpgt_epi32(k, _mm_sub_epi32(NI, _mm_set1_epi32(1)))));
+  const __m128i out = _mm_or_si128(_mm_cmplt_epi32(k, zero), _mm_cmpgt_epi32(k, _mm_sub_epi32(NI, _mm_set1_epi32(1))));
+  if (!_mm_testz_si128(out, out)) return false;
+  __m128i k1 = _mm_add_epi32(k, _mm_set1_epi32(1));
+  k1 = _mm_andnot_si128(_mm_cmpeq_epi32(k1, NI), k1);                  // k + 1 == n: 0
+  const __m128i S = _mm_loadu_si128((const __m128i *)g.str);           // 4, 4 nx, 4 nx ny, 0
+  const __m256i P = _mm256_set_m128i(_mm_mullo_epi32(k1, S), _mm_mullo_epi32(k, S));   // i0 j0 k0 - i1 j1 k1 -
+  const __m256i C = _mm256_add_epi32(_mm256_add_epi32(_mm256_permutevar8x32_epi32(P, _mm256_setr_epi32(0, 4, 0, 4, 0, 4, 0, 4)),
+                                                      _mm256_permutevar8x32_epi32(P, _mm256_setr_epi32(1, 1, 5, 5, 1, 1, 5, 5))),
+                                     _mm256_permutevar8x32_epi32(P, _mm256_setr_epi32(2, 2, 2, 2, 6, 6, 6, 6)));
+  _mm256_storeu_si256((__m256i *)cell, C);
+  // (WX[a] WY[b]) WZ[c]: {1-wx, wx, 1-wx, wx} {1-wy, 1-wy, wy, wy}, times 1-wz and wz
+  const __m256d A = _mm256_permute4x64_pd(_mm256_unpacklo_pd(W0, W1), 0x44);
+  const __m256d B = _mm256_permute4x64_pd(_mm256_unpackhi_pd(W0, W1), 0x50);
+  const __m256d XY = _mm256_mul_pd(A, B);
+  _mm256_storeu_pd(w, _mm256_mul_pd(XY, _mm256_permute4x64_pd(W0, 0xAA)));
+  _mm256_storeu_pd(w + 4, _mm256_mul_pd(XY, _mm256_permute4x64_pd(W1, 0xAA)));
+  return true;
+}
 }  // namespace
 
 /* per particle: the cell weights (kept for the force pass), eps and u gathered, Re; per block of
-   particles the drag law; per particle K and the deposit of V_p, K, K v on its 8 cells (5 per
-   cell: w V_p, w K, (w K) v) and the totals in tail */
+   particles the drag law; per particle K and the deposit of V_p, K, K v on its 8 cells and the
+   totals in tail */
 template <class V>
 inline __attribute__((always_inline)) void FixWetbridgeGas::deposit_pass(double *tail) {
   const int L = sizeof(V) / sizeof(double);
   double **x = atom->x, **v = atom->v, *radius = atom->radius, *rmass = atom->rmass;
   const int nlocal = atom->nlocal, *mask = atom->mask;
-  double *dc = dep.data();
-  const double *gc4 = gath.data();
+  double *d8 = d8p;
+  const double *gc4 = g8p;
   // blocks of particles: gather and Re per particle, the drag law four particles per AVX2 (simd)
   // or two per SSE2 operation (wetbridge::beetstra_F_batch), then the deposit
   const int B = 128;
   double bphi[B], bRe[B], bF[B];
+  double t0 = tail[0], t1 = tail[1], t2 = tail[2], t3 = tail[3], t4 = tail[4], t5 = tail[5], t6 = tail[6];   // in registers
   for (int i0 = 0; i0 < nlocal; i0 += B) {
     const int nb = std::min(B, nlocal - i0);
     for (int b = 0; b < nb; ++b) {
@@ -373,10 +444,10 @@ inline __attribute__((always_inline)) void FixWetbridgeGas::deposit_pass(double 
       if (!(mask[i] & groupbit)) { bphi[b] = 0.0; bRe[b] = 0.0; continue; }
       int *cell = &wcell[8 * (size_t)i];      // weights kept for the force pass (same positions)
       double *w = &wwt[8 * (size_t)i];
-      weights(x[i], cell, w);
+      if (!weights_fast((const V *)0, glanes, x[i], cell, w)) weights(x[i], cell, w);
       const double *vi = v[i];
       double g[4];                              // eps, ux, uy, uz at the particle
-      gather8<V, 4 / L>(gc4, 4, cell, w, g);
+      gather8<V, 4 / L>(gc4, cell, w, g);
       const double sx = g[1] - vi[0], sy = g[2] - vi[1], sz = g[3] - vi[2];
       const double slip = std::sqrt(sx * sx + sy * sy + sz * sz);
       const double phi = std::min(std::max(1.0 - g[0], 0.0), 0.95);
@@ -387,28 +458,31 @@ inline __attribute__((always_inline)) void FixWetbridgeGas::deposit_pass(double 
     for (int b = 0; b < nb; ++b) {
       const int i = i0 + b;
       if (!(mask[i] & groupbit)) { Kp[i] = 0.0; continue; }
-      const int *cell = &wcell[8 * (size_t)i];
-      const double *w = &wwt[8 * (size_t)i];
-      const double *vi = v[i];
+      int cell[8];                              // local copies: not reloaded after each deposit store
+      double w[8];
+      for (int q = 0; q < 8; ++q) { cell[q] = wcell[8 * (size_t)i + q]; w[q] = wwt[8 * (size_t)i + q]; }
+      const double vx = v[i][0], vy = v[i][1], vz = v[i][2];
       const double d = 2.0 * radius[i], Vp = M_PI / 6.0 * d * d * d;
       const double K = wetbridge::beetstra_K_of_F(bphi[b], d, mu_g, bF[b]);
       Kp[i] = K;
-      // the first 4 of a cell's 5: (w (Vp, K, K, K)) (1, 1, vx, vy), the 5th (w K) vz
-      const double m1[4] = {Vp, K, K, K}, m2[4] = {1.0, 1.0, vi[0], vi[1]};
+      // a cell's 4: (w (Vp, K, K, K)) (1, 1, vx, vy); the 5th (w K) vz
+      const double m1[4] = {Vp, K, K, K}, m2[4] = {1.0, 1.0, vx, vy};
+      V M1[4 / L], M2[4 / L];
+      for (int n = 0; n < 4 / L; ++n) { M1[n] = loadu<V>(m1 + n * L); M2[n] = loadu<V>(m2 + n * L); }
       for (int q = 0; q < 8; ++q) {
-        double *o = dc + 5 * cell[q];
-        const V wq = V{} + w[q];
-        for (int n = 0; n < 4 / L; ++n)
-          storeu<V>(o + n * L, loadu<V>(o + n * L) + (wq * loadu<V>(m1 + n * L)) * loadu<V>(m2 + n * L));
-        o[4] += (w[q] * K) * vi[2];
+        double *o = d8 + cell[q];
+        const V wq = bcast<V>(w[q]);
+        for (int n = 0; n < 4 / L; ++n) storeu<V>(o + n * L, loadu<V>(o + n * L) + (wq * M1[n]) * M2[n]);
+        o[4] += (w[q] * K) * vz;
       }
       const double m = rmass[i];
-      tail[0] += m; tail[1] += Vp;
-      tail[2] += m * vi[0]; tail[3] += m * vi[1]; tail[4] += m * vi[2];
-      tail[5] += m * std::sqrt(vi[0] * vi[0] + vi[1] * vi[1] + vi[2] * vi[2]);
-      tail[6] += 1.0;
+      t0 += m; t1 += Vp;
+      t2 += m * vx; t3 += m * vy; t4 += m * vz;
+      t5 += m * std::sqrt(vx * vx + vy * vy + vz * vz);
+      t6 += 1.0;
     }
   }
+  tail[0] = t0; tail[1] = t1; tail[2] = t2; tail[3] = t3; tail[4] = t4; tail[5] = t5; tail[6] = t6;
 }
 __attribute__((target("avx2"))) void FixWetbridgeGas::deposit_pass_avx2(double *tail) { deposit_pass<wetbridge::v4d>(tail); }
 
@@ -419,12 +493,14 @@ inline __attribute__((always_inline)) void FixWetbridgeGas::force_pass() {
   const int L = sizeof(V) / sizeof(double);
   double **v = atom->v, *radius = atom->radius;
   const int nlocal = atom->nlocal, *mask = atom->mask;
-  const double *gc8 = gath.data();
+  const double *g8 = g8p;                     // ux, uy, uz, gpx, gpy, gpz per cell
   for (int i = 0; i < nlocal; ++i) {
     if (!(mask[i] & groupbit)) { fheld[i][0] = fheld[i][1] = fheld[i][2] = 0.0; continue; }
     const double d = 2.0 * radius[i], Vp = M_PI / 6.0 * d * d * d;
     double g[8];                                // ux, uy, uz, gpx, gpy, gpz (, 2 unused)
-    gather8<V, (6 + L - 1) / L>(gc8, 8, &wcell[8 * (size_t)i], &wwt[8 * (size_t)i], g);
+    const int *cell = &wcell[8 * (size_t)i];
+    const double *w = &wwt[8 * (size_t)i];
+    gather8<V, (6 + L - 1) / L>(g8, cell, w, g);
     for (int k = 0; k < 3; ++k) fheld[i][k] = Kp[i] * (g[k] - v[i][k]) - Vp * (G[k] + g[3 + k]);
   }
 }
@@ -438,9 +514,11 @@ void FixWetbridgeGas::couple() {
   std::fill(dep.begin(), dep.end(), 0.0);
   // per cell interleaved (one cache line per cell visit): deposit V, K, K v; gathered eps, u
   double *dc = dep.data(), *tail = dc + 5 * (size_t)nc;
-  double *gc4 = gath.data();
-  for (int c = 0; c < nc; ++c) { gc4[4 * c] = eps[c]; gc4[4 * c + 1] = u[0][c]; gc4[4 * c + 2] = u[1][c]; gc4[4 * c + 3] = u[2][c]; }
+  double *gc4 = g8p;
+  for (int c = 0; c < nc; ++c) { gc4[8 * c] = eps[c]; gc4[8 * c + 1] = u[0][c]; gc4[8 * c + 2] = u[1][c]; gc4[8 * c + 3] = u[2][c]; }
+  std::fill(dep8.begin(), dep8.end(), 0.0);
   if (simd) deposit_pass_avx2(tail); else deposit_pass<v2d>(tail);
+  pack_deposit();
   MPI_Allreduce(MPI_IN_PLACE, dep.data(), (int)dep.size(), MPI_DOUBLE, MPI_SUM, world);
   const double t1 = cpu_now();
 
@@ -462,9 +540,9 @@ void FixWetbridgeGas::couple() {
   const double t2 = cpu_now();
 
   // forces on the particles from the new gas field, held for the next couple_every steps
-  double *gc8 = gath.data();
+  double *g8 = g8p;
   for (int c = 0; c < nc; ++c)
-    for (int k = 0; k < 3; ++k) { gc8[8 * c + k] = u[k][c]; gc8[8 * c + 3 + k] = gpd[k][c]; }
+    for (int k = 0; k < 3; ++k) { g8[8 * c + k] = u[k][c]; g8[8 * c + 3 + k] = gpd[k][c]; }
   if (simd) force_pass_avx2(); else force_pass<v2d>();
   const double t3 = cpu_now();
   cpu_cpl += (t1 - t0) + (t3 - t2);

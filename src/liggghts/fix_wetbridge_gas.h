@@ -41,6 +41,10 @@ class FixWetbridgeGas : public Fix {
   void write_vtk(const char *path);
 
   enum { NVEC = 21 };
+  struct GridLanes {                          // grid constants per direction x, y, z (and an idle lane)
+    double lo[4], ih[4], n[4];
+    int ni[4], str[4];                        // str: cell-offset strides 8, 8 nx, 8 nx ny
+  };
 
  private:
   double rho_g, mu_g;
@@ -60,11 +64,14 @@ class FixWetbridgeGas : public Fix {
   std::vector<int> nbr[6];                    // neighbour cells +x -x +y -y +z -z (periodic)
   // work
   std::vector<double> dep;                    // deposit buffer (allreduced), 5 per cell + totals
-  std::vector<double> gath;                   // gas values per cell, interleaved for the particle passes
+  std::vector<double> dep8;                   // the deposit, 8 per cell (V, K, K v, 3 unused): a cache line
+  std::vector<double> gath;
+  double *d8p, *g8p;                          // dep8, gath at their first 64-byte boundary                   // gas values per cell, interleaved for the particle passes
   std::vector<double> epsn, acoef, bcoef, ustar[3], cf[3], bvec, dp, pv, qv, gpd[3];
   std::vector<double> Kp;                     // drag coefficient per owned atom (one coupling)
-  std::vector<int> wcell;                     // its 8 cells and trilinear weights (one coupling)
+  std::vector<int> wcell;                     // its 8 cells (offsets 8 c) and trilinear weights (one coupling)
   std::vector<double> wwt;
+  GridLanes glanes;
 
   double **fheld;                             // per atom: gas force (drag + pressure gradient), held
   int nmax;
@@ -84,6 +91,7 @@ class FixWetbridgeGas : public Fix {
   void deposit_pass_avx2(double *tail);
   void force_pass_avx2();
   void gas_step(double vol_p, double mass_p);
+  void pack_deposit();
   void apply_held();
   void remove_half_step_offset();
   int cg_solve(double dtg);
