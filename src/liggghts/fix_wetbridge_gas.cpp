@@ -237,20 +237,37 @@ inline void FixWetbridgeGas::weights(const double *x, int *cell, double *w) cons
   *(v2du *)(w + 4) = xy0 * wz; *(v2du *)(w + 6) = xy1 * wz;
 }
 
-/* the deposit (8 per cell) packed into dep (5 per cell: V, K, K v; the allreduced buffer) */
+/* the deposit (8 per cell) packed into dep (the allreduced buffer): one array of nc each for V, K,
+   K vx, K vy, K vz, then the totals */
 void FixWetbridgeGas::pack_deposit() {
   const double *d8 = d8p;
   double *d5 = dep.data();
-  for (int c = 0; c < nc; ++c)
-    for (int k = 0; k < 5; ++k) d5[5 * c + k] = d8[8 * c + k];
+  for (int k = 0; k < 5; ++k)
+    for (int c = 0; c < nc; ++c) d5[(size_t)k * nc + c] = d8[8 * c + k];
 }
 
-/* cell-centred gradient (central differences; sums to zero over the periodic grid) */
-void FixWetbridgeGas::grad_c(const std::vector<double> &q, int c, double *g) const {
-  g[0] = (q[nbr[0][c]] - q[nbr[1][c]]) * (0.5 * ih[0]);
-  g[1] = (q[nbr[2][c]] - q[nbr[3][c]]) * (0.5 * ih[1]);
-  g[2] = (q[nbr[4][c]] - q[nbr[5][c]]) * (0.5 * ih[2]);
+namespace {
+/* f(c, xp, xm, yp, ym, zp, zm) for every cell c in storage order with its six periodic neighbours.
+   Along a row the x neighbours are c + 1, c - 1 except at its two ends, so the row's interior is
+   an affine loop; f touches only its own cell's outputs (ivdep: the compiler vectorises it). f is
+   always inlined (SWEEP_BODY), so it is compiled for the caller's target (AVX2 clone or default). */
+#define SWEEP_BODY __attribute__((always_inline))
+template <class F> inline __attribute__((always_inline)) void sweep(int nx, int ny, int nz, F f) {
+  const int nxy = nx * ny;
+  for (int k = 0; k < nz; ++k) {
+    const int zp = (k + 1 == nz ? -k : 1) * nxy, zm = (k == 0 ? nz - 1 : -1) * nxy;
+    for (int j = 0; j < ny; ++j) {
+      const int yp = (j + 1 == ny ? -j : 1) * nx, ym = (j == 0 ? ny - 1 : -1) * nx;
+      const int row = nx * j + nxy * k, end = row + nx - 1;
+      if (nx == 1) { f(row, row, row, row + yp, row + ym, row + zp, row + zm); continue; }
+      f(row, row + 1, end, row + yp, row + ym, row + zp, row + zm);
+#pragma GCC ivdep
+      for (int c = row + 1; c < end; ++c) f(c, c + 1, c - 1, c + yp, c + ym, c + zp, c + zm);
+      f(end, row, end - 1, end + yp, end + ym, end + zp, end + zm);
+    }
+  }
 }
+}  // namespace
 
 double *FixWetbridgeGas::field(const char *name) {
   if (strcmp(name, "eps") == 0) return eps.data();
@@ -284,7 +301,7 @@ void FixWetbridgeGas::init_gas() {
   const double Vc = h[0] * h[1] * h[2];
   double gasvol = 0.0;
   for (int c = 0; c < nc; ++c) {
-    eps[c] = 1.0 - dep[5 * c] / Vc;
+    eps[c] = 1.0 - dep[c] / Vc;
     if (!(eps[c] > 0.0)) error->all(FLERR, "fix wetbridge/gas: solids fraction >= 1 in a cell (grid too fine for the particles)");
     gasvol += eps[c] * Vc;
   }
@@ -568,16 +585,22 @@ void FixWetbridgeGas::couple() {
   vec[20] = (double)nsteps;
 }
 
-/* one gas step of dt_g from the deposit in dep (volume, K, K v per cell) */
+/* one gas step of dt_g from the deposit in dep (volume, K, K v per cell). The cell loops are sweeps
+   (each cell on its own, the same arithmetic as cell by cell: vectorised by the compiler, AVX2 where
+   the CPU has it); sums over the cells stay scalar loops in cell order. */
+__attribute__((target_clones("avx2", "default")))
 void FixWetbridgeGas::gas_step(double vol_p, double mass_p) {
   const double dt = couple_every * update->dt;
   const double Vc = h[0] * h[1] * h[2];
-  const double *dc = dep.data();   // per cell: V, K, K vx, K vy, K vz (sums over the particles)
+  // per cell (sums over the particles), one array each: V, K, K vx, K vy, K vz
+  const double *dV = dep.data(), *dK = dV + nc, *dKv0 = dV + 2 * (size_t)nc, *dKv1 = dV + 3 * (size_t)nc,
+               *dKv2 = dV + 4 * (size_t)nc;
+  double *en = epsn.data(), *eo = eps.data(), *ac = acoef.data(), *bc = bcoef.data();
   double gasvol = 0.0;
   for (int c = 0; c < nc; ++c) {
-    epsn[c] = 1.0 - dc[5 * c] / Vc;
-    if (!(epsn[c] > 0.0)) error->one(FLERR, "fix wetbridge/gas: solids fraction >= 1 in a cell (grid too fine for the particles)");
-    gasvol += epsn[c] * Vc;
+    en[c] = 1.0 - dV[c] / Vc;
+    if (!(en[c] > 0.0)) error->one(FLERR, "fix wetbridge/gas: solids fraction >= 1 in a cell (grid too fine for the particles)");
+    gasvol += en[c] * Vc;
   }
   if (balance) {
     // mean pressure gradient carrying the weight of gas + particles: -G (V_gas + V_p) + g (rho_g V_gas + m_p) = 0
@@ -586,90 +609,117 @@ void FixWetbridgeGas::gas_step(double vol_p, double mass_p) {
   } else {
     for (int d = 0; d < 3; ++d) G[d] = gfix[d];
   }
-  const double idt = 1.0 / dt, iVc = 1.0 / Vc;
+  const double idt = 1.0 / dt, iVc = 1.0 / Vc, rho = rho_g, mu = mu_g;
   // predictor with the old pressure: a u* = rho eps u / dt - adv + visc + eps'(rho g - G - grad p') + K v / V
   for (int c = 0; c < nc; ++c) {
-    acoef[c] = rho_g * epsn[c] * idt + dc[5 * c + 1] * iVc;
-    bcoef[c] = epsn[c] / acoef[c];   // eps'/a: the pressure-gradient response of the cell
+    ac[c] = rho * en[c] * idt + dK[c] * iVc;
+    bc[c] = en[c] / ac[c];   // eps'/a: the pressure-gradient response of the cell
   }
-  double gc[3];
-  const double ih2[3] = {ih[0] * ih[0], ih[1] * ih[1], ih[2] * ih[2]};
-  for (int c = 0; c < nc; ++c) {
-    gc[0] = gpd[0][c]; gc[1] = gpd[1][c]; gc[2] = gpd[2][c];   // grad p' of the old pressure
-    int cp[3], cm[3];
-    double Fpp[3], Fpm[3], Fmp[3], Fmm[3], ep[3], em[3];       // per face direction, for the 3 components
-    for (int e = 0; e < 3; ++e) {
-      cp[e] = nbr[2 * e][c]; cm[e] = nbr[2 * e + 1][c];
-      const double Fp = flux[e][c], Fm = flux[e][cm[e]];
-      Fpp[e] = std::max(Fp, 0.0); Fpm[e] = std::min(Fp, 0.0); Fmp[e] = std::max(Fm, 0.0); Fmm[e] = std::min(Fm, 0.0);
-      ep[e] = 0.5 * (epsn[c] + epsn[cp[e]]); em[e] = 0.5 * (epsn[c] + epsn[cm[e]]);
-    }
+  const double ihx = ih[0], ihy = ih[1], ihz = ih[2];
+  const double ih2x = ihx * ihx, ih2y = ihy * ihy, ih2z = ihz * ihz;
+  const double s0 = rho * grav[0] - G[0], s1 = rho * grav[1] - G[1], s2 = rho * grav[2] - G[2];
+  const double *u0 = u[0].data(), *u1 = u[1].data(), *u2 = u[2].data();
+  const double *g0 = gpd[0].data(), *g1 = gpd[1].data(), *g2 = gpd[2].data();   // grad p' of the old pressure
+  double *f0 = flux[0].data(), *f1 = flux[1].data(), *f2 = flux[2].data();
+  double *us0 = ustar[0].data(), *us1 = ustar[1].data(), *us2 = ustar[2].data();
+  sweep(nx, ny, nz, [=](int c, int xp, int xm, int yp, int ym, int zp, int zm) SWEEP_BODY {
+    // per face direction e: the upwind split of the face fluxes and the face void fractions
+    const double Fx = f0[c], Fxm = f0[xm], Fy = f1[c], Fym = f1[ym], Fz = f2[c], Fzm = f2[zm];
+    const double Fpp[3] = {std::max(Fx, 0.0), std::max(Fy, 0.0), std::max(Fz, 0.0)};
+    const double Fpm[3] = {std::min(Fx, 0.0), std::min(Fy, 0.0), std::min(Fz, 0.0)};
+    const double Fmp[3] = {std::max(Fxm, 0.0), std::max(Fym, 0.0), std::max(Fzm, 0.0)};
+    const double Fmm[3] = {std::min(Fxm, 0.0), std::min(Fym, 0.0), std::min(Fzm, 0.0)};
+    const double ep[3] = {0.5 * (en[c] + en[xp]), 0.5 * (en[c] + en[yp]), 0.5 * (en[c] + en[zp])};
+    const double em[3] = {0.5 * (en[c] + en[xm]), 0.5 * (en[c] + en[ym]), 0.5 * (en[c] + en[zm])};
+    const double ihe[3] = {ihx, ihy, ihz}, ih2e[3] = {ih2x, ih2y, ih2z};
+    const int cp[3] = {xp, yp, zp}, cm[3] = {xm, ym, zm};
+    const double *ud[3] = {u0, u1, u2};
+    const double gc[3] = {g0[c], g1[c], g2[c]}, src[3] = {s0, s1, s2}, kv[3] = {dKv0[c], dKv1[c], dKv2[c]};
+    double *usd[3] = {us0, us1, us2};
     for (int d = 0; d < 3; ++d) {
-      const double *ud = u[d].data();
-      const double uc = ud[c];
+      const double uc = ud[d][c];
       double adv = 0.0, vis = 0.0;
       for (int e = 0; e < 3; ++e) {
         // first-order upwind without a branch: max(F, 0) u_upstream-of-+ + min(F, 0) u_other
-        const double up = ud[cp[e]], um = ud[cm[e]];
-        adv += rho_g * ((Fpp[e] * uc + Fpm[e] * up) - (Fmp[e] * um + Fmm[e] * uc)) * ih[e];
-        vis += mu_g * (ep[e] * (up - uc) - em[e] * (uc - um)) * ih2[e];
+        const double up = ud[d][cp[e]], um = ud[d][cm[e]];
+        adv += rho * ((Fpp[e] * uc + Fpm[e] * up) - (Fmp[e] * um + Fmm[e] * uc)) * ihe[e];
+        vis += mu * (ep[e] * (up - uc) - em[e] * (uc - um)) * ih2e[e];
       }
-      const double rhs = rho_g * eps[c] * uc * idt - adv + vis + epsn[c] * (rho_g * grav[d] - G[d] - gc[d]) + dc[5 * c + 2 + d] * iVc;
-      ustar[d][c] = rhs / acoef[c];
+      // epsn (rho g - G - grad p') with rho g - G first, as the cell-by-cell code
+      const double rhs = rho * eo[c] * uc * idt - adv + vis + en[c] * (src[d] - gc[d]) + kv[d] * iVc;
+      usd[d][c] = rhs / ac[c];
     }
-  }
+  });
   // face velocities (pressure-weighted interpolation), Poisson coefficients and right-hand side
-  for (int d = 0; d < 3; ++d) {
-    for (int c = 0; c < nc; ++c) {
-      const int cp = nbr[2 * d][c];
-      const double bc = bcoef[c], bp = bcoef[cp], bf = 0.5 * (bc + bp);
-      const double Uf = 0.5 * (ustar[d][c] + bc * gpd[d][c] + ustar[d][cp] + bp * gpd[d][cp]) - bf * (p[cp] - p[c]) * ih[d];
-      const double ef = 0.5 * (epsn[c] + epsn[cp]);
-      flux[d][c] = ef * Uf;           // predicted eps U on the face (corrected below)
-      cf[d][c] = ef * bf / (h[d] * h[d]);
+  const double *pp = p.data();
+  double *c0 = cf[0].data(), *c1 = cf[1].data(), *c2 = cf[2].data();
+  const double hh0 = h[0] * h[0], hh1 = h[1] * h[1], hh2 = h[2] * h[2];
+  sweep(nx, ny, nz, [=](int c, int xp, int, int yp, int, int zp, int) SWEEP_BODY {
+    const int cp[3] = {xp, yp, zp};
+    const double *usd[3] = {us0, us1, us2}, *gd[3] = {g0, g1, g2}, ihe[3] = {ihx, ihy, ihz}, hhe[3] = {hh0, hh1, hh2};
+    double *fd[3] = {f0, f1, f2}, *cd[3] = {c0, c1, c2};
+    for (int d = 0; d < 3; ++d) {
+      const int q = cp[d];
+      const double b0 = bc[c], bp = bc[q], bf = 0.5 * (b0 + bp);
+      const double Uf = 0.5 * (usd[d][c] + b0 * gd[d][c] + usd[d][q] + bp * gd[d][q]) - bf * (pp[q] - pp[c]) * ihe[d];
+      const double ef = 0.5 * (en[c] + en[q]);
+      fd[d][c] = ef * Uf;           // predicted eps U on the face (corrected below)
+      cd[d][c] = ef * bf / hhe[d];
     }
-  }
+  });
   // b = div(eps U*) + (eps' - eps)/dt; solve A dp = -b, A = -div(eps b grad) (SPD on mean-free fields)
-  double bmean = 0.0;
-  for (int c = 0; c < nc; ++c) {
+  double *bv = bvec.data();
+  sweep(nx, ny, nz, [=](int c, int, int xm, int, int ym, int, int zm) SWEEP_BODY {
     double div = 0.0;
-    for (int d = 0; d < 3; ++d) div += (flux[d][c] - flux[d][nbr[2 * d + 1][c]]) * ih[d];
-    bvec[c] = -(div + (epsn[c] - eps[c]) * idt);
-    bmean += bvec[c];
-  }
+    div += (f0[c] - f0[xm]) * ihx; div += (f1[c] - f1[ym]) * ihy; div += (f2[c] - f2[zm]) * ihz;
+    bv[c] = -(div + (en[c] - eo[c]) * idt);
+  });
+  double bmean = 0.0;
+  for (int c = 0; c < nc; ++c) bmean += bv[c];
   bmean /= nc;
-  for (int c = 0; c < nc; ++c) bvec[c] -= bmean;
+  for (int c = 0; c < nc; ++c) bv[c] -= bmean;
   cg_last = cg_solve(dt);
   // corrections
+  const double *dpp = dp.data();
   double pm = 0.0;
-  for (int c = 0; c < nc; ++c) pm += p[c] + dp[c];
+  for (int c = 0; c < nc; ++c) pm += pp[c] + dpp[c];
   pm /= nc;
-  for (int d = 0; d < 3; ++d)
-    for (int c = 0; c < nc; ++c) {
-      const int cp = nbr[2 * d][c];
-      const double bf = 0.5 * (bcoef[c] + bcoef[cp]);
-      const double ef = 0.5 * (epsn[c] + epsn[cp]);
-      flux[d][c] -= ef * bf * (dp[cp] - dp[c]) * ih[d];
+  double *uu0 = u[0].data(), *uu1 = u[1].data(), *uu2 = u[2].data();
+  sweep(nx, ny, nz, [=](int c, int xp, int xm, int yp, int ym, int zp, int zm) SWEEP_BODY {
+    const int cp[3] = {xp, yp, zp};
+    double *fd[3] = {f0, f1, f2};
+    const double ihe[3] = {ihx, ihy, ihz};
+    for (int d = 0; d < 3; ++d) {
+      const int q = cp[d];
+      const double bf = 0.5 * (bc[c] + bc[q]);
+      const double ef = 0.5 * (en[c] + en[q]);
+      fd[d][c] -= ef * bf * (dpp[q] - dpp[c]) * ihe[d];
     }
-  for (int c = 0; c < nc; ++c) {
-    grad_c(dp, c, gc);
-    const double bc = bcoef[c];
-    for (int d = 0; d < 3; ++d) u[d][c] = ustar[d][c] - bc * gc[d];
-  }
+    // u = u* - (eps'/a) grad dp (cell-centred gradient, grad_c)
+    const double b0 = bc[c];
+    uu0[c] = us0[c] - b0 * ((dpp[xp] - dpp[xm]) * (0.5 * ihx));
+    uu1[c] = us1[c] - b0 * ((dpp[yp] - dpp[ym]) * (0.5 * ihy));
+    uu2[c] = us2[c] - b0 * ((dpp[zp] - dpp[zm]) * (0.5 * ihz));
+  });
   // continuity residual after the projection: max |div(eps U) + (eps' - eps)/dt| dt (a void fraction)
-  double res = 0.0;
-  for (int c = 0; c < nc; ++c) {
+  double *rr = qv.data();
+  sweep(nx, ny, nz, [=](int c, int, int xm, int, int ym, int, int zm) SWEEP_BODY {
     double div = 0.0;
-    for (int d = 0; d < 3; ++d) div += (flux[d][c] - flux[d][nbr[2 * d + 1][c]]) * ih[d];
-    res = std::max(res, std::fabs(div + (epsn[c] - eps[c]) * idt));
-  }
+    div += (f0[c] - f0[xm]) * ihx; div += (f1[c] - f1[ym]) * ihy; div += (f2[c] - f2[zm]) * ihz;
+    rr[c] = std::fabs(div + (en[c] - eo[c]) * idt);
+  });
+  double res = 0.0;
+  for (int c = 0; c < nc; ++c) res = std::max(res, rr[c]);
   vec[19] = res * dt;
-  for (int c = 0; c < nc; ++c) p[c] += dp[c] - pm;
-  for (int c = 0; c < nc; ++c) {
-    grad_c(p, c, gc);
-    for (int d = 0; d < 3; ++d) gpd[d][c] = gc[d];
-    eps[c] = epsn[c];
-  }
+  double *pw = p.data();
+  for (int c = 0; c < nc; ++c) pw[c] += dpp[c] - pm;
+  double *gw0 = gpd[0].data(), *gw1 = gpd[1].data(), *gw2 = gpd[2].data();
+  sweep(nx, ny, nz, [=](int c, int xp, int xm, int yp, int ym, int zp, int zm) SWEEP_BODY {
+    gw0[c] = (pw[xp] - pw[xm]) * (0.5 * ihx);
+    gw1[c] = (pw[yp] - pw[ym]) * (0.5 * ihy);
+    gw2[c] = (pw[zp] - pw[zm]) * (0.5 * ihz);
+    eo[c] = en[c];
+  });
 }
 
 /* y = A x, A x = sum over the faces of cell c of cf (x_c - x_nb) (rows of constant (j, k) contiguous

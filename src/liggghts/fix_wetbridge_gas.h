@@ -117,7 +117,6 @@ class FixWetbridgeGas : public Fix {
   void spec_blocks(int d, const double *P, const double *P2, int mb, int off, const double *x, double *y) const;
   void spec_apply(const double *r, double *z);
   double apply_A(const std::vector<double> &x, std::vector<double> &y) const;
-  void grad_c(const std::vector<double> &q, int c, double *g) const;
   void weights(const double *x, int *cell, double *w) const;
 };
 
