@@ -386,6 +386,10 @@ template <class V> inline __attribute__((always_inline)) void storeu(double *p, 
 template <class V> V bcast(double x);
 template <> inline __attribute__((always_inline)) v2d bcast<v2d>(double x) { return v2d{x, x}; }
 template <> inline __attribute__((always_inline)) wetbridge::v4d bcast<wetbridge::v4d>(double x) { return wetbridge::v4d{x, x, x, x}; }
+/* (a, b, c, d) in 4 / L vectors, built in registers (through a stack array, the AVX2 load of two
+   SSE2 stores would stall store forwarding) */
+inline __attribute__((always_inline)) void set4(double a, double b, double c, double d, v2d *o) { o[0] = v2d{a, b}; o[1] = v2d{c, d}; }
+inline __attribute__((always_inline)) void set4(double a, double b, double c, double d, wetbridge::v4d *o) { o[0] = wetbridge::v4d{a, b, c, d}; }
 /* out[0 .. N L) = sum over the 8 corners q of w[q] g[cell[q] + (0 .. N L)] */
 template <class V, int N>
 inline __attribute__((always_inline)) void gather8(const double *g, const int *cell, const double *w, double *out) {
@@ -483,9 +487,9 @@ inline __attribute__((always_inline)) void FixWetbridgeGas::deposit_pass(double 
       const double K = wetbridge::beetstra_K_of_F(bphi[b], d, mu_g, bF[b]);
       Kp[i] = K;
       // a cell's 4: (w (Vp, K, K, K)) (1, 1, vx, vy); the 5th (w K) vz
-      const double m1[4] = {Vp, K, K, K}, m2[4] = {1.0, 1.0, vx, vy};
       V M1[4 / L], M2[4 / L];
-      for (int n = 0; n < 4 / L; ++n) { M1[n] = loadu<V>(m1 + n * L); M2[n] = loadu<V>(m2 + n * L); }
+      set4(Vp, K, K, K, M1);
+      set4(1.0, 1.0, vx, vy, M2);
       for (int q = 0; q < 8; ++q) {
         double *o = d8 + cell[q];
         const V wq = bcast<V>(w[q]);
@@ -636,9 +640,11 @@ void FixWetbridgeGas::gas_step(double vol_p, double mass_p) {
     const double *ud[3] = {u0, u1, u2};
     const double gc[3] = {g0[c], g1[c], g2[c]}, src[3] = {s0, s1, s2}, kv[3] = {dKv0[c], dKv1[c], dKv2[c]};
     double *usd[3] = {us0, us1, us2};
+#pragma GCC unroll 3
     for (int d = 0; d < 3; ++d) {
       const double uc = ud[d][c];
       double adv = 0.0, vis = 0.0;
+#pragma GCC unroll 3
       for (int e = 0; e < 3; ++e) {
         // first-order upwind without a branch: max(F, 0) u_upstream-of-+ + min(F, 0) u_other
         const double up = ud[d][cp[e]], um = ud[d][cm[e]];
@@ -842,9 +848,8 @@ void FixWetbridgeGas::spec_build() {
     for (int inv = 0; inv < 2; ++inv)
       for (int sn = 0; sn < 2; ++sn) {
         const int mb = sn ? S.nsin : S.ncos, mo = sn ? S.ncos : 0;
-        std::vector<double> &P = S.P[inv][sn], &P2 = S.P2[inv][sn];
+        std::vector<double> &P = S.P[inv][sn];
         P.assign((size_t)mb * mb, 0.0);
-        P2.assign(2 * (size_t)mb * mb, 0.0);
         for (int j = 0; j < mb; ++j)
           for (int k = 0; k < mb; ++k) {
             // forward: mode mo + k from folded entry j; inverse: folded entry k from mode mo + j
@@ -852,7 +857,6 @@ void FixWetbridgeGas::spec_build() {
             const int pt = sn ? r + 1 : jcos(r);
             const size_t e = (size_t)j * mb + k;
             P[e] = Q[(size_t)mode * m + pt];
-            P2[2 * e] = P2[2 * e + 1] = P[e];
           }
       }
   };
@@ -928,12 +932,12 @@ void FixWetbridgeGas::spec_transform(int d, bool inverse, const double *x, doubl
         for (int l = 0; l < L; ++l) rc[l] = xa[l];
       }
     }
-    spec_blocks(d, S.P[0][0].data(), S.P2[0][0].data(), S.ncos, 0, r, y);
-    if (S.nsin) spec_blocks(d, S.P[0][1].data(), S.P2[0][1].data(), S.nsin, S.ncos, r, y);
+    spec_blocks(d, S.P[0][0].data(), S.ncos, 0, r, y);
+    if (S.nsin) spec_blocks(d, S.P[0][1].data(), S.nsin, S.ncos, r, y);
     return;
   }
-  spec_blocks(d, S.P[iv][0].data(), S.P2[iv][0].data(), S.ncos, 0, x, r);
-  if (S.nsin) spec_blocks(d, S.P[iv][1].data(), S.P2[iv][1].data(), S.nsin, S.ncos, x, r);
+  spec_blocks(d, S.P[iv][0].data(), S.ncos, 0, x, r);
+  if (S.nsin) spec_blocks(d, S.P[iv][1].data(), S.nsin, S.ncos, x, r);
   for (int o = 0; o < outer; ++o) {
     const double *ro = r + (size_t)o * m * L;
     double *yo = y + (size_t)o * m * L;
@@ -952,36 +956,33 @@ void FixWetbridgeGas::spec_transform(int d, bool inverse, const double *x, doubl
 }
 
 /* one dense block on every line along d: y[off + k] = sum_{j < mb} P[j * mb + k] x[off + j] (line
-   entries at stride L). P2: the same with each entry twice (an SSE2 broadcast by one load). */
-void FixWetbridgeGas::spec_blocks(int d, const double *P, const double *P2, int mb, int off, const double *x,
-                                  double *y) const {
-  const int n[3] = {nx, ny, nz};
-  const int m = n[d];
-  const int L = d == 0 ? 1 : d == 1 ? nx : nx * ny;
-  const int outer = nc / (m * L);
-  if (d == 0) {
-    // rows: y[k], two k per SSE2 lane pair, eight (then two) k per block held in registers
+   entries at stride L), each output summed over j in order from 0.0; on vectors of two (SSE2) or
+   four (AVX2, where the CPU has it) doubles, the same arithmetic per lane (bitwise the same). */
+namespace {
+template <class V>
+inline __attribute__((always_inline)) void spec_blocks_t(int m, int L, int outer, const double *P, int mb, int off,
+                                                         const double *x, double *y) {
+  const int W = sizeof(V) / sizeof(double);
+  if (L == 1) {
+    // rows: y[k], W k per vector, 4 W (then W) k per block held in registers
     for (int o = 0; o < outer; ++o) {
       const double *xr = x + (size_t)o * m + off;
       double *yr = y + (size_t)o * m + off;
       int k = 0;
-      for (; k + 8 <= mb; k += 8) {
-        v2d a0 = {0.0, 0.0}, a1 = a0, a2 = a0, a3 = a0;
+      for (; k + 4 * W <= mb; k += 4 * W) {
+        V a0 = V{}, a1 = a0, a2 = a0, a3 = a0;
         for (int j = 0; j < mb; ++j) {
-          const v2d xb = {xr[j], xr[j]};
+          const V xb = bcast<V>(xr[j]);
           const double *pj = P + (size_t)j * mb + k;
-          a0 += *(const v2du *)(pj) * xb; a1 += *(const v2du *)(pj + 2) * xb;
-          a2 += *(const v2du *)(pj + 4) * xb; a3 += *(const v2du *)(pj + 6) * xb;
+          a0 += loadu<V>(pj) * xb; a1 += loadu<V>(pj + W) * xb;
+          a2 += loadu<V>(pj + 2 * W) * xb; a3 += loadu<V>(pj + 3 * W) * xb;
         }
-        *(v2du *)(yr + k) = a0; *(v2du *)(yr + k + 2) = a1; *(v2du *)(yr + k + 4) = a2; *(v2du *)(yr + k + 6) = a3;
+        storeu<V>(yr + k, a0); storeu<V>(yr + k + W, a1); storeu<V>(yr + k + 2 * W, a2); storeu<V>(yr + k + 3 * W, a3);
       }
-      for (; k + 2 <= mb; k += 2) {
-        v2d a0 = {0.0, 0.0};
-        for (int j = 0; j < mb; ++j) {
-          const v2d xb = {xr[j], xr[j]};
-          a0 += *(const v2du *)(P + (size_t)j * mb + k) * xb;
-        }
-        *(v2du *)(yr + k) = a0;
+      for (; k + W <= mb; k += W) {
+        V a0 = V{};
+        for (int j = 0; j < mb; ++j) a0 += loadu<V>(P + (size_t)j * mb + k) * bcast<V>(xr[j]);
+        storeu<V>(yr + k, a0);
       }
       for (; k < mb; ++k) {
         double s = 0.0;
@@ -991,23 +992,23 @@ void FixWetbridgeGas::spec_blocks(int d, const double *P, const double *P2, int 
     }
     return;
   }
-  // lines across contiguous lanes: y[o][k][l] = sum_j P[j][k] x[o][j][l]; 4 k x 2 lanes per block
+  // lines across contiguous lanes: y[o][k][l] = sum_j P[j][k] x[o][j][l]; 4 k x W lanes per block
   for (int o = 0; o < outer; ++o) {
     const double *xo = x + ((size_t)o * m + off) * L;
     double *yo = y + ((size_t)o * m + off) * L;
     int k = 0;
     for (; k + 4 <= mb; k += 4) {
       int l = 0;
-      for (; l + 2 <= L; l += 2) {
-        v2d a0 = {0.0, 0.0}, a1 = a0, a2 = a0, a3 = a0;
+      for (; l + W <= L; l += W) {
+        V a0 = V{}, a1 = a0, a2 = a0, a3 = a0;
         for (int j = 0; j < mb; ++j) {
-          const v2d xv = *(const v2du *)(xo + (size_t)j * L + l);
-          const double *pj = P2 + 2 * ((size_t)j * mb + k);
-          a0 += *(const v2du *)(pj) * xv; a1 += *(const v2du *)(pj + 2) * xv;
-          a2 += *(const v2du *)(pj + 4) * xv; a3 += *(const v2du *)(pj + 6) * xv;
+          const V xv = loadu<V>(xo + (size_t)j * L + l);
+          const double *pj = P + (size_t)j * mb + k;
+          a0 += bcast<V>(pj[0]) * xv; a1 += bcast<V>(pj[1]) * xv;
+          a2 += bcast<V>(pj[2]) * xv; a3 += bcast<V>(pj[3]) * xv;
         }
-        *(v2du *)(yo + (size_t)k * L + l) = a0; *(v2du *)(yo + (size_t)(k + 1) * L + l) = a1;
-        *(v2du *)(yo + (size_t)(k + 2) * L + l) = a2; *(v2du *)(yo + (size_t)(k + 3) * L + l) = a3;
+        storeu<V>(yo + (size_t)k * L + l, a0); storeu<V>(yo + (size_t)(k + 1) * L + l, a1);
+        storeu<V>(yo + (size_t)(k + 2) * L + l, a2); storeu<V>(yo + (size_t)(k + 3) * L + l, a3);
       }
       for (; l < L; ++l)
         for (int kk = k; kk < k + 4; ++kk) {
@@ -1026,6 +1027,20 @@ void FixWetbridgeGas::spec_blocks(int d, const double *P, const double *P2, int 
       }
     }
   }
+}
+__attribute__((target("avx2"))) void spec_blocks_avx2(int m, int L, int outer, const double *P, int mb, int off,
+                                                      const double *x, double *y) {
+  spec_blocks_t<wetbridge::v4d>(m, L, outer, P, mb, off, x, y);
+}
+}  // namespace
+
+void FixWetbridgeGas::spec_blocks(int d, const double *P, int mb, int off, const double *x, double *y) const {
+  const int n[3] = {nx, ny, nz};
+  const int m = n[d];
+  const int L = d == 0 ? 1 : d == 1 ? nx : nx * ny;
+  const int outer = nc / (m * L);
+  if (wetbridge::cpu_has_avx2()) spec_blocks_avx2(m, L, outer, P, mb, off, x, y);
+  else spec_blocks_t<v2d>(m, L, outer, P, mb, off, x, y);
 }
 
 /* z = A0^+ r (z may not alias r) */

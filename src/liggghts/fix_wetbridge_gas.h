@@ -103,7 +103,7 @@ class FixWetbridgeGas : public Fix {
   // x_j - x_{n-j}): two dense blocks, cos (ncos x ncos) and sin (nsin x nsin)
   struct SpecDir {
     int ncos, nsin;
-    std::vector<double> P[2][2], P2[2][2];    // [inverse][sin block], P2 each entry twice
+    std::vector<double> P[2][2];              // [inverse][sin block]
   };
   SpecDir sdir[2];                            // along a, b
   mutable std::vector<double> sfold;          // folded field (work)
@@ -114,7 +114,7 @@ class FixWetbridgeGas : public Fix {
   void spec_build();
   void spec_setup();
   void spec_transform(int d, bool inverse, const double *x, double *y) const;
-  void spec_blocks(int d, const double *P, const double *P2, int mb, int off, const double *x, double *y) const;
+  void spec_blocks(int d, const double *P, int mb, int off, const double *x, double *y) const;
   void spec_apply(const double *r, double *z);
   double apply_A(const std::vector<double> &x, std::vector<double> &y) const;
   void weights(const double *x, int *cell, double *w) const;
