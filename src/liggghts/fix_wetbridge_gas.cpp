@@ -728,48 +728,19 @@ void FixWetbridgeGas::gas_step(double vol_p, double mass_p) {
   });
 }
 
-/* y = A x, A x = sum over the faces of cell c of cf (x_c - x_nb) (rows of constant (j, k) contiguous
-   in x); returns x . y */
+/* y = A x, A x = sum over the faces of cell c of cf (x_c - x_nb), in the order +x, -x, +y, -y, +z, -z
+   (a sweep: vectorised, AVX2 where the CPU has it); returns x . y, summed in cell order */
+__attribute__((target_clones("avx2", "default")))
 double FixWetbridgeGas::apply_A(const std::vector<double> &xv, std::vector<double> &yv) const {
+  const double *x = xv.data(), *c0 = cf[0].data(), *c1 = cf[1].data(), *c2 = cf[2].data();
+  double *y = yv.data();
+  sweep(nx, ny, nz, [=](int c, int xp, int xm, int yp, int ym, int zp, int zm) SWEEP_BODY {
+    const double xc = x[c];
+    y[c] = c0[c] * (xc - x[xp]) + c0[xm] * (xc - x[xm]) + c1[c] * (xc - x[yp]) + c1[ym] * (xc - x[ym]) +
+           c2[c] * (xc - x[zp]) + c2[zm] * (xc - x[zm]);
+  });
   double dot = 0.0;
-  const int nxy = nx * ny;
-  for (int k = 0; k < nz; ++k) {
-    const int kp = k + 1 == nz ? 0 : k + 1, km = k == 0 ? nz - 1 : k - 1;
-    for (int j = 0; j < ny; ++j) {
-      const int jp = j + 1 == ny ? 0 : j + 1, jm = j == 0 ? ny - 1 : j - 1;
-      const int row = nx * j + nxy * k;
-      const double *x0 = &xv[row], *xjp = &xv[nx * jp + nxy * k], *xjm = &xv[nx * jm + nxy * k];
-      const double *xkp = &xv[nx * j + nxy * kp], *xkm = &xv[nx * j + nxy * km];
-      const double *cx = &cf[0][row], *cy = &cf[1][row], *cym = &cf[1][nx * jm + nxy * k];
-      const double *cz = &cf[2][row], *czm = &cf[2][nx * j + nxy * km];
-      double *y = &yv[row];
-      // the row's interior (i - 1, i + 1 inside it) two cells per SSE2 operation, the same
-      // arithmetic per lane; the wrapping end cells and an odd remainder one by one; the dot
-      // product after it in cell order (a vectorised reduction would sum in another order)
-      auto cell = [=](int i, int ip, int im) {
-        const double xc = x0[i];
-        y[i] = cx[i] * (xc - x0[ip]) + cx[im] * (xc - x0[im]) + cy[i] * (xc - xjp[i]) +
-               cym[i] * (xc - xjm[i]) + cz[i] * (xc - xkp[i]) + czm[i] * (xc - xkm[i]);
-      };
-      if (nx == 1) cell(0, 0, 0);
-      else {
-        cell(0, 1, nx - 1);
-        int i = 1;
-        for (; i + 1 < nx - 1; i += 2) {
-          const v2d xc = *(const v2du *)(x0 + i);
-          *(v2du *)(y + i) = *(const v2du *)(cx + i) * (xc - *(const v2du *)(x0 + i + 1)) +
-                             *(const v2du *)(cx + i - 1) * (xc - *(const v2du *)(x0 + i - 1)) +
-                             *(const v2du *)(cy + i) * (xc - *(const v2du *)(xjp + i)) +
-                             *(const v2du *)(cym + i) * (xc - *(const v2du *)(xjm + i)) +
-                             *(const v2du *)(cz + i) * (xc - *(const v2du *)(xkp + i)) +
-                             *(const v2du *)(czm + i) * (xc - *(const v2du *)(xkm + i));
-        }
-        for (; i < nx - 1; ++i) cell(i, i + 1, i - 1);
-        cell(nx - 1, 0, nx - 2);
-      }
-      for (int i = 0; i < nx; ++i) dot += x0[i] * y[i];
-    }
-  }
+  for (int c = 0; c < nc; ++c) dot += x[c] * y[c];
   return dot;
 }
 
@@ -874,6 +845,13 @@ void FixWetbridgeGas::spec_build() {
   sscale.assign(salpha.size(), 0.0);
   sw.assign(nc, 0.0);
   sline.assign(std::max(nx, std::max(ny, nz)), 0.0);
+  {
+    const int n[3] = {nx, ny, nz}, strd[3] = {1, nx, nx * ny};
+    const int L = strd[st], m = n[st];
+    slane.assign(7 * (size_t)L, 0.0);
+    sspecial.assign(L, 0);
+    skept.assign((size_t)L * m, 0.0);
+  }
 }
 
 /* per coupling: the mean face coefficients and, per mode pair, alpha, alpha / c and 1 / (1 - alpha^n_t) */
@@ -907,6 +885,7 @@ void FixWetbridgeGas::spec_setup() {
 /* y = Q x along direction d (a or b; Q n_d x n_d, modes cos-type first), or Q^T x (the inverse):
    fold the line, then the cos and the sin block (forward); the blocks, then unfold (inverse). Each
    output of a block is summed over its inputs in order from 0.0, whichever path. */
+__attribute__((target_clones("avx2", "default")))   // the fold loops vectorised
 void FixWetbridgeGas::spec_transform(int d, bool inverse, const double *x, double *y) const {
   const int n[3] = {nx, ny, nz};
   const int m = n[d];
@@ -1045,53 +1024,112 @@ void FixWetbridgeGas::spec_blocks(int d, const double *P, int mb, int off, const
 
 /* z = A0^+ r (z may not alias r) */
 void FixWetbridgeGas::spec_apply(const double *r, double *z) {
-  const int n[3] = {nx, ny, nz};
   double *w = sw.data();
   // forward along a then b (r -> w -> z), the line solves in z, back along b then a (z -> w -> z)
   spec_transform(sa, false, r, w);
   spec_transform(sb, false, w, z);
+  spec_lines(z);
+  spec_transform(sb, true, z, w);
+  spec_transform(sa, true, w, z);
+}
+
+/* the periodic line solves along t of every mode pair, in z. Lines side by side (L > 1 lanes, t
+   not x) run as vectors across the lanes (the same operations per lane in the same order as one
+   line at a time); the null-space pair and pairs without coupling along t one by one. */
+__attribute__((target_clones("avx2", "default")))
+void FixWetbridgeGas::spec_lines(double *z) {
+  const int n[3] = {nx, ny, nz};
   const int m = n[st];
   const int strd[3] = {1, nx, nx * ny};
   const int L = strd[st] == 1 ? 1 : strd[st];        // lanes side by side (t = x: one lane per line)
   const int outer = nc / (m * L);
-  // mode pair of lane l in block o: (ka, kb) from the cell index of (o, 0, l)
-  for (int o = 0; o < outer; ++o) {
-    double *blk = z + (size_t)o * m * L;
-    for (int l = 0; l < L; ++l) {
-      const int c = (int)((size_t)o * m * L + l);
-      const int idx[3] = {c % nx, (c / nx) % ny, c / (nx * ny)};
-      const size_t mI = idx[sa] + (size_t)n[sa] * idx[sb];
-      const double al = salpha[mI], sc = sscale[mI], den = sden[mI];
-      double *ln = blk + l;
-      if (mI == 0) {   // pseudo-inverse along t of the mean line (its sum is the global sum, zero)
-        double *tmp = sline.data();
-        const double ct = scbar[st];
-        for (int i = 0; i < m; ++i) {
-          double s = 0.0;
-          if (ct > 0.0) for (int j = 0; j < m; ++j) s += sG[(size_t)i * m + j] * ln[(size_t)j * L];
-          tmp[i] = ct > 0.0 ? s / ct : 0.0;
-        }
-        for (int i = 0; i < m; ++i) ln[(size_t)i * L] = tmp[i];
-        continue;
+  // one line at a time (stride L)
+  auto line = [&](double *ln, size_t mI) {
+    const double al = salpha[mI], sc = sscale[mI], den = sden[mI];
+    if (mI == 0) {   // pseudo-inverse along t of the mean line (its sum is the global sum, zero)
+      double *tmp = sline.data();
+      const double ct = scbar[st];
+      for (int i = 0; i < m; ++i) {
+        double s = 0.0;
+        if (ct > 0.0) for (int j = 0; j < m; ++j) s += sG[(size_t)i * m + j] * ln[(size_t)j * L];
+        tmp[i] = ct > 0.0 ? s / ct : 0.0;
       }
-      if (al == 0.0) { for (int i = 0; i < m; ++i) ln[(size_t)i * L] *= sc; continue; }
-      // (1 - alpha S) y = b: y_0 = sum_k alpha^k b_k / (1 - alpha^m), then y_j = b_j + alpha y_{j+1}
-      double s = 0.0, pw = 1.0;
-      for (int k = 0; k < m; ++k) { s += pw * ln[(size_t)k * L]; pw *= al; }
-      double prev = s * den;
-      const double y0 = prev;
-      for (int j = m - 1; j >= 1; --j) { prev = ln[(size_t)j * L] + al * prev; ln[(size_t)j * L] = prev; }
-      ln[0] = y0;
-      // (1 - alpha S^-1) x = y: x_0 = sum_k alpha^k y_{-k} / (1 - alpha^m), then x_j = y_j + alpha x_{j-1}
-      s = ln[0]; pw = al;
-      for (int k = 1; k < m; ++k) { s += pw * ln[(size_t)(m - k) * L]; pw *= al; }
-      prev = s * den;
-      ln[0] = prev * sc;
-      for (int j = 1; j < m; ++j) { prev = ln[(size_t)j * L] + al * prev; ln[(size_t)j * L] = prev * sc; }
+      for (int i = 0; i < m; ++i) ln[(size_t)i * L] = tmp[i];
+      return;
+    }
+    if (al == 0.0) { for (int i = 0; i < m; ++i) ln[(size_t)i * L] *= sc; return; }
+    // (1 - alpha S) y = b: y_0 = sum_k alpha^k b_k / (1 - alpha^m), then y_j = b_j + alpha y_{j+1}
+    double s = 0.0, pw = 1.0;
+    for (int k = 0; k < m; ++k) { s += pw * ln[(size_t)k * L]; pw *= al; }
+    double prev = s * den;
+    const double y0 = prev;
+    for (int j = m - 1; j >= 1; --j) { prev = ln[(size_t)j * L] + al * prev; ln[(size_t)j * L] = prev; }
+    ln[0] = y0;
+    // (1 - alpha S^-1) x = y: x_0 = sum_k alpha^k y_{-k} / (1 - alpha^m), then x_j = y_j + alpha x_{j-1}
+    s = ln[0]; pw = al;
+    for (int k = 1; k < m; ++k) { s += pw * ln[(size_t)(m - k) * L]; pw *= al; }
+    prev = s * den;
+    ln[0] = prev * sc;
+    for (int j = 1; j < m; ++j) { prev = ln[(size_t)j * L] + al * prev; ln[(size_t)j * L] = prev * sc; }
+  };
+  // mode pair of lane l in block o: (ka, kb) from the cell index of (o, 0, l)
+  auto mode = [&](int o, int l) {
+    const int c = (int)((size_t)o * m * L + l);
+    const int idx[3] = {c % nx, (c / nx) % ny, c / (nx * ny)};
+    return idx[sa] + (size_t)n[sa] * idx[sb];
+  };
+  double *__restrict la = slane.data(), *__restrict ls = la + L, *__restrict ld = ls + L, *__restrict s = ld + L,
+         *__restrict pw = s + L, *__restrict pr = pw + L, *__restrict y0 = pr + L;
+  for (int o = 0; o < outer; ++o) {
+    double *__restrict blk = z + (size_t)o * m * L;
+    if (L == 1) { line(blk, mode(o, 0)); continue; }
+    // the special lanes' lines kept aside, the vector recursion on all lanes (a special lane with
+    // alpha 0, scale 1), then the special lanes redone from their kept lines
+    int nspecial = 0;
+    for (int l = 0; l < L; ++l) {
+      const size_t mI = mode(o, l);
+      const bool special = mI == 0 || salpha[mI] == 0.0;
+      la[l] = special ? 0.0 : salpha[mI]; ls[l] = special ? 1.0 : sscale[mI]; ld[l] = special ? 1.0 : sden[mI];
+      if (special) {
+        sspecial[nspecial] = l;
+        for (int i = 0; i < m; ++i) skept[(size_t)nspecial * m + i] = blk[(size_t)i * L + l];
+        ++nspecial;
+      }
+    }
+#pragma GCC ivdep
+    for (int l = 0; l < L; ++l) { s[l] = 0.0; pw[l] = 1.0; }
+    for (int k = 0; k < m; ++k) {
+      const double *b = blk + (size_t)k * L;
+#pragma GCC ivdep
+      for (int l = 0; l < L; ++l) { s[l] += pw[l] * b[l]; pw[l] *= la[l]; }
+    }
+#pragma GCC ivdep
+    for (int l = 0; l < L; ++l) { pr[l] = s[l] * ld[l]; y0[l] = pr[l]; }
+    for (int j = m - 1; j >= 1; --j) {
+      double *b = blk + (size_t)j * L;
+#pragma GCC ivdep
+      for (int l = 0; l < L; ++l) { pr[l] = b[l] + la[l] * pr[l]; b[l] = pr[l]; }
+    }
+#pragma GCC ivdep
+    for (int l = 0; l < L; ++l) { blk[l] = y0[l]; s[l] = blk[l]; pw[l] = la[l]; }
+    for (int k = 1; k < m; ++k) {
+      const double *b = blk + (size_t)(m - k) * L;
+#pragma GCC ivdep
+      for (int l = 0; l < L; ++l) { s[l] += pw[l] * b[l]; pw[l] *= la[l]; }
+    }
+#pragma GCC ivdep
+    for (int l = 0; l < L; ++l) { pr[l] = s[l] * ld[l]; blk[l] = pr[l] * ls[l]; }
+    for (int j = 1; j < m; ++j) {
+      double *b = blk + (size_t)j * L;
+#pragma GCC ivdep
+      for (int l = 0; l < L; ++l) { pr[l] = b[l] + la[l] * pr[l]; b[l] = pr[l] * ls[l]; }
+    }
+    for (int q = 0; q < nspecial; ++q) {
+      const int l = sspecial[q];
+      for (int i = 0; i < m; ++i) blk[(size_t)i * L + l] = skept[(size_t)q * m + i];
+      line(blk + l, mode(o, l));
     }
   }
-  spec_transform(sb, true, z, w);
-  spec_transform(sa, true, w, z);
 }
 
 /* spectrally preconditioned CG for A dp = b, started from the previous step's dp; returns the

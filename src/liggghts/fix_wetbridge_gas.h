@@ -111,11 +111,14 @@ class FixWetbridgeGas : public Fix {
   std::vector<double> salpha, sscale, sden;   // per mode pair (a, b)
   std::vector<double> sw, zv;                 // work
   mutable std::vector<double> sline;          // one line
+  std::vector<double> slane, skept;           // per lane: alpha, scale, 1/(1 - alpha^n), work; lines kept aside
+  std::vector<int> sspecial;                  // lanes solved one by one
   void spec_build();
   void spec_setup();
   void spec_transform(int d, bool inverse, const double *x, double *y) const;
   void spec_blocks(int d, const double *P, int mb, int off, const double *x, double *y) const;
   void spec_apply(const double *r, double *z);
+  void spec_lines(double *z);
   double apply_A(const std::vector<double> &x, std::vector<double> &y) const;
   void weights(const double *x, int *cell, double *w) const;
 };
