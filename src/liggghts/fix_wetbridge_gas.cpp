@@ -404,6 +404,21 @@ inline __attribute__((always_inline)) void gather8(const double *g, const int *c
   for (int n = 0; n < N; ++n) storeu<V>(out + n * L, acc[n]);
 }
 
+/* f[k] = K (g[k] - v[k]) - Vp (G[k] + g[3 + k]), k < 3 (u = g[0..2], grad p' = g[3..5]); the AVX2
+   variant with the three components in the lanes of one register (the same operations per lane) */
+inline __attribute__((always_inline)) void held_force(const v2d *, const double *g, const double *v, double K, double Vp,
+                                                      const double *G, double *f) {
+  for (int k = 0; k < 3; ++k) f[k] = K * (g[k] - v[k]) - Vp * (G[k] + g[3 + k]);
+}
+__attribute__((target("avx2"))) inline void held_force(const wetbridge::v4d *, const double *g, const double *v, double K,
+                                                       double Vp, const double *G, double *f) {
+  const __m256i m3 = _mm256_set_epi64x(0, -1, -1, -1);
+  const __m256d U = _mm256_loadu_pd(g), GP = _mm256_loadu_pd(g + 3);
+  const __m256d F = _mm256_sub_pd(_mm256_mul_pd(_mm256_set1_pd(K), _mm256_sub_pd(U, _mm256_maskload_pd(v, m3))),
+                                  _mm256_mul_pd(_mm256_set1_pd(Vp), _mm256_add_pd(_mm256_maskload_pd(G, m3), GP)));
+  _mm256_maskstore_pd(f, m3, F);
+}
+
 /* the trilinear weights of FixWetbridgeGas::weights with the three directions in the lanes of one
    AVX2 register (the same operations per direction: bitwise the same weights and cells); false
    for a point more than a period outside the box (the scalar code then wraps it). The SSE2
@@ -479,9 +494,8 @@ inline __attribute__((always_inline)) void FixWetbridgeGas::deposit_pass(double 
     for (int b = 0; b < nb; ++b) {
       const int i = i0 + b;
       if (!(mask[i] & groupbit)) { Kp[i] = 0.0; continue; }
-      int cell[8];                              // local copies: not reloaded after each deposit store
-      double w[8];
-      for (int q = 0; q < 8; ++q) { cell[q] = wcell[8 * (size_t)i + q]; w[q] = wwt[8 * (size_t)i + q]; }
+      const int *cell = &wcell[8 * (size_t)i];   // read from memory once per corner (memory operands)
+      const double *w = &wwt[8 * (size_t)i];
       const double vx = v[i][0], vy = v[i][1], vz = v[i][2];
       const double d = 2.0 * radius[i], Vp = M_PI / 6.0 * d * d * d;
       const double K = wetbridge::beetstra_K_of_F(bphi[b], d, mu_g, bF[b]);
@@ -522,7 +536,7 @@ inline __attribute__((always_inline)) void FixWetbridgeGas::force_pass() {
     const int *cell = &wcell[8 * (size_t)i];
     const double *w = &wwt[8 * (size_t)i];
     gather8<V, (6 + L - 1) / L>(g8, cell, w, g);
-    for (int k = 0; k < 3; ++k) fheld[i][k] = Kp[i] * (g[k] - v[i][k]) - Vp * (G[k] + g[3 + k]);
+    held_force((const V *)0, g, v[i], Kp[i], Vp, G, fheld[i]);
   }
 }
 __attribute__((target("avx2"))) void FixWetbridgeGas::force_pass_avx2() { force_pass<wetbridge::v4d>(); }
