@@ -19,7 +19,9 @@ so CPU (not wall) time; the median of --repeat runs, the builds interleaved (new
 new, ...) so that a load change hits both alike.
 
 --before DIR: also run another build's libwetbridge_liggghts.so (a folder; the driver's RUNPATH
-yields to LD_LIBRARY_PATH) and report the ratios before/new from the same run.
+yields to LD_LIBRARY_PATH) and report the ratios before/new from the same run, and the largest
+difference of the domain slip (m/s) after the same run between the builds (0 when the builds give
+bitwise the same trajectory).
 
 --callgrind: instruction counts instead of CPU times (valgrind's callgrind; repeatable on a loaded
 machine): two runs of STEPS and 2 STEPS timed steps, their difference (so without the setup) per
@@ -127,7 +129,8 @@ def run_one(case, scene, steps, nprocs=1, libdir=None):
     return {"ranks": nprocs, "atoms": int(last[1]), "cells": cells[0] * cells[1] * cells[2], "steps": steps,
             "couplings": int(ncpl), "cpu_total_s": total, "cpu_gas_s": gas, "cpu_coupling_s": cpl,
             "cpu_dem_s": total - gas - cpl, "cg_iterations_last": int(last[1 + 18]),
-            "bridges_per_particle": float(last[-1]) if wet else 0.0, "wall_s": float(m.group(3))}
+            "bridges_per_particle": float(last[-1]) if wet else 0.0, "wall_s": float(m.group(3)),
+            "slip_m_s": last[1 + 7]}
 
 
 def _callgrind_counts(case, nprocs, libdir):
@@ -195,6 +198,7 @@ def per_coupling(runs):
             "ratio_range": f"{min((r['cpu_gas_s'] + r['cpu_coupling_s']) / r['cpu_dem_s'] for r in runs):.3f}-"
                            f"{max((r['cpu_gas_s'] + r['cpu_coupling_s']) / r['cpu_dem_s'] for r in runs):.3f}",
             "cg_iterations_last": runs[-1]["cg_iterations_last"], "bridges_per_particle": runs[-1]["bridges_per_particle"],
+            "slip_m_s": runs[-1]["slip_m_s"],
             "atoms": runs[0]["atoms"], "cells": runs[0]["cells"], "steps": runs[0]["steps"], "repeats": len(runs)}
 
 
@@ -260,17 +264,21 @@ def main():
             new, old = recs[-2], recs[-1]
             recs.append({"scene": name, "ranks": nprocs, "build": "before/new", "dem_ms": old["dem_ms"] / new["dem_ms"],
                          "gas_ms": old["gas_ms"] / new["gas_ms"], "coupling_ms": old["coupling_ms"] / new["coupling_ms"],
-                         "gas_plus_coupling_over_dem": old["gas_plus_coupling_over_dem"] / new["gas_plus_coupling_over_dem"]})
+                         "gas_plus_coupling_over_dem": old["gas_plus_coupling_over_dem"] / new["gas_plus_coupling_over_dem"],
+                         # the same scene and steps: the builds' slip after the run, largest difference over the repeats
+                         "slip_m_s": max(abs(a["slip_m_s"] - b["slip_m_s"]) for a, b in zip(got["new"], got["before"]))})
     write_csv(out / "runs.csv", pd.DataFrame(runs), index=False)
     df = pd.DataFrame(recs)
     for c in ("atoms", "cells"):
         df[c] = df[c].astype("Int64")
     write_csv(out / "bench.csv", df, index=False)
     cols = [c for c in ["scene", "ranks", "build", "atoms", "cells", "dem_ms", "gas_ms", "coupling_ms",
-                        "gas_plus_coupling_over_dem", "ratio_range", "cg_iterations_last", "bridges_per_particle"] if c in df]
+                        "gas_plus_coupling_over_dem", "ratio_range", "cg_iterations_last", "bridges_per_particle",
+                        "slip_m_s"] if c in df]
     text = df[cols].to_string(index=False, na_rep="", float_format=lambda v: f"{v:.4g}")
     head = (f"CPU time per coupling interval (10 DEM steps), ms, medians of {a.repeat} runs of {a.steps} steps"
-            + (f"; before = {a.before}, rows before/new: ratios" if a.before else "") + "\n\n")
+            + (f"; before = {a.before}, rows before/new: ratios (slip_m_s: the largest |slip new - slip before| "
+               "after the same run)" if a.before else "") + "\n\n")
     write_text(out / "bench.md", head + text + "\n")
     print(text)
 
