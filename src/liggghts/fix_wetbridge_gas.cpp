@@ -371,8 +371,10 @@ void FixWetbridgeGas::apply_held() {
 
 /* the particle passes, on vectors V of two (SSE2) or four (AVX2) doubles: the same arithmetic per
    lane in the same order whichever V (bitwise the same results); always inlined, so that the AVX2
-   callers compile them with AVX2. Grid arrays with 8 doubles (one cache line) per cell, cell
-   offsets 8 c from weights(): gather eps, u (deposit) or u, grad p' (force), deposit V, K, K v. */
+   callers compile them with AVX2. Cell offsets 8 c from weights(): the deposit (V, K, K v) and the
+   force's gather (u, grad p') on 8 doubles (one cache line) per cell, the deposit's gather (eps, u)
+   on 4 per cell (offset 4 c: two cells per line, so a particle's x pairs of corners often share one;
+   measured 7% less coupling CPU time than 8 per cell on Table 6.2). */
 namespace {
 /* unaligned loads and stores as double accesses (a memcpy would be a char access, which may alias
    anything and makes the compiler reload the particle's data after every deposit store) */
@@ -390,15 +392,16 @@ template <> inline __attribute__((always_inline)) wetbridge::v4d bcast<wetbridge
    SSE2 stores would stall store forwarding) */
 inline __attribute__((always_inline)) void set4(double a, double b, double c, double d, v2d *o) { o[0] = v2d{a, b}; o[1] = v2d{c, d}; }
 inline __attribute__((always_inline)) void set4(double a, double b, double c, double d, wetbridge::v4d *o) { o[0] = wetbridge::v4d{a, b, c, d}; }
-/* out[0 .. N L) = sum over the 8 corners q of w[q] g[cell[q] + (0 .. N L)] */
-template <class V, int N>
+/* out[0 .. N L) = sum over the 8 corners q of w[q] g[(cell[q] >> S) + (0 .. N L)] (S = 1: an array of
+   4 doubles per cell) */
+template <class V, int N, int S>
 inline __attribute__((always_inline)) void gather8(const double *g, const int *cell, const double *w, double *out) {
   const int L = sizeof(V) / sizeof(double);
   V acc[N];
   for (int n = 0; n < N; ++n) acc[n] = V{};
   for (int q = 0; q < 8; ++q) {
     const V wq = bcast<V>(w[q]);
-    const double *gq = g + cell[q];
+    const double *gq = g + (cell[q] >> S);
     for (int n = 0; n < N; ++n) acc[n] += wq * loadu<V>(gq + n * L);
   }
   for (int n = 0; n < N; ++n) storeu<V>(out + n * L, acc[n]);
@@ -412,11 +415,14 @@ inline __attribute__((always_inline)) void held_force(const v2d *, const double 
 }
 __attribute__((target("avx2"))) inline void held_force(const wetbridge::v4d *, const double *g, const double *v, double K,
                                                        double Vp, const double *G, double *f) {
-  const __m256i m3 = _mm256_set_epi64x(0, -1, -1, -1);
+  // three doubles in and out as a pair and a single (AVX masked stores are slow on some CPUs)
   const __m256d U = _mm256_loadu_pd(g), GP = _mm256_loadu_pd(g + 3);
-  const __m256d F = _mm256_sub_pd(_mm256_mul_pd(_mm256_set1_pd(K), _mm256_sub_pd(U, _mm256_maskload_pd(v, m3))),
-                                  _mm256_mul_pd(_mm256_set1_pd(Vp), _mm256_add_pd(_mm256_maskload_pd(G, m3), GP)));
-  _mm256_maskstore_pd(f, m3, F);
+  const __m256d Vv = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(v)), _mm_load_sd(v + 2), 1);
+  const __m256d Gv = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(G)), _mm_load_sd(G + 2), 1);
+  const __m256d F = _mm256_sub_pd(_mm256_mul_pd(_mm256_set1_pd(K), _mm256_sub_pd(U, Vv)),
+                                  _mm256_mul_pd(_mm256_set1_pd(Vp), _mm256_add_pd(Gv, GP)));
+  _mm_storeu_pd(f, _mm256_castpd256_pd128(F));
+  _mm_store_sd(f + 2, _mm256_extractf128_pd(F, 1));
 }
 
 /* the trilinear weights of FixWetbridgeGas::weights with the three directions in the lanes of one
@@ -426,7 +432,7 @@ __attribute__((target("avx2"))) inline void held_force(const wetbridge::v4d *, c
 inline bool weights_fast(const v2d *, const FixWetbridgeGas::GridLanes &, const double *, int *, double *) { return false; }
 __attribute__((target("avx2"))) inline bool weights_fast(const wetbridge::v4d *, const FixWetbridgeGas::GridLanes &g, const double *xi, int *cell, double *w) {
   const __m256d N = _mm256_loadu_pd(g.n), one = _mm256_set1_pd(1.0);
-  const __m256d X = _mm256_maskload_pd(xi, _mm256_set_epi64x(0, -1, -1, -1));
+  const __m256d X = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(xi)), _mm_load_sd(xi + 2), 1);   // x, y, z, 0
   // t = (x - lo) / h - 1/2; k = (int)(t + n) - n where t + n > 0, else floor(t) (cic_1d); w1 = t - k
   const __m256d T = _mm256_sub_pd(_mm256_mul_pd(_mm256_sub_pd(X, _mm256_loadu_pd(g.lo)), _mm256_loadu_pd(g.ih)),
                                   _mm256_set1_pd(0.5));
@@ -483,7 +489,7 @@ inline __attribute__((always_inline)) void FixWetbridgeGas::deposit_pass(double 
       if (!weights_fast((const V *)0, glanes, x[i], cell, w)) weights(x[i], cell, w);
       const double *vi = v[i];
       double g[4];                              // eps, ux, uy, uz at the particle
-      gather8<V, 4 / L>(gc4, cell, w, g);
+      gather8<V, 4 / L, 1>(gc4, cell, w, g);
       const double sx = g[1] - vi[0], sy = g[2] - vi[1], sz = g[3] - vi[2];
       const double slip = std::sqrt(sx * sx + sy * sy + sz * sz);
       const double phi = std::min(std::max(1.0 - g[0], 0.0), 0.95);
@@ -535,7 +541,7 @@ inline __attribute__((always_inline)) void FixWetbridgeGas::force_pass() {
     double g[8];                                // ux, uy, uz, gpx, gpy, gpz (, 2 unused)
     const int *cell = &wcell[8 * (size_t)i];
     const double *w = &wwt[8 * (size_t)i];
-    gather8<V, (6 + L - 1) / L>(g8, cell, w, g);
+    gather8<V, (6 + L - 1) / L, 0>(g8, cell, w, g);
     held_force((const V *)0, g, v[i], Kp[i], Vp, G, fheld[i]);
   }
 }
@@ -550,7 +556,8 @@ void FixWetbridgeGas::couple() {
   // per cell interleaved (one cache line per cell visit): deposit V, K, K v; gathered eps, u
   double *dc = dep.data(), *tail = dc + 5 * (size_t)nc;
   double *gc4 = g8p;
-  for (int c = 0; c < nc; ++c) { gc4[8 * c] = eps[c]; gc4[8 * c + 1] = u[0][c]; gc4[8 * c + 2] = u[1][c]; gc4[8 * c + 3] = u[2][c]; }
+  // eps, u: 4 per cell (two cells per cache line: a particle's x pairs of corners often share one)
+  for (int c = 0; c < nc; ++c) { gc4[4 * c] = eps[c]; gc4[4 * c + 1] = u[0][c]; gc4[4 * c + 2] = u[1][c]; gc4[4 * c + 3] = u[2][c]; }
   std::fill(dep8.begin(), dep8.end(), 0.0);
   if (simd) deposit_pass_avx2(tail); else deposit_pass<v2d>(tail);
   pack_deposit();
