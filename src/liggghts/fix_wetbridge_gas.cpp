@@ -185,7 +185,7 @@ FixWetbridgeGas::FixWetbridgeGas(LAMMPS *lmp, int narg, char **arg)
     glanes.lo[d] = lo[d]; glanes.ih[d] = ih[d]; glanes.n[d] = d == 0 ? nx : d == 1 ? ny : nz;
     glanes.ni[d] = (int)glanes.n[d];
   }
-  glanes.lo[3] = 0.0; glanes.ih[3] = 1.0; glanes.n[3] = 1.0; glanes.ni[3] = 1;
+  glanes.lo[3] = 0.0; glanes.ih[3] = 0.0; glanes.n[3] = 1.0; glanes.ni[3] = 1;
   glanes.str[0] = 8; glanes.str[1] = 8 * nx; glanes.str[2] = 8 * nx * ny; glanes.str[3] = 0;
   dep8.assign(8 * (size_t)nc + 8, 0.0);
   gath.assign(8 * (size_t)nc + 8, 0.0);
@@ -407,6 +407,12 @@ inline __attribute__((always_inline)) void gather8(const double *g, const int *c
   for (int n = 0; n < N; ++n) storeu<V>(out + n * L, acc[n]);
 }
 
+/* {p[0], p[1], p[2], p[2]}: three doubles without reading past them or a masked load (slow on some
+   CPUs; the zero-extending forms of _mm_load_sd also stop valgrind) */
+__attribute__((target("avx2"))) inline __m256d load3(const double *p) {
+  return _mm256_blend_pd(_mm256_castpd128_pd256(_mm_loadu_pd(p)), _mm256_broadcast_sd(p + 2), 0xC);
+}
+
 /* f[k] = K (g[k] - v[k]) - Vp (G[k] + g[3 + k]), k < 3 (u = g[0..2], grad p' = g[3..5]); the AVX2
    variant with the three components in the lanes of one register (the same operations per lane) */
 inline __attribute__((always_inline)) void held_force(const v2d *, const double *g, const double *v, double K, double Vp,
@@ -417,8 +423,7 @@ __attribute__((target("avx2"))) inline void held_force(const wetbridge::v4d *, c
                                                        double Vp, const double *G, double *f) {
   // three doubles in and out as a pair and a single (AVX masked stores are slow on some CPUs)
   const __m256d U = _mm256_loadu_pd(g), GP = _mm256_loadu_pd(g + 3);
-  const __m256d Vv = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(v)), _mm_load_sd(v + 2), 1);
-  const __m256d Gv = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(G)), _mm_load_sd(G + 2), 1);
+  const __m256d Vv = load3(v), Gv = load3(G);
   const __m256d F = _mm256_sub_pd(_mm256_mul_pd(_mm256_set1_pd(K), _mm256_sub_pd(U, Vv)),
                                   _mm256_mul_pd(_mm256_set1_pd(Vp), _mm256_add_pd(Gv, GP)));
   _mm_storeu_pd(f, _mm256_castpd256_pd128(F));
@@ -432,7 +437,7 @@ __attribute__((target("avx2"))) inline void held_force(const wetbridge::v4d *, c
 inline bool weights_fast(const v2d *, const FixWetbridgeGas::GridLanes &, const double *, int *, double *) { return false; }
 __attribute__((target("avx2"))) inline bool weights_fast(const wetbridge::v4d *, const FixWetbridgeGas::GridLanes &g, const double *xi, int *cell, double *w) {
   const __m256d N = _mm256_loadu_pd(g.n), one = _mm256_set1_pd(1.0);
-  const __m256d X = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(xi)), _mm_load_sd(xi + 2), 1);   // x, y, z, 0
+  const __m256d X = load3(xi);   // x, y, z, z (the idle lane: (z - 0) 0 - 1/2)
   // t = (x - lo) / h - 1/2; k = (int)(t + n) - n where t + n > 0, else floor(t) (cic_1d); w1 = t - k
   const __m256d T = _mm256_sub_pd(_mm256_mul_pd(_mm256_sub_pd(X, _mm256_loadu_pd(g.lo)), _mm256_loadu_pd(g.ih)),
                                   _mm256_set1_pd(0.5));
