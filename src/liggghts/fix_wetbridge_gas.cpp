@@ -187,7 +187,7 @@ FixWetbridgeGas::FixWetbridgeGas(LAMMPS *lmp, int narg, char **arg)
   }
   glanes.lo[3] = 0.0; glanes.ih[3] = 0.0; glanes.n[3] = 1.0; glanes.ni[3] = 1;
   glanes.str[0] = 8; glanes.str[1] = 8 * nx; glanes.str[2] = 8 * nx * ny; glanes.str[3] = 0;
-  dep8.assign(8 * (size_t)nc + 8, 0.0);
+  dep8.assign(5 * (size_t)nc + 8, 0.0);
   gath.assign(8 * (size_t)nc + 8, 0.0);
   d8p = align64(dep8.data());
   g8p = align64(gath.data());
@@ -237,13 +237,14 @@ inline void FixWetbridgeGas::weights(const double *x, int *cell, double *w) cons
   *(v2du *)(w + 4) = xy0 * wz; *(v2du *)(w + 6) = xy1 * wz;
 }
 
-/* the deposit (8 per cell) packed into dep (the allreduced buffer): one array of nc each for V, K,
-   K vx, K vy, K vz, then the totals */
+/* the deposit (4 per cell: V, K, K vx, K vy; then K vz) packed into dep (the allreduced buffer): one
+   array of nc each for V, K, K vx, K vy, K vz, then the totals */
 void FixWetbridgeGas::pack_deposit() {
-  const double *d8 = d8p;
+  const double *d4 = d8p, *d1 = d8p + 4 * (size_t)nc;
   double *d5 = dep.data();
-  for (int k = 0; k < 5; ++k)
-    for (int c = 0; c < nc; ++c) d5[(size_t)k * nc + c] = d8[8 * c + k];
+  for (int k = 0; k < 4; ++k)
+    for (int c = 0; c < nc; ++c) d5[(size_t)k * nc + c] = d4[4 * c + k];
+  std::copy(d1, d1 + nc, d5 + 4 * (size_t)nc);
 }
 
 namespace {
@@ -287,13 +288,13 @@ void FixWetbridgeGas::init_gas() {
   const int nlocal = atom->nlocal, *mask = atom->mask;
   std::fill(dep.begin(), dep.end(), 0.0);
   std::fill(dep8.begin(), dep8.end(), 0.0);
-  double *vol = d8p, *tail = dep.data() + 5 * (size_t)nc;   // the volume: first of 8 per cell
+  double *vol = d8p, *tail = dep.data() + 5 * (size_t)nc;   // the volume: first of 4 per cell
   int cell[8]; double w[8];
   for (int i = 0; i < nlocal; ++i) {
     if (!(mask[i] & groupbit)) continue;
     const double Vp = 4.0 / 3.0 * M_PI * radius[i] * radius[i] * radius[i];
     weights(x[i], cell, w);
-    for (int q = 0; q < 8; ++q) vol[cell[q]] += w[q] * Vp;
+    for (int q = 0; q < 8; ++q) vol[cell[q] >> 1] += w[q] * Vp;
     for (int d = 0; d < 3; ++d) tail[d] += rmass[i] * v[i][d];
   }
   pack_deposit();
@@ -371,10 +372,11 @@ void FixWetbridgeGas::apply_held() {
 
 /* the particle passes, on vectors V of two (SSE2) or four (AVX2) doubles: the same arithmetic per
    lane in the same order whichever V (bitwise the same results); always inlined, so that the AVX2
-   callers compile them with AVX2. Cell offsets 8 c from weights(): the deposit (V, K, K v) and the
-   force's gather (u, grad p') on 8 doubles (one cache line) per cell, the deposit's gather (eps, u)
-   on 4 per cell (offset 4 c: two cells per line, so a particle's x pairs of corners often share one;
-   measured 7% less coupling CPU time than 8 per cell on Table 6.2). */
+   callers compile them with AVX2. Cell offsets 8 c from weights(): the force's gather (u, grad p')
+   on 8 doubles (one cache line) per cell; the deposit's gather (eps, u) and the deposit (V, K, K vx,
+   K vy; K vz apart) on 4 per cell (offset 4 c: two cells per line, so a particle's x pairs of corners
+   often share one, and a smaller grid footprint; measured on Table 6.2 against 8 per cell: coupling
+   CPU time 7% less for the gather; lines of a cell and its +x neighbour, twice the footprint, 8% more). */
 namespace {
 /* unaligned loads and stores as double accesses (a memcpy would be a char access, which may alias
    anything and makes the compiler reload the particle's data after every deposit store) */
@@ -477,7 +479,7 @@ inline __attribute__((always_inline)) void FixWetbridgeGas::deposit_pass(double 
   const int L = sizeof(V) / sizeof(double);
   double **x = atom->x, **v = atom->v, *radius = atom->radius, *rmass = atom->rmass;
   const int nlocal = atom->nlocal, *mask = atom->mask;
-  double *d8 = d8p;
+  double *d4 = d8p, *d1 = d8p + 4 * (size_t)nc;   // V, K, K vx, K vy (4 per cell) | K vz
   const double *gc4 = g8p;
   // blocks of particles: gather and Re per particle, the drag law four particles per AVX2 (simd)
   // or two per SSE2 operation (wetbridge::beetstra_F_batch), then the deposit
@@ -516,10 +518,10 @@ inline __attribute__((always_inline)) void FixWetbridgeGas::deposit_pass(double 
       set4(Vp, K, K, K, M1);
       set4(1.0, 1.0, vx, vy, M2);
       for (int q = 0; q < 8; ++q) {
-        double *o = d8 + cell[q];
+        double *o = d4 + (cell[q] >> 1);
         const V wq = bcast<V>(w[q]);
         for (int n = 0; n < 4 / L; ++n) storeu<V>(o + n * L, loadu<V>(o + n * L) + (wq * M1[n]) * M2[n]);
-        o[4] += (w[q] * K) * vz;
+        d1[cell[q] >> 3] += (w[q] * K) * vz;
       }
       const double m = rmass[i];
       t0 += m; t1 += Vp;

@@ -64,9 +64,9 @@ class FixWetbridgeGas : public Fix {
   std::vector<int> nbr[6];                    // neighbour cells +x -x +y -y +z -z (periodic)
   // work
   std::vector<double> dep;                    // deposit buffer (allreduced), 5 per cell + totals
-  std::vector<double> dep8;                   // the deposit, 8 per cell (V, K, K v, 3 unused): a cache line
+  std::vector<double> dep8;                   // the deposit: V, K, K vx, K vy (4 per cell), then K vz
   std::vector<double> gath;
-  double *d8p, *g8p;                          // dep8, gath at their first 64-byte boundary                   // gas values per cell, interleaved for the particle passes
+  double *d8p, *g8p;                          // dep8, gath at their first 64-byte boundary
   std::vector<double> epsn, acoef, bcoef, ustar[3], cf[3], bvec, dp, pv, qv, gpd[3];
   std::vector<double> Kp;                     // drag coefficient per owned atom (one coupling)
   std::vector<int> wcell;                     // its 8 cells (offsets 8 c) and trilinear weights (one coupling)
