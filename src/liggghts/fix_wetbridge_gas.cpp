@@ -403,7 +403,7 @@ inline __attribute__((always_inline)) void gather8(const double *g, const int *c
   for (int n = 0; n < N; ++n) acc[n] = V{};
   for (int q = 0; q < 8; ++q) {
     const V wq = bcast<V>(w[q]);
-    const double *gq = g + (cell[q] >> S);
+    const double *gq = g + ((unsigned)cell[q] >> S);   // unsigned: no sign extension (offsets >= 0)
     for (int n = 0; n < N; ++n) acc[n] += wq * loadu<V>(gq + n * L);
   }
   for (int n = 0; n < N; ++n) storeu<V>(out + n * L, acc[n]);
@@ -479,7 +479,8 @@ inline __attribute__((always_inline)) void FixWetbridgeGas::deposit_pass(double 
   const int L = sizeof(V) / sizeof(double);
   double **x = atom->x, **v = atom->v, *radius = atom->radius, *rmass = atom->rmass;
   const int nlocal = atom->nlocal, *mask = atom->mask;
-  double *d4 = d8p, *d1 = d8p + 4 * (size_t)nc;   // V, K, K vx, K vy (4 per cell) | K vz
+  // V, K, K vx, K vy (4 per cell) | K vz; restrict: the stores do not touch the particles' data
+  double *__restrict d4 = d8p, *__restrict d1 = d8p + 4 * (size_t)nc;
   const double *gc4 = g8p;
   // blocks of particles: gather and Re per particle, the drag law four particles per AVX2 (simd)
   // or two per SSE2 operation (wetbridge::beetstra_F_batch), then the deposit
@@ -518,10 +519,11 @@ inline __attribute__((always_inline)) void FixWetbridgeGas::deposit_pass(double 
       set4(Vp, K, K, K, M1);
       set4(1.0, 1.0, vx, vy, M2);
       for (int q = 0; q < 8; ++q) {
-        double *o = d4 + (cell[q] >> 1);
+        const unsigned cq = (unsigned)cell[q];
+        double *o = d4 + (cq >> 1);
         const V wq = bcast<V>(w[q]);
         for (int n = 0; n < 4 / L; ++n) storeu<V>(o + n * L, loadu<V>(o + n * L) + (wq * M1[n]) * M2[n]);
-        d1[cell[q] >> 3] += (w[q] * K) * vz;
+        d1[cq >> 3] += (w[q] * K) * vz;
       }
       const double m = rmass[i];
       t0 += m; t1 += Vp;
