@@ -46,8 +46,10 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <cstdint>
 #include <ctime>
 #include <algorithm>
+#include <immintrin.h>
 
 #include "atom.h"
 #include "comm.h"
@@ -68,6 +70,8 @@ namespace {
    without -mfma). v2du: the same at 8-byte alignment (the deposit's 5 doubles per cell). */
 using wetbridge::v2d;
 typedef double v2du __attribute__((vector_size(16), aligned(8)));
+/* the first 64-byte boundary at or after p (vectors allocated 8 doubles longer): cell lines of 8 doubles */
+double *align64(double *p) { return (double *)(((uintptr_t)p + 63) & ~(uintptr_t)63); }
 double cpu_now() {
   timespec t;
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
@@ -177,7 +181,16 @@ FixWetbridgeGas::FixWetbridgeGas(LAMMPS *lmp, int narg, char **arg)
       }
   dep.assign(5 * (size_t)nc + 8, 0.0);
   spec_build();
-  gath.assign(8 * (size_t)nc, 0.0);
+  for (int d = 0; d < 3; ++d) {   // the lanes of weights_fast: x, y, z (the fourth lane idle)
+    glanes.lo[d] = lo[d]; glanes.ih[d] = ih[d]; glanes.n[d] = d == 0 ? nx : d == 1 ? ny : nz;
+    glanes.ni[d] = (int)glanes.n[d];
+  }
+  glanes.lo[3] = 0.0; glanes.ih[3] = 0.0; glanes.n[3] = 1.0; glanes.ni[3] = 1;
+  glanes.str[0] = 8; glanes.str[1] = 8 * nx; glanes.str[2] = 8 * nx * ny; glanes.str[3] = 0;
+  dep8.assign(5 * (size_t)nc + 8, 0.0);
+  gath.assign(8 * (size_t)nc + 8, 0.0);
+  d8p = align64(dep8.data());
+  g8p = align64(gath.data());
 
   vector_flag = 1; size_vector = NVEC; global_freq = 1; extvector = 0;
   peratom_flag = 1; size_peratom_cols = 3; peratom_freq = 1;
@@ -205,6 +218,8 @@ void FixWetbridgeGas::init() {
 
 /* ---------------- grid helpers ---------------- */
 
+/* trilinear weights w[q] and cells of a point, corner q = a + 2 b + 4 c: cell (i_a, j_b, k_c);
+   cell[q] = 8 (i + nx (j + ny k)), the offset of the cell in the arrays of 8 doubles per cell */
 inline void FixWetbridgeGas::weights(const double *x, int *cell, double *w) const {
   int i0, i1, j0, j1, k0, k1;
   double wx, wy, wz;
@@ -217,17 +232,43 @@ inline void FixWetbridgeGas::weights(const double *x, int *cell, double *w) cons
   const v2d WX = {1.0 - wx, wx};
   const v2d xy0 = WX * (1.0 - wy), xy1 = WX * wy;
   const double wz0 = 1.0 - wz;
-  for (int q = 0; q < 4; ++q) { cell[2 * q] = i0 + r[q]; cell[2 * q + 1] = i1 + r[q]; }
+  for (int q = 0; q < 4; ++q) { cell[2 * q] = 8 * (i0 + r[q]); cell[2 * q + 1] = 8 * (i1 + r[q]); }
   *(v2du *)(w + 0) = xy0 * wz0; *(v2du *)(w + 2) = xy1 * wz0;
   *(v2du *)(w + 4) = xy0 * wz; *(v2du *)(w + 6) = xy1 * wz;
 }
 
-/* cell-centred gradient (central differences; sums to zero over the periodic grid) */
-void FixWetbridgeGas::grad_c(const std::vector<double> &q, int c, double *g) const {
-  g[0] = (q[nbr[0][c]] - q[nbr[1][c]]) * (0.5 * ih[0]);
-  g[1] = (q[nbr[2][c]] - q[nbr[3][c]]) * (0.5 * ih[1]);
-  g[2] = (q[nbr[4][c]] - q[nbr[5][c]]) * (0.5 * ih[2]);
+/* the deposit (4 per cell: V, K, K vx, K vy; then K vz) packed into dep (the allreduced buffer): one
+   array of nc each for V, K, K vx, K vy, K vz, then the totals */
+void FixWetbridgeGas::pack_deposit() {
+  const double *d4 = d8p, *d1 = d8p + 4 * (size_t)nc;
+  double *d5 = dep.data();
+  for (int k = 0; k < 4; ++k)
+    for (int c = 0; c < nc; ++c) d5[(size_t)k * nc + c] = d4[4 * c + k];
+  std::copy(d1, d1 + nc, d5 + 4 * (size_t)nc);
 }
+
+namespace {
+/* f(c, xp, xm, yp, ym, zp, zm) for every cell c in storage order with its six periodic neighbours.
+   Along a row the x neighbours are c + 1, c - 1 except at its two ends, so the row's interior is
+   an affine loop; f touches only its own cell's outputs (ivdep: the compiler vectorises it). f is
+   always inlined (SWEEP_BODY), so it is compiled for the caller's target (AVX2 clone or default). */
+#define SWEEP_BODY __attribute__((always_inline))
+template <class F> inline __attribute__((always_inline)) void sweep(int nx, int ny, int nz, F f) {
+  const int nxy = nx * ny;
+  for (int k = 0; k < nz; ++k) {
+    const int zp = (k + 1 == nz ? -k : 1) * nxy, zm = (k == 0 ? nz - 1 : -1) * nxy;
+    for (int j = 0; j < ny; ++j) {
+      const int yp = (j + 1 == ny ? -j : 1) * nx, ym = (j == 0 ? ny - 1 : -1) * nx;
+      const int row = nx * j + nxy * k, end = row + nx - 1;
+      if (nx == 1) { f(row, row, row, row + yp, row + ym, row + zp, row + zm); continue; }
+      f(row, row + 1, end, row + yp, row + ym, row + zp, row + zm);
+#pragma GCC ivdep
+      for (int c = row + 1; c < end; ++c) f(c, c + 1, c - 1, c + yp, c + ym, c + zp, c + zm);
+      f(end, row, end - 1, end + yp, end + ym, end + zp, end + zm);
+    }
+  }
+}
+}  // namespace
 
 double *FixWetbridgeGas::field(const char *name) {
   if (strcmp(name, "eps") == 0) return eps.data();
@@ -246,20 +287,22 @@ void FixWetbridgeGas::init_gas() {
   double **x = atom->x, **v = atom->v, *radius = atom->radius, *rmass = atom->rmass;
   const int nlocal = atom->nlocal, *mask = atom->mask;
   std::fill(dep.begin(), dep.end(), 0.0);
-  double *vol = dep.data(), *tail = dep.data() + 5 * (size_t)nc;
+  std::fill(dep8.begin(), dep8.end(), 0.0);
+  double *vol = d8p, *tail = dep.data() + 5 * (size_t)nc;   // the volume: first of 4 per cell
   int cell[8]; double w[8];
   for (int i = 0; i < nlocal; ++i) {
     if (!(mask[i] & groupbit)) continue;
     const double Vp = 4.0 / 3.0 * M_PI * radius[i] * radius[i] * radius[i];
     weights(x[i], cell, w);
-    for (int q = 0; q < 8; ++q) vol[5 * cell[q]] += w[q] * Vp;
+    for (int q = 0; q < 8; ++q) vol[cell[q] >> 1] += w[q] * Vp;
     for (int d = 0; d < 3; ++d) tail[d] += rmass[i] * v[i][d];
   }
+  pack_deposit();
   MPI_Allreduce(MPI_IN_PLACE, dep.data(), (int)dep.size(), MPI_DOUBLE, MPI_SUM, world);
   const double Vc = h[0] * h[1] * h[2];
   double gasvol = 0.0;
   for (int c = 0; c < nc; ++c) {
-    eps[c] = 1.0 - vol[5 * c] / Vc;
+    eps[c] = 1.0 - dep[c] / Vc;
     if (!(eps[c] > 0.0)) error->all(FLERR, "fix wetbridge/gas: solids fraction >= 1 in a cell (grid too fine for the particles)");
     gasvol += eps[c] * Vc;
   }
@@ -329,43 +372,121 @@ void FixWetbridgeGas::apply_held() {
 
 /* the particle passes, on vectors V of two (SSE2) or four (AVX2) doubles: the same arithmetic per
    lane in the same order whichever V (bitwise the same results); always inlined, so that the AVX2
-   callers compile them with AVX2 */
+   callers compile them with AVX2. Cell offsets 8 c from weights(): the force's gather (u, grad p')
+   on 8 doubles (one cache line) per cell; the deposit's gather (eps, u) and the deposit (V, K, K vx,
+   K vy; K vz apart) on 4 per cell (offset 4 c: two cells per line, so a particle's x pairs of corners
+   often share one, and a smaller grid footprint; measured on Table 6.2 against 8 per cell: coupling
+   CPU time 7% less for the gather; lines of a cell and its +x neighbour, twice the footprint, 8% more). */
 namespace {
-template <class V> inline __attribute__((always_inline)) V loadu(const double *p) {
-  V x;
-  memcpy(&x, p, sizeof x);
-  return x;
-}
-template <class V> inline __attribute__((always_inline)) void storeu(double *p, const V &x) { memcpy(p, &x, sizeof x); }
-/* out[0 .. N L) = sum over the 8 corners q of w[q] g[stride cell[q] + (0 .. N L)] */
-template <class V, int N>
-inline __attribute__((always_inline)) void gather8(const double *g, int stride, const int *cell, const double *w, double *out) {
+/* unaligned loads and stores as double accesses (a memcpy would be a char access, which may alias
+   anything and makes the compiler reload the particle's data after every deposit store) */
+typedef wetbridge::v4d v4du __attribute__((aligned(8)));
+template <class V> struct Unal;
+template <> struct Unal<v2d> { typedef v2du T; };
+template <> struct Unal<wetbridge::v4d> { typedef v4du T; };
+template <class V> inline __attribute__((always_inline)) V loadu(const double *p) { return *(const typename Unal<V>::T *)p; }
+template <class V> inline __attribute__((always_inline)) void storeu(double *p, const V &x) { *(typename Unal<V>::T *)p = x; }
+/* x in every lane */
+template <class V> V bcast(double x);
+template <> inline __attribute__((always_inline)) v2d bcast<v2d>(double x) { return v2d{x, x}; }
+template <> inline __attribute__((always_inline)) wetbridge::v4d bcast<wetbridge::v4d>(double x) { return wetbridge::v4d{x, x, x, x}; }
+/* (a, b, c, d) in 4 / L vectors, built in registers (through a stack array, the AVX2 load of two
+   SSE2 stores would stall store forwarding) */
+inline __attribute__((always_inline)) void set4(double a, double b, double c, double d, v2d *o) { o[0] = v2d{a, b}; o[1] = v2d{c, d}; }
+inline __attribute__((always_inline)) void set4(double a, double b, double c, double d, wetbridge::v4d *o) { o[0] = wetbridge::v4d{a, b, c, d}; }
+/* out[0 .. N L) = sum over the 8 corners q of w[q] g[(cell[q] >> S) + (0 .. N L)] (S = 1: an array of
+   4 doubles per cell) */
+template <class V, int N, int S>
+inline __attribute__((always_inline)) void gather8(const double *g, const int *cell, const double *w, double *out) {
   const int L = sizeof(V) / sizeof(double);
   V acc[N];
   for (int n = 0; n < N; ++n) acc[n] = V{};
   for (int q = 0; q < 8; ++q) {
-    const V wq = V{} + w[q];
-    const double *gq = g + stride * cell[q];
+    const V wq = bcast<V>(w[q]);
+    const double *gq = g + ((unsigned)cell[q] >> S);   // unsigned: no sign extension (offsets >= 0)
     for (int n = 0; n < N; ++n) acc[n] += wq * loadu<V>(gq + n * L);
   }
   for (int n = 0; n < N; ++n) storeu<V>(out + n * L, acc[n]);
 }
+
+/* {p[0], p[1], p[2], p[2]}: three doubles without reading past them or a masked load (slow on some
+   CPUs; the zero-extending forms of _mm_load_sd also stop valgrind) */
+__attribute__((target("avx2"))) inline __m256d load3(const double *p) {
+  return _mm256_blend_pd(_mm256_castpd128_pd256(_mm_loadu_pd(p)), _mm256_broadcast_sd(p + 2), 0xC);
+}
+
+/* f[k] = K (g[k] - v[k]) - Vp (G[k] + g[3 + k]), k < 3 (u = g[0..2], grad p' = g[3..5]); the AVX2
+   variant with the three components in the lanes of one register (the same operations per lane) */
+inline __attribute__((always_inline)) void held_force(const v2d *, const double *g, const double *v, double K, double Vp,
+                                                      const double *G, double *f) {
+  for (int k = 0; k < 3; ++k) f[k] = K * (g[k] - v[k]) - Vp * (G[k] + g[3 + k]);
+}
+__attribute__((target("avx2"))) inline void held_force(const wetbridge::v4d *, const double *g, const double *v, double K,
+                                                       double Vp, const double *G, double *f) {
+  // three doubles in and out as a pair and a single (AVX masked stores are slow on some CPUs)
+  const __m256d U = _mm256_loadu_pd(g), GP = _mm256_loadu_pd(g + 3);
+  const __m256d Vv = load3(v), Gv = load3(G);
+  const __m256d F = _mm256_sub_pd(_mm256_mul_pd(_mm256_set1_pd(K), _mm256_sub_pd(U, Vv)),
+                                  _mm256_mul_pd(_mm256_set1_pd(Vp), _mm256_add_pd(Gv, GP)));
+  _mm_storeu_pd(f, _mm256_castpd256_pd128(F));
+  _mm_store_sd(f + 2, _mm256_extractf128_pd(F, 1));
+}
+
+/* the trilinear weights of FixWetbridgeGas::weights with the three directions in the lanes of one
+   AVX2 register (the same operations per direction: bitwise the same weights and cells); false
+   for a point more than a period outside the box (the scalar code then wraps it). The SSE2
+   variant (V = v2d) is the scalar code. */
+inline bool weights_fast(const v2d *, const FixWetbridgeGas::GridLanes &, const double *, int *, double *) { return false; }
+__attribute__((target("avx2"))) inline bool weights_fast(const wetbridge::v4d *, const FixWetbridgeGas::GridLanes &g, const double *xi, int *cell, double *w) {
+  const __m256d N = _mm256_loadu_pd(g.n), one = _mm256_set1_pd(1.0);
+  const __m256d X = load3(xi);   // x, y, z, z (the idle lane: (z - 0) 0 - 1/2)
+  // t = (x - lo) / h - 1/2; k = (int)(t + n) - n where t + n > 0, else floor(t) (cic_1d); w1 = t - k
+  const __m256d T = _mm256_sub_pd(_mm256_mul_pd(_mm256_sub_pd(X, _mm256_loadu_pd(g.lo)), _mm256_loadu_pd(g.ih)),
+                                  _mm256_set1_pd(0.5));
+  const __m256d TN = _mm256_add_pd(T, N);
+  const __m256d Kt = _mm256_sub_pd(_mm256_round_pd(TN, _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC), N);
+  const __m256d K = _mm256_blendv_pd(_mm256_floor_pd(T), Kt, _mm256_cmp_pd(TN, _mm256_setzero_pd(), _CMP_GT_OQ));
+  const __m256d W1 = _mm256_sub_pd(T, K), W0 = _mm256_sub_pd(one, W1);
+  const __m128i NI = _mm_loadu_si128((const __m128i *)g.ni), zero = _mm_setzero_si128();
+  __m128i k = _mm256_cvtpd_epi32(K);                                   // integers: exact
+  k = _mm_add_epi32(k, _mm_and_si128(NI, _mm_cmplt_epi32(k, zero)));   // wrap by one period
+  k = _mm_sub_epi32(k, _mm_and_si128(NI, _mm_cmpgt_epi32(k, _mm_sub_epi32(NI, _mm_set1_epi32(1)))));
+  const __m128i out = _mm_or_si128(_mm_cmplt_epi32(k, zero), _mm_cmpgt_epi32(k, _mm_sub_epi32(NI, _mm_set1_epi32(1))));
+  if (!_mm_testz_si128(out, out)) return false;
+  __m128i k1 = _mm_add_epi32(k, _mm_set1_epi32(1));
+  k1 = _mm_andnot_si128(_mm_cmpeq_epi32(k1, NI), k1);                  // k + 1 == n: 0
+  const __m128i S = _mm_loadu_si128((const __m128i *)g.str);           // 4, 4 nx, 4 nx ny, 0
+  const __m256i P = _mm256_set_m128i(_mm_mullo_epi32(k1, S), _mm_mullo_epi32(k, S));   // i0 j0 k0 - i1 j1 k1 -
+  const __m256i C = _mm256_add_epi32(_mm256_add_epi32(_mm256_permutevar8x32_epi32(P, _mm256_setr_epi32(0, 4, 0, 4, 0, 4, 0, 4)),
+                                                      _mm256_permutevar8x32_epi32(P, _mm256_setr_epi32(1, 1, 5, 5, 1, 1, 5, 5))),
+                                     _mm256_permutevar8x32_epi32(P, _mm256_setr_epi32(2, 2, 2, 2, 6, 6, 6, 6)));
+  _mm256_storeu_si256((__m256i *)cell, C);
+  // (WX[a] WY[b]) WZ[c]: {1-wx, wx, 1-wx, wx} {1-wy, 1-wy, wy, wy}, times 1-wz and wz
+  const __m256d A = _mm256_permute4x64_pd(_mm256_unpacklo_pd(W0, W1), 0x44);
+  const __m256d B = _mm256_permute4x64_pd(_mm256_unpackhi_pd(W0, W1), 0x50);
+  const __m256d XY = _mm256_mul_pd(A, B);
+  _mm256_storeu_pd(w, _mm256_mul_pd(XY, _mm256_permute4x64_pd(W0, 0xAA)));
+  _mm256_storeu_pd(w + 4, _mm256_mul_pd(XY, _mm256_permute4x64_pd(W1, 0xAA)));
+  return true;
+}
 }  // namespace
 
 /* per particle: the cell weights (kept for the force pass), eps and u gathered, Re; per block of
-   particles the drag law; per particle K and the deposit of V_p, K, K v on its 8 cells (5 per
-   cell: w V_p, w K, (w K) v) and the totals in tail */
+   particles the drag law; per particle K and the deposit of V_p, K, K v on its 8 cells and the
+   totals in tail */
 template <class V>
 inline __attribute__((always_inline)) void FixWetbridgeGas::deposit_pass(double *tail) {
   const int L = sizeof(V) / sizeof(double);
   double **x = atom->x, **v = atom->v, *radius = atom->radius, *rmass = atom->rmass;
   const int nlocal = atom->nlocal, *mask = atom->mask;
-  double *dc = dep.data();
-  const double *gc4 = gath.data();
+  // V, K, K vx, K vy (4 per cell) | K vz; restrict: the stores do not touch the particles' data
+  double *__restrict d4 = d8p, *__restrict d1 = d8p + 4 * (size_t)nc;
+  const double *gc4 = g8p;
   // blocks of particles: gather and Re per particle, the drag law four particles per AVX2 (simd)
   // or two per SSE2 operation (wetbridge::beetstra_F_batch), then the deposit
   const int B = 128;
   double bphi[B], bRe[B], bF[B];
+  double t0 = tail[0], t1 = tail[1], t2 = tail[2], t3 = tail[3], t4 = tail[4], t5 = tail[5], t6 = tail[6];   // in registers
   for (int i0 = 0; i0 < nlocal; i0 += B) {
     const int nb = std::min(B, nlocal - i0);
     for (int b = 0; b < nb; ++b) {
@@ -373,10 +494,10 @@ inline __attribute__((always_inline)) void FixWetbridgeGas::deposit_pass(double 
       if (!(mask[i] & groupbit)) { bphi[b] = 0.0; bRe[b] = 0.0; continue; }
       int *cell = &wcell[8 * (size_t)i];      // weights kept for the force pass (same positions)
       double *w = &wwt[8 * (size_t)i];
-      weights(x[i], cell, w);
+      if (!weights_fast((const V *)0, glanes, x[i], cell, w)) weights(x[i], cell, w);
       const double *vi = v[i];
       double g[4];                              // eps, ux, uy, uz at the particle
-      gather8<V, 4 / L>(gc4, 4, cell, w, g);
+      gather8<V, 4 / L, 1>(gc4, cell, w, g);
       const double sx = g[1] - vi[0], sy = g[2] - vi[1], sz = g[3] - vi[2];
       const double slip = std::sqrt(sx * sx + sy * sy + sz * sz);
       const double phi = std::min(std::max(1.0 - g[0], 0.0), 0.95);
@@ -387,28 +508,31 @@ inline __attribute__((always_inline)) void FixWetbridgeGas::deposit_pass(double 
     for (int b = 0; b < nb; ++b) {
       const int i = i0 + b;
       if (!(mask[i] & groupbit)) { Kp[i] = 0.0; continue; }
-      const int *cell = &wcell[8 * (size_t)i];
+      const int *cell = &wcell[8 * (size_t)i];   // read from memory once per corner (memory operands)
       const double *w = &wwt[8 * (size_t)i];
-      const double *vi = v[i];
+      const double vx = v[i][0], vy = v[i][1], vz = v[i][2];
       const double d = 2.0 * radius[i], Vp = M_PI / 6.0 * d * d * d;
       const double K = wetbridge::beetstra_K_of_F(bphi[b], d, mu_g, bF[b]);
       Kp[i] = K;
-      // the first 4 of a cell's 5: (w (Vp, K, K, K)) (1, 1, vx, vy), the 5th (w K) vz
-      const double m1[4] = {Vp, K, K, K}, m2[4] = {1.0, 1.0, vi[0], vi[1]};
+      // a cell's 4: (w (Vp, K, K, K)) (1, 1, vx, vy); the 5th (w K) vz
+      V M1[4 / L], M2[4 / L];
+      set4(Vp, K, K, K, M1);
+      set4(1.0, 1.0, vx, vy, M2);
       for (int q = 0; q < 8; ++q) {
-        double *o = dc + 5 * cell[q];
-        const V wq = V{} + w[q];
-        for (int n = 0; n < 4 / L; ++n)
-          storeu<V>(o + n * L, loadu<V>(o + n * L) + (wq * loadu<V>(m1 + n * L)) * loadu<V>(m2 + n * L));
-        o[4] += (w[q] * K) * vi[2];
+        const unsigned cq = (unsigned)cell[q];
+        double *o = d4 + (cq >> 1);
+        const V wq = bcast<V>(w[q]);
+        for (int n = 0; n < 4 / L; ++n) storeu<V>(o + n * L, loadu<V>(o + n * L) + (wq * M1[n]) * M2[n]);
+        d1[cq >> 3] += (w[q] * K) * vz;
       }
       const double m = rmass[i];
-      tail[0] += m; tail[1] += Vp;
-      tail[2] += m * vi[0]; tail[3] += m * vi[1]; tail[4] += m * vi[2];
-      tail[5] += m * std::sqrt(vi[0] * vi[0] + vi[1] * vi[1] + vi[2] * vi[2]);
-      tail[6] += 1.0;
+      t0 += m; t1 += Vp;
+      t2 += m * vx; t3 += m * vy; t4 += m * vz;
+      t5 += m * std::sqrt(vx * vx + vy * vy + vz * vz);
+      t6 += 1.0;
     }
   }
+  tail[0] = t0; tail[1] = t1; tail[2] = t2; tail[3] = t3; tail[4] = t4; tail[5] = t5; tail[6] = t6;
 }
 __attribute__((target("avx2"))) void FixWetbridgeGas::deposit_pass_avx2(double *tail) { deposit_pass<wetbridge::v4d>(tail); }
 
@@ -419,13 +543,15 @@ inline __attribute__((always_inline)) void FixWetbridgeGas::force_pass() {
   const int L = sizeof(V) / sizeof(double);
   double **v = atom->v, *radius = atom->radius;
   const int nlocal = atom->nlocal, *mask = atom->mask;
-  const double *gc8 = gath.data();
+  const double *g8 = g8p;                     // ux, uy, uz, gpx, gpy, gpz per cell
   for (int i = 0; i < nlocal; ++i) {
     if (!(mask[i] & groupbit)) { fheld[i][0] = fheld[i][1] = fheld[i][2] = 0.0; continue; }
     const double d = 2.0 * radius[i], Vp = M_PI / 6.0 * d * d * d;
     double g[8];                                // ux, uy, uz, gpx, gpy, gpz (, 2 unused)
-    gather8<V, (6 + L - 1) / L>(gc8, 8, &wcell[8 * (size_t)i], &wwt[8 * (size_t)i], g);
-    for (int k = 0; k < 3; ++k) fheld[i][k] = Kp[i] * (g[k] - v[i][k]) - Vp * (G[k] + g[3 + k]);
+    const int *cell = &wcell[8 * (size_t)i];
+    const double *w = &wwt[8 * (size_t)i];
+    gather8<V, (6 + L - 1) / L, 0>(g8, cell, w, g);
+    held_force((const V *)0, g, v[i], Kp[i], Vp, G, fheld[i]);
   }
 }
 __attribute__((target("avx2"))) void FixWetbridgeGas::force_pass_avx2() { force_pass<wetbridge::v4d>(); }
@@ -438,9 +564,12 @@ void FixWetbridgeGas::couple() {
   std::fill(dep.begin(), dep.end(), 0.0);
   // per cell interleaved (one cache line per cell visit): deposit V, K, K v; gathered eps, u
   double *dc = dep.data(), *tail = dc + 5 * (size_t)nc;
-  double *gc4 = gath.data();
+  double *gc4 = g8p;
+  // eps, u: 4 per cell (two cells per cache line: a particle's x pairs of corners often share one)
   for (int c = 0; c < nc; ++c) { gc4[4 * c] = eps[c]; gc4[4 * c + 1] = u[0][c]; gc4[4 * c + 2] = u[1][c]; gc4[4 * c + 3] = u[2][c]; }
+  std::fill(dep8.begin(), dep8.end(), 0.0);
   if (simd) deposit_pass_avx2(tail); else deposit_pass<v2d>(tail);
+  pack_deposit();
   MPI_Allreduce(MPI_IN_PLACE, dep.data(), (int)dep.size(), MPI_DOUBLE, MPI_SUM, world);
   const double t1 = cpu_now();
 
@@ -462,9 +591,9 @@ void FixWetbridgeGas::couple() {
   const double t2 = cpu_now();
 
   // forces on the particles from the new gas field, held for the next couple_every steps
-  double *gc8 = gath.data();
+  double *g8 = g8p;
   for (int c = 0; c < nc; ++c)
-    for (int k = 0; k < 3; ++k) { gc8[8 * c + k] = u[k][c]; gc8[8 * c + 3 + k] = gpd[k][c]; }
+    for (int k = 0; k < 3; ++k) { g8[8 * c + k] = u[k][c]; g8[8 * c + 3 + k] = gpd[k][c]; }
   if (simd) force_pass_avx2(); else force_pass<v2d>();
   const double t3 = cpu_now();
   cpu_cpl += (t1 - t0) + (t3 - t2);
@@ -490,16 +619,22 @@ void FixWetbridgeGas::couple() {
   vec[20] = (double)nsteps;
 }
 
-/* one gas step of dt_g from the deposit in dep (volume, K, K v per cell) */
+/* one gas step of dt_g from the deposit in dep (volume, K, K v per cell). The cell loops are sweeps
+   (each cell on its own, the same arithmetic as cell by cell: vectorised by the compiler, AVX2 where
+   the CPU has it); sums over the cells stay scalar loops in cell order. */
+__attribute__((target_clones("avx2", "default")))
 void FixWetbridgeGas::gas_step(double vol_p, double mass_p) {
   const double dt = couple_every * update->dt;
   const double Vc = h[0] * h[1] * h[2];
-  const double *dc = dep.data();   // per cell: V, K, K vx, K vy, K vz (sums over the particles)
+  // per cell (sums over the particles), one array each: V, K, K vx, K vy, K vz
+  const double *dV = dep.data(), *dK = dV + nc, *dKv0 = dV + 2 * (size_t)nc, *dKv1 = dV + 3 * (size_t)nc,
+               *dKv2 = dV + 4 * (size_t)nc;
+  double *en = epsn.data(), *eo = eps.data(), *ac = acoef.data(), *bc = bcoef.data();
   double gasvol = 0.0;
   for (int c = 0; c < nc; ++c) {
-    epsn[c] = 1.0 - dc[5 * c] / Vc;
-    if (!(epsn[c] > 0.0)) error->one(FLERR, "fix wetbridge/gas: solids fraction >= 1 in a cell (grid too fine for the particles)");
-    gasvol += epsn[c] * Vc;
+    en[c] = 1.0 - dV[c] / Vc;
+    if (!(en[c] > 0.0)) error->one(FLERR, "fix wetbridge/gas: solids fraction >= 1 in a cell (grid too fine for the particles)");
+    gasvol += en[c] * Vc;
   }
   if (balance) {
     // mean pressure gradient carrying the weight of gas + particles: -G (V_gas + V_p) + g (rho_g V_gas + m_p) = 0
@@ -508,134 +643,134 @@ void FixWetbridgeGas::gas_step(double vol_p, double mass_p) {
   } else {
     for (int d = 0; d < 3; ++d) G[d] = gfix[d];
   }
-  const double idt = 1.0 / dt, iVc = 1.0 / Vc;
+  const double idt = 1.0 / dt, iVc = 1.0 / Vc, rho = rho_g, mu = mu_g;
   // predictor with the old pressure: a u* = rho eps u / dt - adv + visc + eps'(rho g - G - grad p') + K v / V
   for (int c = 0; c < nc; ++c) {
-    acoef[c] = rho_g * epsn[c] * idt + dc[5 * c + 1] * iVc;
-    bcoef[c] = epsn[c] / acoef[c];   // eps'/a: the pressure-gradient response of the cell
+    ac[c] = rho * en[c] * idt + dK[c] * iVc;
+    bc[c] = en[c] / ac[c];   // eps'/a: the pressure-gradient response of the cell
   }
-  double gc[3];
-  const double ih2[3] = {ih[0] * ih[0], ih[1] * ih[1], ih[2] * ih[2]};
-  for (int c = 0; c < nc; ++c) {
-    gc[0] = gpd[0][c]; gc[1] = gpd[1][c]; gc[2] = gpd[2][c];   // grad p' of the old pressure
-    int cp[3], cm[3];
-    double Fpp[3], Fpm[3], Fmp[3], Fmm[3], ep[3], em[3];       // per face direction, for the 3 components
-    for (int e = 0; e < 3; ++e) {
-      cp[e] = nbr[2 * e][c]; cm[e] = nbr[2 * e + 1][c];
-      const double Fp = flux[e][c], Fm = flux[e][cm[e]];
-      Fpp[e] = std::max(Fp, 0.0); Fpm[e] = std::min(Fp, 0.0); Fmp[e] = std::max(Fm, 0.0); Fmm[e] = std::min(Fm, 0.0);
-      ep[e] = 0.5 * (epsn[c] + epsn[cp[e]]); em[e] = 0.5 * (epsn[c] + epsn[cm[e]]);
-    }
+  const double ihx = ih[0], ihy = ih[1], ihz = ih[2];
+  const double ih2x = ihx * ihx, ih2y = ihy * ihy, ih2z = ihz * ihz;
+  const double s0 = rho * grav[0] - G[0], s1 = rho * grav[1] - G[1], s2 = rho * grav[2] - G[2];
+  const double *u0 = u[0].data(), *u1 = u[1].data(), *u2 = u[2].data();
+  const double *g0 = gpd[0].data(), *g1 = gpd[1].data(), *g2 = gpd[2].data();   // grad p' of the old pressure
+  double *f0 = flux[0].data(), *f1 = flux[1].data(), *f2 = flux[2].data();
+  double *us0 = ustar[0].data(), *us1 = ustar[1].data(), *us2 = ustar[2].data();
+  sweep(nx, ny, nz, [=](int c, int xp, int xm, int yp, int ym, int zp, int zm) SWEEP_BODY {
+    // per face direction e: the upwind split of the face fluxes and the face void fractions
+    const double Fx = f0[c], Fxm = f0[xm], Fy = f1[c], Fym = f1[ym], Fz = f2[c], Fzm = f2[zm];
+    const double Fpp[3] = {std::max(Fx, 0.0), std::max(Fy, 0.0), std::max(Fz, 0.0)};
+    const double Fpm[3] = {std::min(Fx, 0.0), std::min(Fy, 0.0), std::min(Fz, 0.0)};
+    const double Fmp[3] = {std::max(Fxm, 0.0), std::max(Fym, 0.0), std::max(Fzm, 0.0)};
+    const double Fmm[3] = {std::min(Fxm, 0.0), std::min(Fym, 0.0), std::min(Fzm, 0.0)};
+    const double ep[3] = {0.5 * (en[c] + en[xp]), 0.5 * (en[c] + en[yp]), 0.5 * (en[c] + en[zp])};
+    const double em[3] = {0.5 * (en[c] + en[xm]), 0.5 * (en[c] + en[ym]), 0.5 * (en[c] + en[zm])};
+    const double ihe[3] = {ihx, ihy, ihz}, ih2e[3] = {ih2x, ih2y, ih2z};
+    const int cp[3] = {xp, yp, zp}, cm[3] = {xm, ym, zm};
+    const double *ud[3] = {u0, u1, u2};
+    const double gc[3] = {g0[c], g1[c], g2[c]}, src[3] = {s0, s1, s2}, kv[3] = {dKv0[c], dKv1[c], dKv2[c]};
+    double *usd[3] = {us0, us1, us2};
+#pragma GCC unroll 3
     for (int d = 0; d < 3; ++d) {
-      const double *ud = u[d].data();
-      const double uc = ud[c];
+      const double uc = ud[d][c];
       double adv = 0.0, vis = 0.0;
+#pragma GCC unroll 3
       for (int e = 0; e < 3; ++e) {
         // first-order upwind without a branch: max(F, 0) u_upstream-of-+ + min(F, 0) u_other
-        const double up = ud[cp[e]], um = ud[cm[e]];
-        adv += rho_g * ((Fpp[e] * uc + Fpm[e] * up) - (Fmp[e] * um + Fmm[e] * uc)) * ih[e];
-        vis += mu_g * (ep[e] * (up - uc) - em[e] * (uc - um)) * ih2[e];
+        const double up = ud[d][cp[e]], um = ud[d][cm[e]];
+        adv += rho * ((Fpp[e] * uc + Fpm[e] * up) - (Fmp[e] * um + Fmm[e] * uc)) * ihe[e];
+        vis += mu * (ep[e] * (up - uc) - em[e] * (uc - um)) * ih2e[e];
       }
-      const double rhs = rho_g * eps[c] * uc * idt - adv + vis + epsn[c] * (rho_g * grav[d] - G[d] - gc[d]) + dc[5 * c + 2 + d] * iVc;
-      ustar[d][c] = rhs / acoef[c];
+      // epsn (rho g - G - grad p') with rho g - G first, as the cell-by-cell code
+      const double rhs = rho * eo[c] * uc * idt - adv + vis + en[c] * (src[d] - gc[d]) + kv[d] * iVc;
+      usd[d][c] = rhs / ac[c];
     }
-  }
+  });
   // face velocities (pressure-weighted interpolation), Poisson coefficients and right-hand side
-  for (int d = 0; d < 3; ++d) {
-    for (int c = 0; c < nc; ++c) {
-      const int cp = nbr[2 * d][c];
-      const double bc = bcoef[c], bp = bcoef[cp], bf = 0.5 * (bc + bp);
-      const double Uf = 0.5 * (ustar[d][c] + bc * gpd[d][c] + ustar[d][cp] + bp * gpd[d][cp]) - bf * (p[cp] - p[c]) * ih[d];
-      const double ef = 0.5 * (epsn[c] + epsn[cp]);
-      flux[d][c] = ef * Uf;           // predicted eps U on the face (corrected below)
-      cf[d][c] = ef * bf / (h[d] * h[d]);
+  const double *pp = p.data();
+  double *c0 = cf[0].data(), *c1 = cf[1].data(), *c2 = cf[2].data();
+  const double hh0 = h[0] * h[0], hh1 = h[1] * h[1], hh2 = h[2] * h[2];
+  sweep(nx, ny, nz, [=](int c, int xp, int, int yp, int, int zp, int) SWEEP_BODY {
+    const int cp[3] = {xp, yp, zp};
+    const double *usd[3] = {us0, us1, us2}, *gd[3] = {g0, g1, g2}, ihe[3] = {ihx, ihy, ihz}, hhe[3] = {hh0, hh1, hh2};
+    double *fd[3] = {f0, f1, f2}, *cd[3] = {c0, c1, c2};
+    for (int d = 0; d < 3; ++d) {
+      const int q = cp[d];
+      const double b0 = bc[c], bp = bc[q], bf = 0.5 * (b0 + bp);
+      const double Uf = 0.5 * (usd[d][c] + b0 * gd[d][c] + usd[d][q] + bp * gd[d][q]) - bf * (pp[q] - pp[c]) * ihe[d];
+      const double ef = 0.5 * (en[c] + en[q]);
+      fd[d][c] = ef * Uf;           // predicted eps U on the face (corrected below)
+      cd[d][c] = ef * bf / hhe[d];
     }
-  }
+  });
   // b = div(eps U*) + (eps' - eps)/dt; solve A dp = -b, A = -div(eps b grad) (SPD on mean-free fields)
-  double bmean = 0.0;
-  for (int c = 0; c < nc; ++c) {
+  double *bv = bvec.data();
+  sweep(nx, ny, nz, [=](int c, int, int xm, int, int ym, int, int zm) SWEEP_BODY {
     double div = 0.0;
-    for (int d = 0; d < 3; ++d) div += (flux[d][c] - flux[d][nbr[2 * d + 1][c]]) * ih[d];
-    bvec[c] = -(div + (epsn[c] - eps[c]) * idt);
-    bmean += bvec[c];
-  }
+    div += (f0[c] - f0[xm]) * ihx; div += (f1[c] - f1[ym]) * ihy; div += (f2[c] - f2[zm]) * ihz;
+    bv[c] = -(div + (en[c] - eo[c]) * idt);
+  });
+  double bmean = 0.0;
+  for (int c = 0; c < nc; ++c) bmean += bv[c];
   bmean /= nc;
-  for (int c = 0; c < nc; ++c) bvec[c] -= bmean;
+  for (int c = 0; c < nc; ++c) bv[c] -= bmean;
   cg_last = cg_solve(dt);
   // corrections
+  const double *dpp = dp.data();
   double pm = 0.0;
-  for (int c = 0; c < nc; ++c) pm += p[c] + dp[c];
+  for (int c = 0; c < nc; ++c) pm += pp[c] + dpp[c];
   pm /= nc;
-  for (int d = 0; d < 3; ++d)
-    for (int c = 0; c < nc; ++c) {
-      const int cp = nbr[2 * d][c];
-      const double bf = 0.5 * (bcoef[c] + bcoef[cp]);
-      const double ef = 0.5 * (epsn[c] + epsn[cp]);
-      flux[d][c] -= ef * bf * (dp[cp] - dp[c]) * ih[d];
+  double *uu0 = u[0].data(), *uu1 = u[1].data(), *uu2 = u[2].data();
+  sweep(nx, ny, nz, [=](int c, int xp, int xm, int yp, int ym, int zp, int zm) SWEEP_BODY {
+    const int cp[3] = {xp, yp, zp};
+    double *fd[3] = {f0, f1, f2};
+    const double ihe[3] = {ihx, ihy, ihz};
+    for (int d = 0; d < 3; ++d) {
+      const int q = cp[d];
+      const double bf = 0.5 * (bc[c] + bc[q]);
+      const double ef = 0.5 * (en[c] + en[q]);
+      fd[d][c] -= ef * bf * (dpp[q] - dpp[c]) * ihe[d];
     }
-  for (int c = 0; c < nc; ++c) {
-    grad_c(dp, c, gc);
-    const double bc = bcoef[c];
-    for (int d = 0; d < 3; ++d) u[d][c] = ustar[d][c] - bc * gc[d];
-  }
+    // u = u* - (eps'/a) grad dp (cell-centred gradient, grad_c)
+    const double b0 = bc[c];
+    uu0[c] = us0[c] - b0 * ((dpp[xp] - dpp[xm]) * (0.5 * ihx));
+    uu1[c] = us1[c] - b0 * ((dpp[yp] - dpp[ym]) * (0.5 * ihy));
+    uu2[c] = us2[c] - b0 * ((dpp[zp] - dpp[zm]) * (0.5 * ihz));
+  });
   // continuity residual after the projection: max |div(eps U) + (eps' - eps)/dt| dt (a void fraction)
-  double res = 0.0;
-  for (int c = 0; c < nc; ++c) {
+  double *rr = qv.data();
+  sweep(nx, ny, nz, [=](int c, int, int xm, int, int ym, int, int zm) SWEEP_BODY {
     double div = 0.0;
-    for (int d = 0; d < 3; ++d) div += (flux[d][c] - flux[d][nbr[2 * d + 1][c]]) * ih[d];
-    res = std::max(res, std::fabs(div + (epsn[c] - eps[c]) * idt));
-  }
+    div += (f0[c] - f0[xm]) * ihx; div += (f1[c] - f1[ym]) * ihy; div += (f2[c] - f2[zm]) * ihz;
+    rr[c] = std::fabs(div + (en[c] - eo[c]) * idt);
+  });
+  double res = 0.0;
+  for (int c = 0; c < nc; ++c) res = std::max(res, rr[c]);
   vec[19] = res * dt;
-  for (int c = 0; c < nc; ++c) p[c] += dp[c] - pm;
-  for (int c = 0; c < nc; ++c) {
-    grad_c(p, c, gc);
-    for (int d = 0; d < 3; ++d) gpd[d][c] = gc[d];
-    eps[c] = epsn[c];
-  }
+  double *pw = p.data();
+  for (int c = 0; c < nc; ++c) pw[c] += dpp[c] - pm;
+  double *gw0 = gpd[0].data(), *gw1 = gpd[1].data(), *gw2 = gpd[2].data();
+  sweep(nx, ny, nz, [=](int c, int xp, int xm, int yp, int ym, int zp, int zm) SWEEP_BODY {
+    gw0[c] = (pw[xp] - pw[xm]) * (0.5 * ihx);
+    gw1[c] = (pw[yp] - pw[ym]) * (0.5 * ihy);
+    gw2[c] = (pw[zp] - pw[zm]) * (0.5 * ihz);
+    eo[c] = en[c];
+  });
 }
 
-/* y = A x, A x = sum over the faces of cell c of cf (x_c - x_nb) (rows of constant (j, k) contiguous
-   in x); returns x . y */
+/* y = A x, A x = sum over the faces of cell c of cf (x_c - x_nb), in the order +x, -x, +y, -y, +z, -z
+   (a sweep: vectorised, AVX2 where the CPU has it); returns x . y, summed in cell order */
+__attribute__((target_clones("avx2", "default")))
 double FixWetbridgeGas::apply_A(const std::vector<double> &xv, std::vector<double> &yv) const {
+  const double *x = xv.data(), *c0 = cf[0].data(), *c1 = cf[1].data(), *c2 = cf[2].data();
+  double *y = yv.data();
+  sweep(nx, ny, nz, [=](int c, int xp, int xm, int yp, int ym, int zp, int zm) SWEEP_BODY {
+    const double xc = x[c];
+    y[c] = c0[c] * (xc - x[xp]) + c0[xm] * (xc - x[xm]) + c1[c] * (xc - x[yp]) + c1[ym] * (xc - x[ym]) +
+           c2[c] * (xc - x[zp]) + c2[zm] * (xc - x[zm]);
+  });
   double dot = 0.0;
-  const int nxy = nx * ny;
-  for (int k = 0; k < nz; ++k) {
-    const int kp = k + 1 == nz ? 0 : k + 1, km = k == 0 ? nz - 1 : k - 1;
-    for (int j = 0; j < ny; ++j) {
-      const int jp = j + 1 == ny ? 0 : j + 1, jm = j == 0 ? ny - 1 : j - 1;
-      const int row = nx * j + nxy * k;
-      const double *x0 = &xv[row], *xjp = &xv[nx * jp + nxy * k], *xjm = &xv[nx * jm + nxy * k];
-      const double *xkp = &xv[nx * j + nxy * kp], *xkm = &xv[nx * j + nxy * km];
-      const double *cx = &cf[0][row], *cy = &cf[1][row], *cym = &cf[1][nx * jm + nxy * k];
-      const double *cz = &cf[2][row], *czm = &cf[2][nx * j + nxy * km];
-      double *y = &yv[row];
-      // the row's interior (i - 1, i + 1 inside it) two cells per SSE2 operation, the same
-      // arithmetic per lane; the wrapping end cells and an odd remainder one by one; the dot
-      // product after it in cell order (a vectorised reduction would sum in another order)
-      auto cell = [=](int i, int ip, int im) {
-        const double xc = x0[i];
-        y[i] = cx[i] * (xc - x0[ip]) + cx[im] * (xc - x0[im]) + cy[i] * (xc - xjp[i]) +
-               cym[i] * (xc - xjm[i]) + cz[i] * (xc - xkp[i]) + czm[i] * (xc - xkm[i]);
-      };
-      if (nx == 1) cell(0, 0, 0);
-      else {
-        cell(0, 1, nx - 1);
-        int i = 1;
-        for (; i + 1 < nx - 1; i += 2) {
-          const v2d xc = *(const v2du *)(x0 + i);
-          *(v2du *)(y + i) = *(const v2du *)(cx + i) * (xc - *(const v2du *)(x0 + i + 1)) +
-                             *(const v2du *)(cx + i - 1) * (xc - *(const v2du *)(x0 + i - 1)) +
-                             *(const v2du *)(cy + i) * (xc - *(const v2du *)(xjp + i)) +
-                             *(const v2du *)(cym + i) * (xc - *(const v2du *)(xjm + i)) +
-                             *(const v2du *)(cz + i) * (xc - *(const v2du *)(xkp + i)) +
-                             *(const v2du *)(czm + i) * (xc - *(const v2du *)(xkm + i));
-        }
-        for (; i < nx - 1; ++i) cell(i, i + 1, i - 1);
-        cell(nx - 1, 0, nx - 2);
-      }
-      for (int i = 0; i < nx; ++i) dot += x0[i] * y[i];
-    }
-  }
+  for (int c = 0; c < nc; ++c) dot += x[c] * y[c];
   return dot;
 }
 
@@ -714,9 +849,8 @@ void FixWetbridgeGas::spec_build() {
     for (int inv = 0; inv < 2; ++inv)
       for (int sn = 0; sn < 2; ++sn) {
         const int mb = sn ? S.nsin : S.ncos, mo = sn ? S.ncos : 0;
-        std::vector<double> &P = S.P[inv][sn], &P2 = S.P2[inv][sn];
+        std::vector<double> &P = S.P[inv][sn];
         P.assign((size_t)mb * mb, 0.0);
-        P2.assign(2 * (size_t)mb * mb, 0.0);
         for (int j = 0; j < mb; ++j)
           for (int k = 0; k < mb; ++k) {
             // forward: mode mo + k from folded entry j; inverse: folded entry k from mode mo + j
@@ -724,7 +858,6 @@ void FixWetbridgeGas::spec_build() {
             const int pt = sn ? r + 1 : jcos(r);
             const size_t e = (size_t)j * mb + k;
             P[e] = Q[(size_t)mode * m + pt];
-            P2[2 * e] = P2[2 * e + 1] = P[e];
           }
       }
   };
@@ -742,6 +875,13 @@ void FixWetbridgeGas::spec_build() {
   sscale.assign(salpha.size(), 0.0);
   sw.assign(nc, 0.0);
   sline.assign(std::max(nx, std::max(ny, nz)), 0.0);
+  {
+    const int n[3] = {nx, ny, nz}, strd[3] = {1, nx, nx * ny};
+    const int L = strd[st], m = n[st];
+    slane.assign(7 * (size_t)L, 0.0);
+    sspecial.assign(L, 0);
+    skept.assign((size_t)L * m, 0.0);
+  }
 }
 
 /* per coupling: the mean face coefficients and, per mode pair, alpha, alpha / c and 1 / (1 - alpha^n_t) */
@@ -775,6 +915,7 @@ void FixWetbridgeGas::spec_setup() {
 /* y = Q x along direction d (a or b; Q n_d x n_d, modes cos-type first), or Q^T x (the inverse):
    fold the line, then the cos and the sin block (forward); the blocks, then unfold (inverse). Each
    output of a block is summed over its inputs in order from 0.0, whichever path. */
+__attribute__((target_clones("avx2", "default")))   // the fold loops vectorised
 void FixWetbridgeGas::spec_transform(int d, bool inverse, const double *x, double *y) const {
   const int n[3] = {nx, ny, nz};
   const int m = n[d];
@@ -800,12 +941,12 @@ void FixWetbridgeGas::spec_transform(int d, bool inverse, const double *x, doubl
         for (int l = 0; l < L; ++l) rc[l] = xa[l];
       }
     }
-    spec_blocks(d, S.P[0][0].data(), S.P2[0][0].data(), S.ncos, 0, r, y);
-    if (S.nsin) spec_blocks(d, S.P[0][1].data(), S.P2[0][1].data(), S.nsin, S.ncos, r, y);
+    spec_blocks(d, S.P[0][0].data(), S.ncos, 0, r, y);
+    if (S.nsin) spec_blocks(d, S.P[0][1].data(), S.nsin, S.ncos, r, y);
     return;
   }
-  spec_blocks(d, S.P[iv][0].data(), S.P2[iv][0].data(), S.ncos, 0, x, r);
-  if (S.nsin) spec_blocks(d, S.P[iv][1].data(), S.P2[iv][1].data(), S.nsin, S.ncos, x, r);
+  spec_blocks(d, S.P[iv][0].data(), S.ncos, 0, x, r);
+  if (S.nsin) spec_blocks(d, S.P[iv][1].data(), S.nsin, S.ncos, x, r);
   for (int o = 0; o < outer; ++o) {
     const double *ro = r + (size_t)o * m * L;
     double *yo = y + (size_t)o * m * L;
@@ -824,36 +965,33 @@ void FixWetbridgeGas::spec_transform(int d, bool inverse, const double *x, doubl
 }
 
 /* one dense block on every line along d: y[off + k] = sum_{j < mb} P[j * mb + k] x[off + j] (line
-   entries at stride L). P2: the same with each entry twice (an SSE2 broadcast by one load). */
-void FixWetbridgeGas::spec_blocks(int d, const double *P, const double *P2, int mb, int off, const double *x,
-                                  double *y) const {
-  const int n[3] = {nx, ny, nz};
-  const int m = n[d];
-  const int L = d == 0 ? 1 : d == 1 ? nx : nx * ny;
-  const int outer = nc / (m * L);
-  if (d == 0) {
-    // rows: y[k], two k per SSE2 lane pair, eight (then two) k per block held in registers
+   entries at stride L), each output summed over j in order from 0.0; on vectors of two (SSE2) or
+   four (AVX2, where the CPU has it) doubles, the same arithmetic per lane (bitwise the same). */
+namespace {
+template <class V>
+inline __attribute__((always_inline)) void spec_blocks_t(int m, int L, int outer, const double *P, int mb, int off,
+                                                         const double *x, double *y) {
+  const int W = sizeof(V) / sizeof(double);
+  if (L == 1) {
+    // rows: y[k], W k per vector, 4 W (then W) k per block held in registers
     for (int o = 0; o < outer; ++o) {
       const double *xr = x + (size_t)o * m + off;
       double *yr = y + (size_t)o * m + off;
       int k = 0;
-      for (; k + 8 <= mb; k += 8) {
-        v2d a0 = {0.0, 0.0}, a1 = a0, a2 = a0, a3 = a0;
+      for (; k + 4 * W <= mb; k += 4 * W) {
+        V a0 = V{}, a1 = a0, a2 = a0, a3 = a0;
         for (int j = 0; j < mb; ++j) {
-          const v2d xb = {xr[j], xr[j]};
+          const V xb = bcast<V>(xr[j]);
           const double *pj = P + (size_t)j * mb + k;
-          a0 += *(const v2du *)(pj) * xb; a1 += *(const v2du *)(pj + 2) * xb;
-          a2 += *(const v2du *)(pj + 4) * xb; a3 += *(const v2du *)(pj + 6) * xb;
+          a0 += loadu<V>(pj) * xb; a1 += loadu<V>(pj + W) * xb;
+          a2 += loadu<V>(pj + 2 * W) * xb; a3 += loadu<V>(pj + 3 * W) * xb;
         }
-        *(v2du *)(yr + k) = a0; *(v2du *)(yr + k + 2) = a1; *(v2du *)(yr + k + 4) = a2; *(v2du *)(yr + k + 6) = a3;
+        storeu<V>(yr + k, a0); storeu<V>(yr + k + W, a1); storeu<V>(yr + k + 2 * W, a2); storeu<V>(yr + k + 3 * W, a3);
       }
-      for (; k + 2 <= mb; k += 2) {
-        v2d a0 = {0.0, 0.0};
-        for (int j = 0; j < mb; ++j) {
-          const v2d xb = {xr[j], xr[j]};
-          a0 += *(const v2du *)(P + (size_t)j * mb + k) * xb;
-        }
-        *(v2du *)(yr + k) = a0;
+      for (; k + W <= mb; k += W) {
+        V a0 = V{};
+        for (int j = 0; j < mb; ++j) a0 += loadu<V>(P + (size_t)j * mb + k) * bcast<V>(xr[j]);
+        storeu<V>(yr + k, a0);
       }
       for (; k < mb; ++k) {
         double s = 0.0;
@@ -863,23 +1001,23 @@ void FixWetbridgeGas::spec_blocks(int d, const double *P, const double *P2, int 
     }
     return;
   }
-  // lines across contiguous lanes: y[o][k][l] = sum_j P[j][k] x[o][j][l]; 4 k x 2 lanes per block
+  // lines across contiguous lanes: y[o][k][l] = sum_j P[j][k] x[o][j][l]; 4 k x W lanes per block
   for (int o = 0; o < outer; ++o) {
     const double *xo = x + ((size_t)o * m + off) * L;
     double *yo = y + ((size_t)o * m + off) * L;
     int k = 0;
     for (; k + 4 <= mb; k += 4) {
       int l = 0;
-      for (; l + 2 <= L; l += 2) {
-        v2d a0 = {0.0, 0.0}, a1 = a0, a2 = a0, a3 = a0;
+      for (; l + W <= L; l += W) {
+        V a0 = V{}, a1 = a0, a2 = a0, a3 = a0;
         for (int j = 0; j < mb; ++j) {
-          const v2d xv = *(const v2du *)(xo + (size_t)j * L + l);
-          const double *pj = P2 + 2 * ((size_t)j * mb + k);
-          a0 += *(const v2du *)(pj) * xv; a1 += *(const v2du *)(pj + 2) * xv;
-          a2 += *(const v2du *)(pj + 4) * xv; a3 += *(const v2du *)(pj + 6) * xv;
+          const V xv = loadu<V>(xo + (size_t)j * L + l);
+          const double *pj = P + (size_t)j * mb + k;
+          a0 += bcast<V>(pj[0]) * xv; a1 += bcast<V>(pj[1]) * xv;
+          a2 += bcast<V>(pj[2]) * xv; a3 += bcast<V>(pj[3]) * xv;
         }
-        *(v2du *)(yo + (size_t)k * L + l) = a0; *(v2du *)(yo + (size_t)(k + 1) * L + l) = a1;
-        *(v2du *)(yo + (size_t)(k + 2) * L + l) = a2; *(v2du *)(yo + (size_t)(k + 3) * L + l) = a3;
+        storeu<V>(yo + (size_t)k * L + l, a0); storeu<V>(yo + (size_t)(k + 1) * L + l, a1);
+        storeu<V>(yo + (size_t)(k + 2) * L + l, a2); storeu<V>(yo + (size_t)(k + 3) * L + l, a3);
       }
       for (; l < L; ++l)
         for (int kk = k; kk < k + 4; ++kk) {
@@ -899,56 +1037,129 @@ void FixWetbridgeGas::spec_blocks(int d, const double *P, const double *P2, int 
     }
   }
 }
+__attribute__((target("avx2"))) void spec_blocks_avx2(int m, int L, int outer, const double *P, int mb, int off,
+                                                      const double *x, double *y) {
+  spec_blocks_t<wetbridge::v4d>(m, L, outer, P, mb, off, x, y);
+}
+}  // namespace
+
+void FixWetbridgeGas::spec_blocks(int d, const double *P, int mb, int off, const double *x, double *y) const {
+  const int n[3] = {nx, ny, nz};
+  const int m = n[d];
+  const int L = d == 0 ? 1 : d == 1 ? nx : nx * ny;
+  const int outer = nc / (m * L);
+  if (wetbridge::cpu_has_avx2()) spec_blocks_avx2(m, L, outer, P, mb, off, x, y);
+  else spec_blocks_t<v2d>(m, L, outer, P, mb, off, x, y);
+}
 
 /* z = A0^+ r (z may not alias r) */
 void FixWetbridgeGas::spec_apply(const double *r, double *z) {
-  const int n[3] = {nx, ny, nz};
   double *w = sw.data();
   // forward along a then b (r -> w -> z), the line solves in z, back along b then a (z -> w -> z)
   spec_transform(sa, false, r, w);
   spec_transform(sb, false, w, z);
+  spec_lines(z);
+  spec_transform(sb, true, z, w);
+  spec_transform(sa, true, w, z);
+}
+
+/* the periodic line solves along t of every mode pair, in z. Lines side by side (L > 1 lanes, t
+   not x) run as vectors across the lanes (the same operations per lane in the same order as one
+   line at a time); the null-space pair and pairs without coupling along t one by one. */
+__attribute__((target_clones("avx2", "default")))
+void FixWetbridgeGas::spec_lines(double *z) {
+  const int n[3] = {nx, ny, nz};
   const int m = n[st];
   const int strd[3] = {1, nx, nx * ny};
   const int L = strd[st] == 1 ? 1 : strd[st];        // lanes side by side (t = x: one lane per line)
   const int outer = nc / (m * L);
-  // mode pair of lane l in block o: (ka, kb) from the cell index of (o, 0, l)
-  for (int o = 0; o < outer; ++o) {
-    double *blk = z + (size_t)o * m * L;
-    for (int l = 0; l < L; ++l) {
-      const int c = (int)((size_t)o * m * L + l);
-      const int idx[3] = {c % nx, (c / nx) % ny, c / (nx * ny)};
-      const size_t mI = idx[sa] + (size_t)n[sa] * idx[sb];
-      const double al = salpha[mI], sc = sscale[mI], den = sden[mI];
-      double *ln = blk + l;
-      if (mI == 0) {   // pseudo-inverse along t of the mean line (its sum is the global sum, zero)
-        double *tmp = sline.data();
-        const double ct = scbar[st];
-        for (int i = 0; i < m; ++i) {
-          double s = 0.0;
-          if (ct > 0.0) for (int j = 0; j < m; ++j) s += sG[(size_t)i * m + j] * ln[(size_t)j * L];
-          tmp[i] = ct > 0.0 ? s / ct : 0.0;
-        }
-        for (int i = 0; i < m; ++i) ln[(size_t)i * L] = tmp[i];
-        continue;
+  // one line at a time (stride L)
+  auto line = [&](double *ln, size_t mI) {
+    const double al = salpha[mI], sc = sscale[mI], den = sden[mI];
+    if (mI == 0) {   // pseudo-inverse along t of the mean line (its sum is the global sum, zero)
+      double *tmp = sline.data();
+      const double ct = scbar[st];
+      for (int i = 0; i < m; ++i) {
+        double s = 0.0;
+        if (ct > 0.0) for (int j = 0; j < m; ++j) s += sG[(size_t)i * m + j] * ln[(size_t)j * L];
+        tmp[i] = ct > 0.0 ? s / ct : 0.0;
       }
-      if (al == 0.0) { for (int i = 0; i < m; ++i) ln[(size_t)i * L] *= sc; continue; }
-      // (1 - alpha S) y = b: y_0 = sum_k alpha^k b_k / (1 - alpha^m), then y_j = b_j + alpha y_{j+1}
-      double s = 0.0, pw = 1.0;
-      for (int k = 0; k < m; ++k) { s += pw * ln[(size_t)k * L]; pw *= al; }
-      double prev = s * den;
-      const double y0 = prev;
-      for (int j = m - 1; j >= 1; --j) { prev = ln[(size_t)j * L] + al * prev; ln[(size_t)j * L] = prev; }
-      ln[0] = y0;
-      // (1 - alpha S^-1) x = y: x_0 = sum_k alpha^k y_{-k} / (1 - alpha^m), then x_j = y_j + alpha x_{j-1}
-      s = ln[0]; pw = al;
-      for (int k = 1; k < m; ++k) { s += pw * ln[(size_t)(m - k) * L]; pw *= al; }
-      prev = s * den;
-      ln[0] = prev * sc;
-      for (int j = 1; j < m; ++j) { prev = ln[(size_t)j * L] + al * prev; ln[(size_t)j * L] = prev * sc; }
+      for (int i = 0; i < m; ++i) ln[(size_t)i * L] = tmp[i];
+      return;
+    }
+    if (al == 0.0) { for (int i = 0; i < m; ++i) ln[(size_t)i * L] *= sc; return; }
+    // (1 - alpha S) y = b: y_0 = sum_k alpha^k b_k / (1 - alpha^m), then y_j = b_j + alpha y_{j+1}
+    double s = 0.0, pw = 1.0;
+    for (int k = 0; k < m; ++k) { s += pw * ln[(size_t)k * L]; pw *= al; }
+    double prev = s * den;
+    const double y0 = prev;
+    for (int j = m - 1; j >= 1; --j) { prev = ln[(size_t)j * L] + al * prev; ln[(size_t)j * L] = prev; }
+    ln[0] = y0;
+    // (1 - alpha S^-1) x = y: x_0 = sum_k alpha^k y_{-k} / (1 - alpha^m), then x_j = y_j + alpha x_{j-1}
+    s = ln[0]; pw = al;
+    for (int k = 1; k < m; ++k) { s += pw * ln[(size_t)(m - k) * L]; pw *= al; }
+    prev = s * den;
+    ln[0] = prev * sc;
+    for (int j = 1; j < m; ++j) { prev = ln[(size_t)j * L] + al * prev; ln[(size_t)j * L] = prev * sc; }
+  };
+  // mode pair of lane l in block o: (ka, kb) from the cell index of (o, 0, l)
+  auto mode = [&](int o, int l) {
+    const int c = (int)((size_t)o * m * L + l);
+    const int idx[3] = {c % nx, (c / nx) % ny, c / (nx * ny)};
+    return idx[sa] + (size_t)n[sa] * idx[sb];
+  };
+  double *__restrict la = slane.data(), *__restrict ls = la + L, *__restrict ld = ls + L, *__restrict s = ld + L,
+         *__restrict pw = s + L, *__restrict pr = pw + L, *__restrict y0 = pr + L;
+  for (int o = 0; o < outer; ++o) {
+    double *__restrict blk = z + (size_t)o * m * L;
+    if (L == 1) { line(blk, mode(o, 0)); continue; }
+    // the special lanes' lines kept aside, the vector recursion on all lanes (a special lane with
+    // alpha 0, scale 1), then the special lanes redone from their kept lines
+    int nspecial = 0;
+    for (int l = 0; l < L; ++l) {
+      const size_t mI = mode(o, l);
+      const bool special = mI == 0 || salpha[mI] == 0.0;
+      la[l] = special ? 0.0 : salpha[mI]; ls[l] = special ? 1.0 : sscale[mI]; ld[l] = special ? 1.0 : sden[mI];
+      if (special) {
+        sspecial[nspecial] = l;
+        for (int i = 0; i < m; ++i) skept[(size_t)nspecial * m + i] = blk[(size_t)i * L + l];
+        ++nspecial;
+      }
+    }
+#pragma GCC ivdep
+    for (int l = 0; l < L; ++l) { s[l] = 0.0; pw[l] = 1.0; }
+    for (int k = 0; k < m; ++k) {
+      const double *b = blk + (size_t)k * L;
+#pragma GCC ivdep
+      for (int l = 0; l < L; ++l) { s[l] += pw[l] * b[l]; pw[l] *= la[l]; }
+    }
+#pragma GCC ivdep
+    for (int l = 0; l < L; ++l) { pr[l] = s[l] * ld[l]; y0[l] = pr[l]; }
+    for (int j = m - 1; j >= 1; --j) {
+      double *b = blk + (size_t)j * L;
+#pragma GCC ivdep
+      for (int l = 0; l < L; ++l) { pr[l] = b[l] + la[l] * pr[l]; b[l] = pr[l]; }
+    }
+#pragma GCC ivdep
+    for (int l = 0; l < L; ++l) { blk[l] = y0[l]; s[l] = blk[l]; pw[l] = la[l]; }
+    for (int k = 1; k < m; ++k) {
+      const double *b = blk + (size_t)(m - k) * L;
+#pragma GCC ivdep
+      for (int l = 0; l < L; ++l) { s[l] += pw[l] * b[l]; pw[l] *= la[l]; }
+    }
+#pragma GCC ivdep
+    for (int l = 0; l < L; ++l) { pr[l] = s[l] * ld[l]; blk[l] = pr[l] * ls[l]; }
+    for (int j = 1; j < m; ++j) {
+      double *b = blk + (size_t)j * L;
+#pragma GCC ivdep
+      for (int l = 0; l < L; ++l) { pr[l] = b[l] + la[l] * pr[l]; b[l] = pr[l] * ls[l]; }
+    }
+    for (int q = 0; q < nspecial; ++q) {
+      const int l = sspecial[q];
+      for (int i = 0; i < m; ++i) blk[(size_t)i * L + l] = skept[(size_t)q * m + i];
+      line(blk + l, mode(o, l));
     }
   }
-  spec_transform(sb, true, z, w);
-  spec_transform(sa, true, w, z);
 }
 
 /* spectrally preconditioned CG for A dp = b, started from the previous step's dp; returns the

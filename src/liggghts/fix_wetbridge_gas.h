@@ -41,6 +41,10 @@ class FixWetbridgeGas : public Fix {
   void write_vtk(const char *path);
 
   enum { NVEC = 21 };
+  struct GridLanes {                          // grid constants per direction x, y, z (and an idle lane)
+    double lo[4], ih[4], n[4];
+    int ni[4], str[4];                        // str: cell-offset strides 8, 8 nx, 8 nx ny
+  };
 
  private:
   double rho_g, mu_g;
@@ -60,11 +64,14 @@ class FixWetbridgeGas : public Fix {
   std::vector<int> nbr[6];                    // neighbour cells +x -x +y -y +z -z (periodic)
   // work
   std::vector<double> dep;                    // deposit buffer (allreduced), 5 per cell + totals
-  std::vector<double> gath;                   // gas values per cell, interleaved for the particle passes
+  std::vector<double> dep8;                   // the deposit: V, K, K vx, K vy (4 per cell), then K vz
+  std::vector<double> gath;
+  double *d8p, *g8p;                          // dep8, gath at their first 64-byte boundary
   std::vector<double> epsn, acoef, bcoef, ustar[3], cf[3], bvec, dp, pv, qv, gpd[3];
   std::vector<double> Kp;                     // drag coefficient per owned atom (one coupling)
-  std::vector<int> wcell;                     // its 8 cells and trilinear weights (one coupling)
+  std::vector<int> wcell;                     // its 8 cells (offsets 8 c) and trilinear weights (one coupling)
   std::vector<double> wwt;
+  GridLanes glanes;
 
   double **fheld;                             // per atom: gas force (drag + pressure gradient), held
   int nmax;
@@ -84,6 +91,7 @@ class FixWetbridgeGas : public Fix {
   void deposit_pass_avx2(double *tail);
   void force_pass_avx2();
   void gas_step(double vol_p, double mass_p);
+  void pack_deposit();
   void apply_held();
   void remove_half_step_offset();
   int cg_solve(double dtg);
@@ -95,7 +103,7 @@ class FixWetbridgeGas : public Fix {
   // x_j - x_{n-j}): two dense blocks, cos (ncos x ncos) and sin (nsin x nsin)
   struct SpecDir {
     int ncos, nsin;
-    std::vector<double> P[2][2], P2[2][2];    // [inverse][sin block], P2 each entry twice
+    std::vector<double> P[2][2];              // [inverse][sin block]
   };
   SpecDir sdir[2];                            // along a, b
   mutable std::vector<double> sfold;          // folded field (work)
@@ -103,13 +111,15 @@ class FixWetbridgeGas : public Fix {
   std::vector<double> salpha, sscale, sden;   // per mode pair (a, b)
   std::vector<double> sw, zv;                 // work
   mutable std::vector<double> sline;          // one line
+  std::vector<double> slane, skept;           // per lane: alpha, scale, 1/(1 - alpha^n), work; lines kept aside
+  std::vector<int> sspecial;                  // lanes solved one by one
   void spec_build();
   void spec_setup();
   void spec_transform(int d, bool inverse, const double *x, double *y) const;
-  void spec_blocks(int d, const double *P, const double *P2, int mb, int off, const double *x, double *y) const;
+  void spec_blocks(int d, const double *P, int mb, int off, const double *x, double *y) const;
   void spec_apply(const double *r, double *z);
+  void spec_lines(double *z);
   double apply_A(const std::vector<double> &x, std::vector<double> &y) const;
-  void grad_c(const std::vector<double> &q, int c, double *g) const;
   void weights(const double *x, int *cell, double *w) const;
 };
 
