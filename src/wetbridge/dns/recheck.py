@@ -29,6 +29,7 @@ from pathlib import Path
 from ..contracts import RUN_FAILED, RUN_INTERRUPTED, RUN_OK
 from ..io import write_json
 from .case import LEVELS_FILE, initialise_case, load_scene, render_case, render_mesh_case
+from .run import INTERRUPTED_RECORD
 from .scene import Scene, schema_ranges
 from .solver import make_mesh
 
@@ -141,8 +142,11 @@ def run_with_recheck(case_dir: str | Path, run, levels: int = 2, factor: float =
                 print(f"{case_dir.name}: film rupture at t+ = {done[-1]['rupture_t_plus']:.4g}; re-checking at level {k} "
                       f"(wall cells {sc.neck_dx(1):.3g} / {sc.neck_dx(2):.3g})", flush=True)
                 st_k = run(sub, wall_limit=left(), **run_kw)
-                if st_k.get("status") == RUN_INTERRUPTED:
-                    return {**st_k, "reason": f"rupture re-check level {k}: {st_k.get('reason', '')}"}
+                if st_k.get("status") == RUN_INTERRUPTED:  # no result yet: the case says so, as run_case does
+                    st_k = {**st_k, "reason": f"rupture re-check level {k}: {st_k.get('reason', '')}"}
+                    (case_dir / "run_status.json").unlink(missing_ok=True)
+                    write_json(case_dir / INTERRUPTED_RECORD, st_k)
+                    return st_k
                 rec = _record(k, sc, st_k, sub.name)
                 done.append(rec)
                 save()
@@ -157,5 +161,6 @@ def run_with_recheck(case_dir: str | Path, run, levels: int = 2, factor: float =
     levels_out = [{k: v for k, v in r.items() if k != "run"} for r in done]
     out = {**st, "case": base.get("case"), "rupture": cls, "rupture_levels": levels_out, "result_dir": result,
            "cpu_s_all_levels": sum(float(r.get("cpu_s") or 0.0) for r in done)}
+    (case_dir / INTERRUPTED_RECORD).unlink(missing_ok=True)  # (an earlier interrupted level's record)
     write_json(case_dir / "run_status.json", out)
     return out
