@@ -164,6 +164,16 @@ def test_coarse_rupture_is_rechecked_and_found_numerical(tmp_path):
     # the measured criterion: wall cells across the neck film at the end, above the half cell of a rupture
     assert rec["neck_cells_end"][0] == pytest.approx(df["h_neck1_plus"].iloc[-1] / (s.dx / 2), rel=1e-9)
     assert min(rec["neck_cells_end"]) > 0.5
+    # the fit over a configured window, on this real series (the refined level, past the coarse
+    # rupture): the window's last sample is the configured t_end (samples every 0.05 t+)
+    from wetbridge import fitting
+    for t_end in (5.0, 8.0):
+        table, _, _ = fitting.fit_cases({"thin": out}, {"kind": "mono", "t_start": 1.0, "t_end": t_end,
+                                                        "a": {"mode": "fixed", "value": 0.025, "compare_free": True}})
+        row = table.iloc[0]
+        assert row["status"] == "fitted", row.get("reason")
+        assert row["t_first"] >= 1.0 and t_end - 0.06 <= row["t_last"] <= t_end + 1e-9
+        assert row["phi_m1_lo"] <= row["phi_m1"] <= row["phi_m1_hi"] and row["a_free"] > 0
     # a second call (a resumed job) runs no level again
     cpu = st["cpu_s_all_levels"]
     again = recheck.run_with_recheck(case, run_case, levels=1, factor=2.0, tol=0.1, poll=0.5, check_every=2.0)
