@@ -66,8 +66,8 @@ dns:
     t_end: 3.0
     mesh_type: bodyfitted     # curved blocks, patched interFoam (README); cartesian: stair-stepped spheres (stock interFoam)
     mesh_grading: graded      # dx at the films and bridge, coarser outward; uniform: dx over the whole domain (thesis)
-    neck_cells: 0             # neck refinement: wall cells across the thinnest film (neck_film h_i, default 0.3)
-                              #   expected at the end of the window; 0: off (docs/physics.md §2.1)
+    neck_cells: 0             # neck refinement: the thinnest film expected at the end of the window (neck_film h_i,
+                              #   default 0.3) is this many wall cells thick; 0: off (docs/physics.md §2.1)
   cases:                      # a table: each row overrides the defaults
     - {name: mono_S0.01_sym, h1: 0.1, h2: 0.1, S: 0.01, symmetric: true}   # mirror-symmetric half mesh
     - {name: mono_h0.07-0.1_S0, h1: 0.07, h2: 0.1, S: 0.0}                 # Fig. 4.10 scene

@@ -84,9 +84,11 @@ def finish(case_dir: Path, outdir: Path) -> None:
             scene = load_scene(source)
             if scene.neck_cells:  # the wall cell of each film band (the fitting's rupture threshold)
                 rec["neck_dx"] = [scene.neck_dx(1), scene.neck_dx(2)]
-            # the criterion, measured: wall cells across each particle's neck film at the last sample
+            # the criterion, measured: each particle's neck film at the last sample over its wall cell
+            # (the criterion's unit; the graded band holds fewer, growing cells across that thickness)
             if len(frame):
-                rec["neck_cells_end"] = [float(frame[f"h_neck{i}_plus"].iloc[-1]) * scene.R2 / scene.neck_dx(i) for i in (1, 2)]
+                ends = [float(frame[f"h_neck{i}_plus"].iloc[-1]) * scene.R2 / scene.neck_dx(i) for i in (1, 2)]
+                rec["neck_film_over_wall_cell_end"] = [v if v == v else None for v in ends]  # (NaN: no neck found)
             write_json(outdir / "case.json", rec)
             write_json(outdir / "status.json", status)
             return

@@ -8,15 +8,15 @@ DNS_US_PER_CELL_STEP, the conservative number the SLURM jobs are sized with). "o
 cases one after the other; "SLURM": one job per case, all at once (the longest case), with the
 number of wall-limit resumptions the longest case needs. Re-check levels (dns.run.recheck) of
 cases that rupture are not included: each costs about one more run at its finer mesh.
-``--measured``: results folders of finished studies; their cases' ``cpu_s_per_t_plus``
-(status.json) are printed beside the estimate.
+``--measured``: the DNS results folders of finished studies (``results/<study>/dns``); their
+cases' ``cpu_s_per_t_plus`` (``<case>/status.json``) are printed beside the estimate.
 """
 import argparse
 import json
 from pathlib import Path
 
 from wetbridge import config
-from wetbridge.cluster import DNS_US_PER_CELL_STEP
+from wetbridge.cluster import DNS_US_PER_CELL_STEP, dns_job
 from wetbridge.dns.mesh import layout, mesh_cell_count
 from wetbridge.dns.scene import expand_cases
 
@@ -49,11 +49,15 @@ def main():
         wall = float(dns["run"]["wall_limit"])
         scenes = expand_cases(dns)
         cells = {s.name: mesh_cell_count(layout(s)) for s in scenes}
-        per_t = {s.name: cells[s.name] * (1.0 / s.dt) * a.us_per_cell_step * 1e-6 for s in scenes}
-        own = sum(per_t[s.name] * s.t_end for s in scenes)
-        to_t = sum(per_t.values()) * a.t_plus
-        longest = max(per_t.values()) * a.t_plus
-        resum = max(0, int(-(-longest // wall)) - 1)
+
+        def job(s, t_end):  # the SLURM profile's own cost model (wetbridge.cluster.dns_job)
+            return dns_job(cells[s.name], t_end, s.dt, wall, a.us_per_cell_step)
+
+        per_t = {s.name: 60.0 * job(s, 1.0)["cpu_min"] for s in scenes}
+        own = sum(60.0 * job(s, s.t_end)["cpu_min"] for s in scenes)
+        to_t = sum(60.0 * job(s, a.t_plus)["cpu_min"] for s in scenes)
+        slow = max(scenes, key=lambda s: per_t[s.name])
+        longest, resum = 60.0 * job(slow, a.t_plus)["cpu_min"], job(slow, a.t_plus)["resumptions"]
         print(f"| {Path(path).stem} | {len(scenes)} | {sum(cells.values()):,} | {fmt_h(own)} | {fmt_h(to_t)} | "
               f"{fmt_h(longest)} ({resum}) |")
         for s in scenes:

@@ -161,9 +161,9 @@ def test_coarse_rupture_is_rechecked_and_found_numerical(tmp_path):
     assert set(df["rupture"]) == {"numerical"} and df["t_plus"].iloc[-1] > lv[0]["rupture_t_plus"] + 2
     rec = json.loads((out / "case.json").read_text())
     assert rec["rupture"] == "numerical" and rec["neck_cells"] > 0 and len(rec["rupture_levels"]) == 2
-    # the measured criterion: wall cells across the neck film at the end, above the half cell of a rupture
-    assert rec["neck_cells_end"][0] == pytest.approx(df["h_neck1_plus"].iloc[-1] / (s.dx / 2), rel=1e-9)
-    assert min(rec["neck_cells_end"]) > 0.5
+    # the measured criterion: the neck film at the end over the wall cell, above the half cell of a rupture
+    assert rec["neck_film_over_wall_cell_end"][0] == pytest.approx(df["h_neck1_plus"].iloc[-1] / (s.dx / 2), rel=1e-9)
+    assert min(rec["neck_film_over_wall_cell_end"]) > 0.5
     # the fit over a configured window, on this real series (the refined level, past the coarse
     # rupture): the window's last sample is the configured t_end (samples every 0.05 t+)
     from wetbridge import fitting

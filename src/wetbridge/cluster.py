@@ -38,11 +38,11 @@ def minutes(seconds: float) -> int:
     return int(math.ceil(float(seconds) / 60.0))
 
 
-def dns_job(cells: int, t_end: float, dt: float, wall_limit: float) -> dict:
+def dns_job(cells: int, t_end: float, dt: float, wall_limit: float, us_per_cell_step: float = DNS_US_PER_CELL_STEP) -> dict:
     """Resources of one DNS run: ``runtime`` (min) = wall limit + margin, ``mem_mb``, and the
     expected CPU time ``cpu_min`` (how many wall limits it needs: ``resumptions``)."""
     steps = max(1, int(math.ceil(t_end / dt)))
-    cpu_s = cells * steps * DNS_US_PER_CELL_STEP * 1e-6
+    cpu_s = cells * steps * us_per_cell_step * 1e-6
     return {"runtime": minutes(wall_limit) + MARGIN_MIN, "mem_mb": int(BASE_MB + DNS_MB_PER_CELL * cells) + 1,
             "cpu_min": cpu_s / 60.0, "resumptions": max(0, int(math.ceil(cpu_s / wall_limit)) - 1)}
 

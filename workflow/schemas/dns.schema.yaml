@@ -33,7 +33,7 @@ $defs:
       sample_interval: {type: number, exclusiveMinimum: 0, maximum: 10000}
       max_co: {type: number, minimum: 0, maximum: 1}
       mesh_grading: {enum: [graded, uniform], description: "graded: dx at the films and bridge, coarser outward; uniform: dx over the whole domain (the thesis's meshes)"}
-      neck_cells: {type: number, minimum: 0, maximum: 40, description: "neck refinement (bodyfitted): wall-normal cells across the thinnest film expected at the end of the window (neck_film h_i); 0: off"}
+      neck_cells: {type: number, minimum: 0, maximum: 40, description: "neck refinement (bodyfitted): the thinnest film expected at the end of the window (neck_film h_i) is this many wall cells thick; 0: off"}
       neck_film: {type: number, minimum: 0.02, maximum: 1, description: "thinnest film expected at the end of the window over the initial film h_i (sets the wall cell: neck_film h_i / neck_cells)"}
       mesh_type: {enum: [bodyfitted, cartesian], description: "bodyfitted (config.yaml default): arc blocks, patched interFoam; cartesian: stair-stepped spheres, stock interFoam"}
       si:

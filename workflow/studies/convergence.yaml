@@ -57,6 +57,7 @@ dns:
   sweeps: []
   verification: {dx_over_h: []}   # no single-sphere check here
   run:
+    recheck: {levels: 0}   # no rupture re-check: its levels are the grid study: each is measured at its own mesh (a re-check would replace a level's series)
     wall_alpha_dry: 0.05     # stop on film rupture (as the default study)
     growth_tol: 0.0          # no early stop: every level runs to t_end, so the series compare
     wall_limit: 2.0e+4       # s per run: dx/h1 0.15 to t+ 50 needs ~45 min of one core

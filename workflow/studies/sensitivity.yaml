@@ -21,6 +21,7 @@ dns:
   cases: []                    # only the grids below
   verification: {dx_over_h: []}
   run:
+    recheck: {levels: 0}   # no rupture re-check: the grid sensitivity records each resolution's own rupture (Fig. 4.19)
     wall_alpha_dry: 0.05       # stop on film rupture (Fig. 4.19: dx/h1 0.17 ruptures near t+ 175)
     growth_tol: 0.0            # every case runs to t+ 200 or rupture
     wall_limit: 1.728e+5       # s per run (two days): t+ 200 at dx = 0.0048

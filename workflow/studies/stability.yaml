@@ -47,6 +47,7 @@ dns:
     # Courant-adaptive stepping (max_co 0.25, dt+ at most 0.1) at the two Re extremes
     - {name: adaptive, Re: [0.01, 1.0e+4], rho_ratio: 1000.0, dt: 0.1, max_co: 0.25}
   run:
+    recheck: {levels: 0}   # no rupture re-check: the map records what each setting does, rupture included
     cpu_budget: 900           # CPU s per run; beyond: failed (not a divergence)
     check_every: 5.0
     growth_tol: 0.0

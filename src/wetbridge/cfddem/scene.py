@@ -20,7 +20,6 @@ Gravity points along -y, the long side of the box (Table 6.2: 8 x 32 x 8 mm).
 from __future__ import annotations
 
 import dataclasses
-import itertools
 import json
 import math
 from dataclasses import dataclass, field
@@ -29,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from ..schema_defaults import stage_defaults
+from ..sweeps import duplicate_name, grid_points
 from ..templating import fmt
 
 MODELS = ("A", "B", "C", "dry")
@@ -208,34 +208,21 @@ def expand_runs(section: dict) -> list[Run]:
         row = dict(row)
         name = row.pop("name", None) or run_name(row, sorted(row))
         out.append(run_from_dict(merged({**row, "name": name})))
+    def as_list(k, v):  # box and cells are vectors: a grid of them is a list of lists
+        if k in _VECTOR_KEYS:
+            return v if (isinstance(v, list) and v and isinstance(v[0], list)) else [v]
+        return v if isinstance(v, list) else [v]
+
     for i, grid in enumerate(section.get("sweeps") or []):
-        grid = dict(grid)
-        prefix = grid.pop("name", None)
-        keys = sorted(grid)
-        for k in keys:
-            if isinstance(grid[k], list) and not grid[k]:
+        for k, v in grid.items():
+            if k != "name" and isinstance(v, list) and not v:
                 raise CfdDemError(f"cfddem.sweeps[{i}].{k}: an empty list (the grid would have no runs); "
                                   "give at least one value")
-
-        def as_list(k):
-            v = grid[k]
-            if k in _VECTOR_KEYS:
-                return v if (isinstance(v, list) and v and isinstance(v[0], list)) else [v]
-            return v if isinstance(v, list) else [v]
-
-        lists = [as_list(k) for k in keys]
-        varied = [k for k, lst in zip(keys, lists) if len(lst) > 1]
-        for combo in itertools.product(*lists):
-            values = dict(zip(keys, combo))
-            name = run_name(values, varied)
-            if prefix:
-                name = f"{prefix}_{name}" if varied else prefix
+        for name, values in grid_points(grid, run_name, as_list):
             out.append(run_from_dict(merged({**values, "name": name})))
-    seen = set()
-    for r in out:
-        if r.name in seen:
-            raise CfdDemError(f"cfddem: run name {r.name!r} appears twice; give the entries distinct names")
-        seen.add(r.name)
+    dup = duplicate_name(r.name for r in out)
+    if dup is not None:
+        raise CfdDemError(f"cfddem: run name {dup!r} appears twice; give the entries distinct names")
     return out
 
 

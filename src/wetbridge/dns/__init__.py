@@ -60,7 +60,14 @@ def check_config(section: dict) -> list[str]:
     problems = [m for m in (name_problem(f"dns: case name", s.name) for s in scenes) if m]
     if section.get("enabled", False) and not scenes:
         problems.append("dns: enabled but no cases: give dns.cases (a table) or dns.sweeps (grids)")
+    from .recheck import problem as recheck_problem  # (the run chain's modules: only when checking a config)
+
+    rc = (section.get("run") or {}).get("recheck") or {}
+    levels, factor = int(rc.get("levels", 2)), float(rc.get("factor", 2.0))
     for s in scenes:
+        why = recheck_problem(s, levels, factor)
+        if why:
+            problems.append(f"dns: {why}")
         try:
             n = cell_count(layout(s))
         except (MeshError, ValueError, ArithmeticError) as exc:

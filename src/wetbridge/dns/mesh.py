@@ -488,14 +488,14 @@ def _edge(lay: Layout, a: str, b: str) -> tuple[int, float | tuple]:
     return e.n, (e.grading if e.a == a else reverse_grading(e.grading))
 
 
-def film_band(length: float, band: float, d_wall: float, dx: float, nominal: float | None = None):
-    """(cells, grading) of a wall-normal edge of ``length`` from the sphere wall outward with the
-    neck refinement: a film band of thickness ``band`` whose cells grow geometrically from
-    ``d_wall`` at the wall to at most ``dx``, then cells of ``dx`` (docs/physics.md §2.1).
-    ``nominal``: the length that sets the counts (the shell thickness R_f - R); an edge of another
-    length (the gap block's edge on the axis) gets the same cell and length fractions.
-    ``d_wall >= dx``: uniform at dx (no refinement)."""
-    nominal = length if nominal is None else nominal
+def film_band(length: float, band: float, d_wall: float, dx: float):
+    """(cells, grading) of a wall-normal edge of ``length`` (the shell thickness R_f - R) from the
+    sphere wall outward with the neck refinement: a film band of thickness ``band`` whose cells
+    grow geometrically from ``d_wall`` at the wall to at most ``dx``, then cells of ``dx``
+    (docs/physics.md §2.1). The grading is in fractions of the edge, so an edge of another length
+    in the same block (the gap block's edge on the axis, of length S or the flat gap) gets the
+    same fractions, i.e. proportionally smaller cells. ``d_wall >= dx``: uniform at dx."""
+    nominal = length
     if d_wall >= dx * (1 - 1e-12):
         return uniform(nominal, dx)
     band = min(band, 0.8 * nominal)
@@ -641,5 +641,5 @@ def uniform_cell_count(scene: Scene) -> int:
     layout with ``mesh_grading: uniform`` after the spheres are cut out (what checkMesh counts
     for that mesh, by construction: the cut radius keeps every cell centroid CUT_CLEARANCE * R
     away, so sphereToCell removes exactly the cells counted here)."""
-    u = dataclasses.replace(scene, mesh_type="cartesian", mesh_grading="uniform")
+    u = dataclasses.replace(scene, mesh_type="cartesian", mesh_grading="uniform", neck_cells=0.0)
     return mesh_cell_count(cartesian_layout(u))

@@ -11,11 +11,16 @@ times, each in its own case folder ``<case>/refine<k>`` (one solver per folder):
   on growth): the rupture was **numerical**; the refined run's series is the case's result;
 * it ruptures within ``tol`` (relative) of the coarser level's rupture time: **physical**; the
   finest run's series (cut at its rupture) is the result;
-* it ruptures at another time and no level is left: **unresolved**; the finest run's series is
-  kept, and the classification says it is not converged.
+* it ruptures at another time and no level is left (or it stops on growth before passing the
+  coarse rupture): **unresolved**; the finest run's series is kept, and the classification says
+  it is not converged.
 
-A run that does not rupture is classified **none**; a rupture with re-checks off (``levels`` 0)
-**unchecked**. The levels done are recorded in
+A run that does not rupture is classified **none**; a rupture that no refined level has re-run
+(``levels`` 0, or the refined level could not be prepared or failed; ``recheck_note`` says why)
+**unchecked**. The rupture threshold is half a wall cell, so it falls with the wall cell: a film
+that thins slowly is detected later on a finer level, and "physical" needs a breakup whose time
+does not move with the mesh (an abrupt one, or a dry wall). The refined levels keep the case's
+dt+; a divergence there is recorded as the level's failure (the rupture then stays unchecked). The levels done are recorded in
 :data:`LEVELS_FILE` (not a Snakemake output: it survives an interrupted job), so a resumed job
 does not run a finished level again. The whole chain shares the job's wall limit.
 """
@@ -43,13 +48,29 @@ def refined_scene(scene: Scene, level: int, factor: float) -> Scene:
     (a scene without the refinement starts from the cells its thinner film has at dx)."""
     if level == 0:
         return scene
-    c0 = scene.neck_cells or scene.neck_film * scene.h / scene.dx
-    cells = c0 * factor**level
-    hi = schema_ranges()["neck_cells"][1]
+    if not scene.mesh_layout_faceted:
+        raise ValueError(f"mesh_type {scene.mesh_type} has no neck refinement (body-fitted film shells only): "
+                         "the rupture is not re-checked")
+    why = problem(scene, level, factor)
+    if why:
+        raise ValueError(why)
+    return dataclasses.replace(scene, neck_cells=_cells(scene, level, factor))
+
+
+def _cells(scene: Scene, level: int, factor: float) -> float:
+    # the level's wall cell is factor**level times the scene's own (which may have been clipped to dx)
+    return max(scene.neck_cells, scene.neck_film * scene.h / scene.dx) * factor**level
+
+
+def problem(scene: Scene, levels: int, factor: float) -> str | None:
+    """Why ``scene`` cannot be re-checked to ``levels`` (checked with the config, before any job), or None."""
+    if levels <= 0 or not scene.mesh_layout_faceted:  # (a cartesian case is not re-checked: see refined_scene)
+        return None
+    cells, hi = _cells(scene, levels, factor), schema_ranges()["neck_cells"][1]
     if cells > hi:
-        raise ValueError(f"rupture re-check level {level}: neck_cells {cells:.3g} > {hi:g} (the schema's limit); "
-                         "use fewer run.recheck.levels or a smaller factor")
-    return dataclasses.replace(scene, neck_cells=cells)
+        return (f"case {scene.name!r}: dns.run.recheck: level {levels} would need neck_cells {cells:.3g} > {hi:g} "
+                f"(the schema's limit; factor {factor:g}); use fewer levels or a smaller factor")
+    return None
 
 
 def _record(level: int, scene: Scene, st: dict, folder: str) -> dict:
@@ -81,19 +102,22 @@ def _prepare(scene: Scene, sub: Path) -> None:
     initialise_case(scene, sub, mesh)  # (writes init.json)
 
 
-def classify(t_prev: float, t_new: float | None, stop: str | None, tol: float) -> str | None:
+def classify(t_prev: float, t_new: float | None, stop: str | None, tol: float, t_reached: float | None = None) -> str | None:
     """The classification after a refined level (None: undecided, refine again).
 
-    ``t_prev``: the coarser level's rupture time; ``t_new``/``stop``: the refined level's."""
+    ``t_prev``: the coarser level's rupture time; ``t_new``/``stop``/``t_reached``: the refined
+    level's rupture time, stop reason and last time. Numerical only when the refined run got
+    past the coarse rupture by more than ``tol`` (a growth stop before that decides nothing)."""
     if stop != "rupture":
-        return "numerical"
+        reached = t_reached if t_reached is not None else float("inf")
+        return "numerical" if reached > t_prev * (1 + tol) else None
     if abs(t_new - t_prev) <= tol * t_prev:
         return "physical"
     return None
 
 
 def run_with_recheck(case_dir: str | Path, run, levels: int = 2, factor: float = 2.0, tol: float = 0.1,
-                     wall_limit: float | None = None, **run_kw) -> dict:
+                     wall_limit: float | None = None, cpu_budget: float = 0.0, **run_kw) -> dict:
     """Run the case (``run(case_dir, wall_limit=..., **run_kw)``, i.e. :func:`wetbridge.dns.run.run_case`)
     and, after a rupture, its refined levels; write and return the case's run_status.json with
     ``rupture`` (one of :data:`CLASSES`), ``rupture_levels`` and ``result_dir`` (the folder,
@@ -107,6 +131,9 @@ def run_with_recheck(case_dir: str | Path, run, levels: int = 2, factor: float =
     def left():
         return None if wall_limit is None else max(1.0, wall_limit - (time.time() - t0))
 
+    def budget():  # the CPU budget is the case's, over all its levels (0: none)
+        return max(1.0, cpu_budget - sum(float(r.get("cpu_s") or 0.0) for r in done)) if cpu_budget else 0.0
+
     def save():
         write_json(case_dir / LEVELS_FILE, {"t_end": t_end, "levels": done})
 
@@ -114,14 +141,14 @@ def run_with_recheck(case_dir: str | Path, run, levels: int = 2, factor: float =
         base = done[0]["run"]  # (run_status.json may hold the classified result by now)
     else:
         done = []
-        base = run(case_dir, wall_limit=left(), **run_kw)
+        base = run(case_dir, wall_limit=left(), cpu_budget=budget(), **run_kw)
         if base.get("status") != RUN_OK:
             return base  # failed or interrupted: no classification
         done.append(_record(0, scene, base, "."))
         save()
     cls, result, st = "none", ".", base
     if base.get("stop") == "rupture":
-        cls = "unresolved" if levels > 0 else "unchecked"
+        cls = "unchecked"  # until a refined level has run
         for k in range(1, levels + 1):
             sub = case_dir / f"refine{k}"
             try:
@@ -129,7 +156,9 @@ def run_with_recheck(case_dir: str | Path, run, levels: int = 2, factor: float =
             except ValueError as exc:
                 st = {**st, "recheck_note": str(exc)}
                 break
-            if len(done) > k and done[k]["status"] == RUN_OK and isinstance(done[k].get("run"), dict):
+            reuse = (len(done) > k and isinstance(done[k].get("run"), dict) and done[k]["status"] in (RUN_OK, RUN_FAILED)
+                     and abs(float(done[k].get("neck_cells") or 0.0) - sc.neck_cells) <= 1e-9 * sc.neck_cells)
+            if reuse:  # this level, at these wall cells, finished in an earlier job (a failure is its result too)
                 rec = done[k]
                 st_k = rec["run"]
             else:
@@ -141,7 +170,7 @@ def run_with_recheck(case_dir: str | Path, run, levels: int = 2, factor: float =
                     break
                 print(f"{case_dir.name}: film rupture at t+ = {done[-1]['rupture_t_plus']:.4g}; re-checking at level {k} "
                       f"(wall cells {sc.neck_dx(1):.3g} / {sc.neck_dx(2):.3g})", flush=True)
-                st_k = run(sub, wall_limit=left(), **run_kw)
+                st_k = run(sub, wall_limit=left(), cpu_budget=budget(), **run_kw)
                 if st_k.get("status") == RUN_INTERRUPTED:  # no result yet: the case says so, as run_case does
                     st_k = {**st_k, "reason": f"rupture re-check level {k}: {st_k.get('reason', '')}"}
                     (case_dir / "run_status.json").unlink(missing_ok=True)
@@ -152,11 +181,18 @@ def run_with_recheck(case_dir: str | Path, run, levels: int = 2, factor: float =
                 save()
             if rec["status"] == RUN_FAILED:
                 st = {**st, "recheck_note": f"level {k} failed: {rec.get('reason')}"}
+                del done[k + 1:]
                 break
-            result, st = sub.name, st_k
-            c = classify(done[k - 1]["rupture_t_plus"], rec["rupture_t_plus"], rec["stop"], tol)
+            result, st, cls = sub.name, st_k, "unresolved"
+            c = classify(done[k - 1]["rupture_t_plus"], rec["rupture_t_plus"], rec["stop"], tol, rec.get("t_reached_plus"))
             if c is not None:
                 cls = c
+                del done[k + 1:]  # (levels of an earlier, undecided chain)
+                break
+            if rec["stop"] != "rupture":
+                st = {**st, "recheck_note": f"level {k} stopped ({rec['stop']}) at t+ = {rec.get('t_reached_plus')} before "
+                                            f"passing the coarser rupture by tol"}
+                del done[k + 1:]
                 break
     levels_out = [{k: v for k, v in r.items() if k != "run"} for r in done]
     out = {**st, "case": base.get("case"), "rupture": cls, "rupture_levels": levels_out, "result_dir": result,

@@ -21,7 +21,6 @@ from __future__ import annotations
 import dataclasses
 import functools
 import hashlib
-import itertools
 import json
 import math
 from dataclasses import dataclass, field
@@ -29,6 +28,7 @@ from pathlib import Path
 
 import yaml
 
+from ..sweeps import duplicate_name, grid_points
 from ..templating import REPO
 from . import layouts
 
@@ -73,9 +73,9 @@ def range_problem(key: str, v) -> str | None:
 
 
 def neck_wall_cell(dx: float, h_i: float, neck_cells: float, neck_film: float) -> float:
-    """The neck refinement's criterion (docs/physics.md §2.1): ``neck_cells`` wall-normal cells
-    across the thinnest film expected at the end of the window, ``neck_film`` times the initial
-    film h_i, so the wall cell is neck_film h_i / neck_cells; ``dx`` when the refinement is off
+    """The neck refinement's criterion (docs/physics.md §2.1): the thinnest film expected at the
+    end of the window, ``neck_film`` times the initial film h_i, is ``neck_cells`` wall cells
+    thick, so the wall cell is neck_film h_i / neck_cells; ``dx`` when the refinement is off
     (neck_cells 0) or would make the wall cell larger than dx."""
     if not neck_cells:
         return dx
@@ -113,9 +113,9 @@ class Scene:
     # dx/h 0.33-0.1; cartesian (stair-stepped spheres, stock solver): -9 to -11%, not converging
     mesh_type: str = layouts.DEFAULT  # wetbridge.dns.layouts
     mesh_grading: str = "graded"  # graded (dx near films/bridge, coarser outward) | uniform (dx everywhere, the thesis's setup)
-    # neck refinement (bodyfitted; docs/physics.md §2.1): ``neck_cells`` wall-normal cells across the
-    # thinnest film expected at the end of the window, ``neck_film`` times the film height h_i of
-    # each sphere; 0: off (the film band keeps dx)
+    # neck refinement (bodyfitted; docs/physics.md §2.1): the thinnest film expected at the end of
+    # the window, ``neck_film`` times the film height h_i of each sphere, is ``neck_cells`` wall
+    # cells thick; 0: off (the film band keeps dx)
     neck_cells: float = 0.0
     neck_film: float = 0.3
     si: dict | None = field(default=None, compare=False)
@@ -352,21 +352,10 @@ def expand_cases(section: dict) -> list[Scene]:
         name = row.pop("name", None) or case_name(row, sorted(row))
         out.append(Scene(name=name, **merged(row)))
     for grid in section.get("sweeps", []) or []:
-        grid = dict(grid)
-        prefix = grid.pop("name", None)
-        keys = sorted(grid)
-        lists = [grid[k] if isinstance(grid[k], list) else [grid[k]] for k in keys]
-        varied = [k for k, lst in zip(keys, lists) if len(lst) > 1]
-        for combo in itertools.product(*lists):
-            values = dict(zip(keys, combo))
-            name = case_name(values, varied)
-            if prefix:
-                name = f"{prefix}_{name}" if varied else prefix
+        for name, values in grid_points(grid, case_name):
             out.append(Scene(name=name, **merged(values)))
-    seen = set()
-    for s in out:
-        if s.name in seen:
-            raise SceneError(f"dns: case name {s.name!r} appears twice; give the entries distinct names")
-        seen.add(s.name)
+    dup = duplicate_name(s.name for s in out)
+    if dup is not None:
+        raise SceneError(f"dns: case name {dup!r} appears twice; give the entries distinct names")
     return out
 

@@ -200,8 +200,12 @@ def fit_window(case: CaseData, t_start=1.0, t_end=None, min_points=10, rupture_c
     else:
         dx = float(case.meta["dx_over_h"]) * min(float(case.meta["h1"]), float(case.meta["h2"])) / float(case.meta["R2"])
     cells = [dx, dx]
-    if isinstance(case.meta.get("neck_dx"), list) and len(case.meta["neck_dx"]) == 2:
-        cells = [float(v) / float(case.meta["R2"]) for v in case.meta["neck_dx"]]
+    if case.meta.get("neck_dx") is not None:  # the neck refinement's wall cells (dns_finish)
+        nd = case.meta["neck_dx"]
+        ok = isinstance(nd, list) and len(nd) == 2 and all(isinstance(v, (int, float)) and v > 0 for v in nd)
+        if not ok:
+            raise FitInputError(case.name, f"case.json neck_dx = {nd!r}: must be two wall cells > 0 (one per particle)")
+        cells = [float(v) / float(case.meta["R2"]) for v in nd]
     t_rup = None
     if rupture_cells is not None and rupture_cells > 0:
         thin = np.zeros(t.size, dtype=bool)
