@@ -225,7 +225,7 @@ def test_compare_free_and_the_thesis_figure_columns(tmp_path):
     assert row["phi_m1_free"] == pytest.approx(0.55, rel=0.01) and row["phi_m2_free"] == pytest.approx(0.45, rel=0.01)
     assert row["phi_m1_free_lo"] <= row["phi_m1_free"] <= row["phi_m1_free_hi"]
     assert abs(row["phi_m1"] - 0.55) > 0.05 * 0.55 or abs(row["phi_m2"] - 0.45) > 0.05 * 0.45
-    assert row["published_figure"] == "4.10" and (row["phi_m1_published"], row["phi_m2_published"]) == (0.49, 0.38)
+    assert row["published_figure"] == "Fig. 4.10" and (row["phi_m1_published"], row["phi_m2_published"]) == (0.49, 0.38)
     assert pd.isna(table.set_index("case").loc["other"]["published_figure"])
     # without compare_free: no *_free columns
     t2, _, _ = fitting.fit_cases(cases, {"kind": "mono", "a": {"mode": "fixed", "value": 0.025}})

@@ -3,6 +3,12 @@
 # and fitted over the thesis's window 1 <= t+ <= 100 with a fixed at the chapter's 0.01.
 # Budget-limited: the thesis ran dx/h 0.1 and dt+ 5e-3; this study runs body-fitted graded meshes at
 # dx/h 0.33 with the neck refinement (4 wall cells across 0.3 h0, docs/physics.md §2.1) and dt+ 1e-2.
+# Measured (2026-12-17, shared 2-core machine at load 3-6): no film ruptured; 811 and 2337 s
+# interFoam CPU (8.1 and 23.4 CPU s per t+); at t+ 100 the neck films were 4.8-6.5 wall cells
+# thick. With a = 0.01 fixed the filling model fits poorly (R^2 0.66-0.68): phi_m1/phi_m2 =
+# 0.875/0.368 (5.8a), 0.311/0.223 (5.8b). With a free: a = 0.034 and 0.035, phi_m1/phi_m2 =
+# 0.581/0.224 and 0.201/0.142 (R^2 0.94-0.95), against the thesis's 0.66/0.22 and 0.2/0.14
+# (results/thesis-figs-poly/closures/case_fits.csv).
 # Fluid: Re = 1, rho_l/rho_g = 100, mu_l/mu_g = 50 (Table 5.1).
 # This file is the whole study (with the schema defaults; config.yaml is not read).
 # Run: .venv/bin/snakemake --cores 2 --profile workflow/profiles/local --config study=workflow/studies/thesis-figs-poly.yaml
