@@ -133,7 +133,8 @@ def scene_geometry(scene) -> dict:
     flattens = layouts.get(_get(d, "mesh_type", default=DEFAULT_MESH_TYPE)).flattens_contact
     delta = flatten * dx if (S < flatten * dx and not single and flattens) else 0.0
     # the wall-normal cell of each film band (neck refinement; dx without it)
-    nc, nf = float(_get(d, "neck_cells", default=0.0)), float(_get(d, "neck_film", default=0.3))
+    nc = float(_get(d, "neck_cells", default=0.0))
+    nf = float(_get(d, "neck_film", default=Scene.__dataclass_fields__["neck_film"].default))
     dx_wall = {i: neck_wall_cell(dx, h, nc, nf) for i, h in ((1, h1), (2, h2))}
     return {
         "R1": R1, "R2": R2, "h1": h1, "h2": h2, "S": S,

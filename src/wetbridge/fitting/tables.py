@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import datetime as _dt
 import math
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -35,7 +34,7 @@ def _geometric_volume(R1, h1, R2, h2, S):
 
 
 #: the thesis's fits of single DNS cases (Figs. 4.10, 4.11, 4.13, 5.8), data/published_figure_fits.yaml
-FIGURE_FITS = yaml.safe_load((Path(cl.__file__).resolve().parent / "data" / "published_figure_fits.yaml").read_text())
+FIGURE_FITS = yaml.safe_load((cl.PUBLISHED.parent / "published_figure_fits.yaml").read_text())
 
 
 def figure_fit(R_r: float, h1: float, h2: float, S: float) -> dict | None:
