@@ -147,6 +147,21 @@ def test_check_cases_names_unknown_cases_and_inconsistent_levels():
     p = cv.check_cases({"levels": ["d0", "d1", "d2"], "times": [1.0], "thesis": {"case": "T", "graded_case": "G"}}, scenes2)
     assert p == ["convergence.thesis.graded_case: 'G' has dx_over_h 0.12, the thesis setup 'T' 0.1; it is our mesh at the "
                  "thesis's film resolution"]
+    # with the neck refinement the levels are a systematic refinement when neck_cells x dx_over_h
+    # is the same at every level (neck wall cell a fixed fraction of dx); a dt variant keeps its level's
+    scenes3 = {s.name: s.to_dict() for s in expand_cases({
+        "defaults": {"h1": 0.07, "h2": 0.1, "S": 0.0, "t_end": 50.0},
+        "cases": [{"name": "n4", "dx_over_h": 0.25, "neck_cells": 4}, {"name": "n6", "dx_over_h": 1 / 6, "neck_cells": 6},
+                  {"name": "n8", "dx_over_h": 0.125, "neck_cells": 8}, {"name": "n8b", "dx_over_h": 0.125, "neck_cells": 4},
+                  {"name": "n0", "dx_over_h": 0.2}, {"name": "n4dt", "dx_over_h": 0.25, "neck_cells": 4, "dt": 0.02},
+                  {"name": "n5dt", "dx_over_h": 0.25, "neck_cells": 5, "dt": 0.02}]})}
+    assert cv.check_cases({"levels": ["n4", "n6", "n8"], "dt_variants": ["n4dt"], "times": [1.0, 50.0]}, scenes3) == []
+    for bad in (["n4", "n6", "n8b"], ["n4", "n6", "n0"]):
+        p = cv.check_cases({"levels": bad, "times": [1.0]}, scenes3)
+        assert any("neck_cells x dx_over_h must be the same at every level" in m for m in p), p
+    p = cv.check_cases({"levels": ["n4", "n6", "n8"], "dt_variants": ["n5dt"], "times": [1.0]}, scenes3)
+    assert p == ["convergence.dt_variants: 'n5dt' has neck_cells 5, the level with its dx_over_h 4; a dt variant "
+                 "differs from that level in dt only"]
     assert cv.check_config({"enabled": True, "levels": ["a", "b", "c"], "thesis": {"graded_case": "G"}}) == [
         "convergence.thesis.graded_case: 'G' needs thesis.case set to another (the thesis setup's) short run"]
 

@@ -121,7 +121,9 @@ def check_cases(section: dict, scenes: dict) -> list[str]:
             p.append(f"convergence.{key}: {n!r} is not a DNS case of this study; DNS cases: {known}")
     if p:
         return p
-    ignore = {"name", "dx_over_h", "dt", "t_end", "write_interval", "sample_interval"}
+    # neck_cells may differ between levels when it scales as 1/dx_over_h (the neck wall cell a fixed
+    # fraction of dx: every cell of the mesh refined by the same ratio), checked below
+    ignore = {"name", "dx_over_h", "dt", "t_end", "write_interval", "sample_interval", "neck_cells"}
     th, gc = s["thesis"].get("case"), s["thesis"].get("graded_case")
     if th and gc:
         if scenes[gc]["dx_over_h"] != scenes[th]["dx_over_h"]:
@@ -141,10 +143,21 @@ def check_cases(section: dict, scenes: dict) -> list[str]:
         dxs = [sc["dx_over_h"] for sc in levels]
         if len(set(dxs)) != len(dxs):
             p.append(f"convergence.levels: two levels have the same dx_over_h ({dxs})")
+        # a systematic refinement: neck wall cell / dx = neck_film / (neck_cells dx_over_h) the same
+        # at every level (or the refinement off at every level)
+        prods = [float(sc.get("neck_cells") or 0.0) * sc["dx_over_h"] for sc in levels]
+        if any(prods) and (min(prods) == 0 or max(prods) - min(prods) > 1e-6 * max(prods)):
+            got = ", ".join(f"{n}: {sc.get('neck_cells', 0)} x {sc['dx_over_h']}" for n, sc in zip(s["levels"], levels))
+            p.append(f"convergence.levels: neck_cells x dx_over_h must be the same at every level (the neck wall cell a fixed "
+                     f"fraction of dx, so that every cell is refined by the same ratio), got {got}")
+        by_dx = {sc["dx_over_h"]: sc.get("neck_cells", 0) for sc in levels}
         for n in s["dt_variants"]:
             sc = scenes[n]
             if sc["dx_over_h"] not in dxs:
                 p.append(f"convergence.dt_variants: {n!r} has dx_over_h {sc['dx_over_h']}, not that of a level ({dxs})")
+            elif sc.get("neck_cells", 0) != by_dx[sc["dx_over_h"]]:
+                p.append(f"convergence.dt_variants: {n!r} has neck_cells {sc.get('neck_cells', 0)}, the level with its dx_over_h "
+                         f"{by_dx[sc['dx_over_h']]}; a dt variant differs from that level in dt only")
             if sc.get("dt") == ref.get("dt"):
                 p.append(f"convergence.dt_variants: {n!r} has the levels' dt {sc.get('dt')}; a dt variant needs another dt")
             diff = sorted(k for k in ref if k not in ignore and sc.get(k) != ref.get(k))

@@ -41,19 +41,20 @@ dns:
              initial_shape: cylinder, mesh_type: bodyfitted, mesh_grading: graded, dx_over_h: 0.25, t_end: 50.0,
              dt: 1.0e-2}
   cases:
-    - {name: dx0.33, dx_over_h: 0.33}
-    - {name: dx0.25, dx_over_h: 0.25}
-    - {name: dx0.2, dx_over_h: 0.2}
-    - {name: dx0.15, dx_over_h: 0.15}
-    - {name: dx0.12, dx_over_h: 0.12, t_end: 2.0}
-    - {name: dx0.25_dt0.02, dx_over_h: 0.25, dt: 2.0e-2}
-    - {name: dx0.25_dt0.04, dx_over_h: 0.25, dt: 4.0e-2}
+    # the grid levels: the neck refinement scales with the mesh (neck_cells = h1/dx, so the neck
+    # wall cell is 0.3 dx on sphere 1 at every level): every cell is refined by the same ratio
+    - {name: dx0.33, dx_over_h: 0.3333333333, neck_cells: 3}
+    - {name: dx0.25, dx_over_h: 0.25, neck_cells: 4}
+    - {name: dx0.167, dx_over_h: 0.1666666667, neck_cells: 6}
+    - {name: dx0.125, dx_over_h: 0.125, neck_cells: 8}
+    - {name: dx0.25_dt0.02, dx_over_h: 0.25, neck_cells: 4, dt: 2.0e-2}
+    - {name: dx0.25_dt0.04, dx_over_h: 0.25, neck_cells: 4, dt: 4.0e-2}
     # the thesis's setup (uniform mesh at dx/h1 0.1, dt+ 5e-3) and our graded mesh at the same
     # dx/h1: short runs for their CPU s per step only
     - {name: thesis_uniform_dx0.1, dx_over_h: 0.1, mesh_grading: uniform, dt: 5.0e-3, t_end: 0.2}
-    - {name: graded_dx0.1, dx_over_h: 0.1, dt: 5.0e-3, t_end: 0.1}
+    - {name: graded_dx0.1, dx_over_h: 0.1, neck_cells: 10, dt: 5.0e-3, t_end: 0.1}
     # graded vs uniform at the same film resolution, over a short window (V_b(t) difference)
-    - {name: uniform_dx0.33, dx_over_h: 0.33, mesh_grading: uniform, t_end: 2.0}
+    - {name: uniform_dx0.33, dx_over_h: 0.3333333333, mesh_grading: uniform, t_end: 2.0}
   sweeps: []
   verification: {dx_over_h: []}   # no single-sphere check here
   run:
@@ -65,9 +66,9 @@ dns:
 closures:
   enabled: true
   kind: mono
-  cases: [dx0.33, dx0.25, dx0.2, dx0.15, dx0.12, dx0.25_dt0.02, dx0.25_dt0.04]   # the settings compared (the short cost runs are not fitted)
+  cases: [dx0.33, dx0.25, dx0.167, dx0.125, dx0.25_dt0.02, dx0.25_dt0.04]   # the settings compared (the short cost runs are not fitted)
   t_start: 1.0               # end of stage I (sec. 4.2.4)
-  t_end: 50.0                # 1 <= t+ <= 50 (phi_m of a run that stops earlier, e.g. dx0.12, is left out)
+  t_end: 50.0                # 1 <= t+ <= 50 (phi_m of a run that stops earlier is left out)
   min_points: 10
   ic_window: 0.5             # initial state from a line over 1 <= t+ <= 1.5
   a: {mode: fixed, value: 0.025}   # the thesis's filling rate (sec. 4.4.1): phi_m1/phi_m2 compare across levels
@@ -85,9 +86,9 @@ dem:
 convergence:
   enabled: true
   tolerance: 0.02            # 2%: the largest relative error over the quantities of the recommended setting
-  times: [1.0, 10.0, 50.0]   # V_b+ compared at these t+ (at t+ 1 four levels, dx0.12 included)
+  times: [1.0, 10.0, 50.0]   # V_b+ compared at these t+
   quantities: [V_b, phi_m1, phi_m2, V_b0]
-  levels: [dx0.33, dx0.25, dx0.2, dx0.15, dx0.12]
+  levels: [dx0.33, dx0.25, dx0.167, dx0.125]
   dt_variants: [dx0.25_dt0.02, dx0.25_dt0.04]
   order_range: [0.5, 4.0]    # observed orders outside: fallback_order from the two finest, flagged
   fallback_order: 1.0
