@@ -14,7 +14,10 @@ import pandas as pd
 import pytest
 
 from wetbridge import config
+from wetbridge.contracts import RUN_INTERRUPTED
 from wetbridge.dns import recheck
+from wetbridge.dns.case import LEVELS_FILE
+from wetbridge.dns.run import INTERRUPTED_RECORD
 from wetbridge.dns.mesh import film_band, graded, layout, mesh_cell_count
 from wetbridge.dns.scene import Scene, SceneError
 
@@ -131,8 +134,8 @@ def test_refined_mesh_has_the_wall_cells_of_the_criterion(tmp_path):
 def test_coarse_rupture_is_rechecked_and_found_numerical(tmp_path):
     """Films h1+ 0.05 / h2+ 0.1 at dx/h1 0.5 (2 cells across the thinner film): the neck of film 1
     ruptures at t+ ~ 4 (measured 3.96). The re-check runs the case again with wall cells twice
-    finer (refine1); that run passes the coarse rupture time and reaches t+ 8, so the rupture
-    was numerical, and dns_finish writes the refined run's series with rupture = numerical in
+    finer (refine1; interrupted once by the job's wall limit and resumed by the next call); that
+    run passes the coarse rupture time and reaches t+ 8, so the rupture was numerical, and dns_finish writes the refined run's series with rupture = numerical in
     bridge.csv and case.json (with both levels and their costs)."""
     from wetbridge.dns.case import initialise_case, render_case, render_mesh_case
     from wetbridge.dns.run import run_case
@@ -144,8 +147,24 @@ def test_coarse_rupture_is_rechecked_and_found_numerical(tmp_path):
     make_mesh(mesh)
     render_case(s, case)
     initialise_case(s, case, mesh)
-    st = recheck.run_with_recheck(case, run_case, levels=1, factor=2.0, tol=0.1, poll=0.5, check_every=2.0)
+    kw = {"factor": 2.0, "tol": 0.1, "poll": 0.5, "check_every": 2.0}
+    # 1. the coarse run alone (re-check off): its rupture stays unchecked
+    st0 = recheck.run_with_recheck(case, run_case, levels=0, **kw)
+    assert st0["rupture"] == "unchecked" and st0["rupture_levels"][0]["stop"] == "rupture", st0
+    cpu0 = st0["rupture_levels"][0]["cpu_s"]
+    # 2. the re-check level, stopped by the job's wall limit (its mesh made first, so that the limit
+    # falls on the run; the level needs well over 6 s here): the case is interrupted, not classified
+    recheck._prepare(recheck.refined_scene(s, 1, 2.0), case / "refine1")
+    st1 = recheck.run_with_recheck(case, run_case, levels=1, wall_limit=6.0, **kw)
+    assert st1["status"] == RUN_INTERRUPTED and "re-check level 1" in st1["reason"], st1
+    assert (case / INTERRUPTED_RECORD).exists() and not (case / "run_status.json").exists()
+    # 3. the same call again: level 0 is not run again, level 1 resumes from its restart point
+    st = recheck.run_with_recheck(case, run_case, levels=1, **kw)
     lv = st["rupture_levels"]
+    assert lv[0]["cpu_s"] == pytest.approx(cpu0, rel=1e-12)
+    run1 = json.loads((case / LEVELS_FILE).read_text())["levels"][1]["run"]
+    assert run1["resumed_from_t_plus"] is not None and run1["resumed_from_t_plus"] > 0, run1
+    assert not (case / INTERRUPTED_RECORD).exists()
     assert lv[0]["stop"] == "rupture" and 1.0 < lv[0]["rupture_t_plus"] < 7.0, lv[0]
     assert lv[1]["stop"] == "end" and lv[1]["t_reached_plus"] == pytest.approx(8.0, abs=0.05), lv[1]
     assert lv[1]["neck_dx"][0] == pytest.approx(s.dx / 2, rel=1e-12)

@@ -1,31 +1,35 @@
 # Run time against error: one reference scene, the Fig. 4.10 scene (h1+ 0.07,
 # h2+ 0.1, S+ 0, R1 = R2 = 1, Re 1, rho_l/rho_g 100, mu_l/mu_g 50, cylinder), body-fitted graded
-# mesh (patched interFoam), at dx/h1 = 0.33, 0.25, 0.2, 0.15 to t+ 50 and 0.12 to t+ 2, all at
-# dt+ = 1e-2, plus dt+ = 2e-2 and 4e-2 at dx/h1 = 0.25 (three time steps at one level). Each case
-# is fitted alone by the closures stage (a fixed at the published 0.025 so phi_m1/phi_m2 compare),
-# and the convergence stage (wetbridge.convergence) Richardson-extrapolates V_b+ at t+ = 1, 10, 50
-# and phi_m1, phi_m2, V_b0+ from the three finest levels that have the quantity ->
-# results/convergence/convergence/ (convergence.csv, pareto.csv, pareto.png, recommended.json).
-# Budget (measured, interFoam ExecutionTime at dt+ 5e-3 on a shared core): ~10 CPU-s per t+ at
-# dx/h1 0.33 (6,696 cells), ~28 at 0.25, ~49 at 0.2 (18,032 cells), ~100 at 0.15 (31,630 cells),
-# ~160 at 0.12. t+ 50 at dt+ 5e-3 for all levels would need ~5 h of one core, so the levels run at
-# dt+ 1e-2 (at dx/h1 0.25 within 0.9% of dt+ 5e-3 up to t+ 10, at 2.8x less CPU, in the previous
-# run of this study) and dx/h1 0.12 only to t+ 2 (a fourth level for V_b(t+ 1) and V_b0+).
-# The thesis's setup (uniform mesh at dx/h1 = 0.1, dt+ 5e-3, t+ 100) is not run to t+ 100 (~2 days
-# of one core): its CPU s per step is measured on a short run (thesis_uniform_dx0.1, 20 steps, the
-# first 5 left out) and multiplied by its 20,000 steps; our graded mesh at the same dx/h1 is costed
-# the same way (graded_dx0.1). uniform_dx0.33 against dx0.33 checks that grading does not change
-# V_b(t) at the same film resolution (grading_check).
-# Measured (2026-12-15; CPU s to t+ 50: dx0.25 615, dx0.2 1015, dx0.15 1880, dt 2e-2 357, dt 4e-2
-# 154; dx0.33 ruptured its film at t+ 19.2, dx0.12 cost 146 to t+ 2): observed orders 3.1 (V_b at
-# t+ 1, from 0.2/0.15/0.12), 1.5 (t+ 10), 2.2 (phi_m2); V_b(t+ 50), phi_m1 and V_b0+ fall back to
-# p = 1 (orders 5-7 or non-monotone). Largest error per setting: dx0.25 8.5%, dx0.2 7.3%, dx0.15
-# 3.6% (V_b0+; phi_m1 3.0%, phi_m2 1.0%); no setting is within 2% (recommended.json: setting null;
-# by_tolerance: 5% -> dx0.15, 10% -> dx0.25 at dt+ 4e-2). Temporal error at dt+ 1e-2 (dt study
-# 1e-2/2e-2/4e-2 at dx/h1 0.25): 1.6% on V_b(t+ 1), <= 0.9% on the other quantities. Thesis setup:
-# 8.60 CPU s per step (259,450 cells) vs our graded mesh at dx/h1 0.1 1.49 (70,678 cells): x5.8 per
-# step, x2 from dt+ 1e-2 -> x11.6 per simulated t+ at the same film resolution (its modelled error
-# 2.4% rests partly on the p = 1 fallback).
+# mesh (patched interFoam) with the neck refinement scaled with the mesh (neck_cells = h1/dx, so
+# the neck wall cell is 0.3 dx at every level: a systematic refinement of every cell), at dx/h1 =
+# 1/3, 1/4, 1/6, 1/8 to t+ 50, all at dt+ = 1e-2, plus dt+ = 2e-2 and 4e-2 at dx/h1 = 1/4 (three
+# time steps at one level). Each case is fitted alone by the closures stage (a fixed at the
+# published 0.025 so phi_m1/phi_m2 compare), and the convergence stage (wetbridge.convergence)
+# Richardson-extrapolates V_b+ at t+ = 1, 10, 50 and phi_m1, phi_m2, V_b0+ from the three finest
+# levels -> results/convergence/convergence/ (convergence.csv, pareto.csv, pareto.png,
+# recommended.json).
+# The thesis's setup (uniform mesh at dx/h1 = 0.1, dt+ 5e-3, t+ 100) is not run to t+ 100 (~37 h
+# of one core): its CPU s per step is measured on a short run (thesis_uniform_dx0.1, the first 5
+# steps left out) and multiplied by its 20,000 steps; our graded mesh at the same dx/h1 (with the
+# neck refinement of the levels) is costed the same way (graded_dx0.1). uniform_dx0.33 against
+# dx0.33 compares V_b(t) of a uniform mesh and of the graded, neck-refined one over t+ <= 2.
+# Measured (2026-12-17, one core each, load ~2; CPU s to t+ 50 and cells): dx0.33 359 (7,074),
+# dx0.25 677 (12,600), dx0.167 1,545 (27,456), dx0.125 3,045 (48,697); dt 2e-2 357, dt 4e-2 245.
+# No level ruptured (neck films 5-7.5 wall cells thick at t+ 50; without the refinement dx/h1 0.33
+# ruptured at t+ 19). Values at dx/h1 1/4, 1/6, 1/8: V_b(t+ 1) 0.2905/0.2804/0.2756, V_b(t+ 10)
+# 0.4878/0.4813/0.4708, V_b(t+ 50) 0.7164/0.7116/0.7063, V_b0+ 0.2922/0.2793/0.2757, phi_m1
+# 0.576/0.578/0.569, phi_m2 0.508/0.502/0.498. Observed orders: 1.21 (V_b(t+ 1)), 2.67 (V_b0+);
+# V_b(t+ 10), V_b(t+ 50) (the change from 1/6 to 1/8 is larger than that from 1/4 to 1/6), phi_m1
+# (non-monotone) and phi_m2 (order 0.07) have none in [0.5, 4] and fall back to p = 1, so their
+# Richardson values are estimates under that assumption. Largest error per setting: dx0.125 7.2%,
+# dx0.167 9.6%, dx0.25 11.0% (all V_b(t+ 10), against the p = 1 value); no setting is within 2% or
+# 5% (recommended.json: setting null; by_tolerance 10% -> dx0.25 at dt+ 4e-2). The time step is
+# part of the reason: at dx/h1 1/4 the dt study (4e-2/2e-2/1e-2, observed orders 0.5-1.5) puts
+# the error of dt+ 1e-2 at 3.8% on V_b(t+ 1) and 4.2% on V_b0+ (0.6-0.7% on V_b(t+ 10), V_b(t+ 50),
+# 0.05% on phi_m1), as large as the grid differences, and a fixed dt+ is not the same temporal
+# error at every level. Thesis setup: 6.73 CPU s per step (259,450 cells) against 1.37 for our
+# graded mesh at dx/h1 0.1 (75,894 cells): x4.9 per step, x2 from dt+ 1e-2 -> x9.8 per simulated
+# t+ at the same film resolution (its modelled error 5.7% rests on the p = 1 fallback).
 # This file is the whole study (with the schema defaults; config.yaml is not read).
 # Run: .venv/bin/snakemake --cores 2 --profile workflow/profiles/local --config study=workflow/studies/convergence.yaml
 study:
@@ -61,7 +65,7 @@ dns:
     recheck: {levels: 0}   # no rupture re-check: its levels are the grid study: each is measured at its own mesh (a re-check would replace a level's series)
     wall_alpha_dry: 0.05     # stop on film rupture (as the default study)
     growth_tol: 0.0          # no early stop: every level runs to t_end, so the series compare
-    wall_limit: 2.0e+4       # s per run: dx/h1 0.15 to t+ 50 needs ~45 min of one core
+    wall_limit: 2.0e+4       # s per run: dx/h1 1/8 to t+ 50 took 58 min of one core
 
 closures:
   enabled: true
