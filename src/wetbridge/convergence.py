@@ -103,8 +103,9 @@ def check_config(section: dict) -> list[str]:
 
 def check_cases(section: dict, scenes: dict) -> list[str]:
     """Checks against the DNS scenes (name -> dict of scene keys, e.g. ``Scene.to_dict()``):
-    every named case exists; the grid levels differ in dx_over_h only and share dt; each dt
-    variant has the dx_over_h of a level and another dt; every time lies within the t_end of three
+    every named case exists; the grid levels differ in dx_over_h only (and in neck_cells, when
+    neck_cells x dx_over_h is the same at every level: the neck refinement scaled with the mesh)
+    and share dt; each dt variant has the dx_over_h and neck_cells of a level and another dt; every time lies within the t_end of three
     levels and of every dt variant."""
     s = settings_with_defaults(section)
     p = []
@@ -137,7 +138,7 @@ def check_cases(section: dict, scenes: dict) -> list[str]:
         for n, sc in zip(s["levels"], levels):
             diff = sorted(k for k in ref if k not in ignore and sc.get(k) != ref.get(k))
             if diff:
-                p.append(f"convergence.levels: {n!r} differs from {s['levels'][0]!r} in {diff}; the levels may differ in dx_over_h only")
+                p.append(f"convergence.levels: {n!r} differs from {s['levels'][0]!r} in {diff}; the levels may differ in dx_over_h only (and neck_cells scaled with it)")
             if sc.get("dt") != ref.get("dt"):
                 p.append(f"convergence.levels: {n!r} has dt {sc.get('dt')} but {s['levels'][0]!r} has {ref.get('dt')}; the levels share one dt")
         dxs = [sc["dx_over_h"] for sc in levels]

@@ -26,7 +26,7 @@ properties:
     type: array
     default: []
     items: {$ref: "#/$defs/name"}
-    description: "DNS case names of the grid levels (same scene and dt, different dx_over_h; at least 3)"
+    description: "DNS case names of the grid levels (same scene and dt, different dx_over_h, neck_cells x dx_over_h the same at every level; at least 3)"
   dt_variants:
     type: array
     default: []
