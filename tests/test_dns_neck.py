@@ -135,8 +135,9 @@ def test_coarse_rupture_is_rechecked_and_found_numerical(tmp_path):
     """Films h1+ 0.05 / h2+ 0.1 at dx/h1 0.5 (2 cells across the thinner film): the neck of film 1
     ruptures at t+ ~ 4 (measured 3.96). The re-check runs the case again with wall cells twice
     finer (refine1; interrupted once by the job's wall limit and resumed by the next call); that
-    run passes the coarse rupture time and reaches t+ 8, so the rupture was numerical, and dns_finish writes the refined run's series with rupture = numerical in
-    bridge.csv and case.json (with both levels and their costs)."""
+    run passes the coarse rupture time and reaches t+ 8, so the rupture was numerical, and
+    dns_finish writes the refined run's series with rupture = numerical in bridge.csv and
+    case.json (with both levels and their costs)."""
     from wetbridge.dns.case import initialise_case, render_case, render_mesh_case
     from wetbridge.dns.run import run_case
     from wetbridge.dns.solver import make_mesh
