@@ -495,15 +495,14 @@ def film_band(length: float, band: float, d_wall: float, dx: float):
     (docs/physics.md §2.1). The grading is in fractions of the edge, so an edge of another length
     in the same block (the gap block's edge on the axis, of length S or the flat gap) gets the
     same fractions, i.e. proportionally smaller cells. ``d_wall >= dx``: uniform at dx."""
-    nominal = length
     if d_wall >= dx * (1 - 1e-12):
-        return uniform(nominal, dx)
-    band = min(band, 0.8 * nominal)
+        return uniform(length, dx)
+    band = min(band, 0.8 * length)
     n1, _ = graded(band, d_wall, dx)
     r1 = first_cell_grading(band, n1, d_wall)
-    n2 = uniform(nominal - band, dx)[0]
+    n2 = uniform(length - band, dx)[0]
     n = n1 + n2
-    return n, ((band / nominal, n1 / n, r1), (1.0 - band / nominal, n2 / n, 1.0))
+    return n, ((band / length, n1 / n, r1), (1.0 - band / length, n2 / n, 1.0))
 
 
 def _grading_text(g) -> str:
