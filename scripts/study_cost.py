@@ -57,7 +57,8 @@ def main():
         own = sum(60.0 * job(s, s.t_end)["cpu_min"] for s in scenes)
         to_t = sum(60.0 * job(s, a.t_plus)["cpu_min"] for s in scenes)
         slow = max(scenes, key=lambda s: per_t[s.name])
-        longest, resum = 60.0 * job(slow, a.t_plus)["cpu_min"], job(slow, a.t_plus)["resumptions"]
+        slow_job = job(slow, a.t_plus)
+        longest, resum = 60.0 * slow_job["cpu_min"], slow_job["resumptions"]
         print(f"| {Path(path).stem} | {len(scenes)} | {sum(cells.values()):,} | {fmt_h(own)} | {fmt_h(to_t)} | "
               f"{fmt_h(longest)} ({resum}) |")
         for s in scenes:

@@ -105,8 +105,8 @@ def check_cases(section: dict, scenes: dict) -> list[str]:
     """Checks against the DNS scenes (name -> dict of scene keys, e.g. ``Scene.to_dict()``):
     every named case exists; the grid levels differ in dx_over_h only (and in neck_cells, when
     neck_cells x dx_over_h is the same at every level: the neck refinement scaled with the mesh)
-    and share dt; each dt variant has the dx_over_h and neck_cells of a level and another dt; every time lies within the t_end of three
-    levels and of every dt variant."""
+    and share dt; each dt variant has the dx_over_h and neck_cells of a level and another dt;
+    every time lies within the t_end of three levels and of every dt variant."""
     s = settings_with_defaults(section)
     p = []
     known = sorted(scenes)
