@@ -415,7 +415,7 @@ def _foam_field(path):
 @pytest.mark.openfoam
 @pytest.mark.parametrize("h, S", [(0.05, 0.0), (0.04, 0.02)])
 def test_thin_film_bodyfitted_mesh_graded_clean(tmp_path, monkeypatch, h, S):
-    """Thin films: the gas cells above each sphere centre are graded (mesh.GAS_ASPECT_MAX,
+    """Thin films: the gas cells above each sphere centre are graded (mesh.GAS_CELL_RATIO_MAX,
     GRADE_TOP_EDGE). Without it (h = 0.05, far_cell 0.25) neighbouring cells there differed 8x in
     volume (checkMesh cellVolumeRatio 0.125), where interFoam blew up at t+ ~ 0.6."""
     import wetbridge.dns.mesh as M
@@ -436,11 +436,11 @@ def test_thin_film_bodyfitted_mesh_graded_clean(tmp_path, monkeypatch, h, S):
 
     s = Scene(name="m", h1=h, h2=h, S=S, mesh_type="bodyfitted")
     info, cvr_new = quality(tmp_path / "new", s)
-    assert info["far_cell_used"] <= M.GAS_ASPECT_MAX * min(
+    assert info["far_cell_used"] <= M.GAS_CELL_RATIO_MAX * min(
         abs(c) for c in (s.R1 + S, s.R2 + S)) / 30  # the OA top width is < 1/30 here
     assert cvr_new > 0.3
     if h == 0.05:
-        monkeypatch.setattr(M, "GAS_ASPECT_MAX", 0.0)
+        monkeypatch.setattr(M, "GAS_CELL_RATIO_MAX", 0.0)
         monkeypatch.setattr(M, "GRADE_TOP_EDGE", False)
         _, cvr_old = quality(tmp_path / "old", s)
         assert cvr_old < 0.15

@@ -24,7 +24,7 @@ Two layouts (``Scene.mesh_type``; their properties and the default are the regis
     on such meshes. These meshes therefore run with the patched copy
     build/openfoam/bin/interFoam (workflow/openfoam/patch_interfoam.sh; chosen by
     wetbridge.dns.run.interfoam_binary) and fvSchemes ``limited corrected 0.5`` (up to ~74 deg
-    non-orthogonality at the block junctions). Thin films: see GAS_ASPECT_MAX below.
+    non-orthogonality at the block junctions). Thin films: see GAS_CELL_RATIO_MAX below.
     The 2-D layout in the
 (x, y >= 0) half plane, per sphere i (angle theta measured from the pole that faces the gap):
 
@@ -111,12 +111,12 @@ def first_cell_grading(length: float, n: int, d1: float) -> float:
 # the default far_cell = 0.25 makes cells of aspect ratio ~15 at h = 0.05, next to the much wider
 # cells of OB1 (8x volume jump across the line above each sphere centre); interFoam blew up
 # there at t+ ~ 0.6. Cure (both applied, bodyfitted only): radial far cells at most
-# GAS_ASPECT_MAX times the OA top width, and the top edge of OB1 graded from that width.
+# GAS_CELL_RATIO_MAX times the OA top width, and the top edge of OB1 graded from that width.
 # Measured with the patched interFoam, dx/h = 0.33, rho_l/rho_g = 1000, t+ = 0..2: h = 0.04, 0.05
 # (S = 0 and 0.02), 0.07 (S = 0.02), 0.1 (S = 0.01, 0.02), 0.07/0.1 (S = 0), poly R_r = 0.65
 # (h = 0.06, S = 0.018) all stable: max|U| <= 0.32 (start-up), 0.03-0.05 at t+ = 2, liquid change
 # <= 3.5e-7 (13-21k cells for h = 0.05-0.04). Without the grading h = 0.05 reached |U| ~ 1e4.
-GAS_ASPECT_MAX = 6.0
+GAS_CELL_RATIO_MAX = 6.0
 GRADE_TOP_EDGE = True
 # smallest gap (over R) between the centroid distances on either side of a Cartesian cut radius:
 # far above the 1e-12 by which sphereToCell's centroids (vertices written with 12 digits, %.12g)
@@ -345,8 +345,8 @@ def bodyfitted_layout(scene: Scene, ring_radius: float | None = None) -> Layout:
     if not scene.single:
         for i in spheres:  # OA top cell width (the OA block keeps the shell's tangential count)
             w_top[i] = abs(geo[i]["c"]) / uniform(geo[i]["R"] * (math.pi / 2 - th_a[i]), dx)[0]
-        if GAS_ASPECT_MAX:
-            far_cell = max(min(far_cell, GAS_ASPECT_MAX * min(w_top.values())), dx)
+        if GAS_CELL_RATIO_MAX:
+            far_cell = max(min(far_cell, GAS_CELL_RATIO_MAX * min(w_top.values())), dx)
     info["far_cell_used"] = far_cell
     if not scene.single:
         n_G = max(uniform(geo[i]["R"] * th_a[i], dx)[0] for i in spheres)
