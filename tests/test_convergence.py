@@ -162,8 +162,60 @@ def test_check_cases_names_unknown_cases_and_inconsistent_levels():
     p = cv.check_cases({"levels": ["n4", "n6", "n8"], "dt_variants": ["n5dt"], "times": [1.0]}, scenes3)
     assert p == ["convergence.dt_variants: 'n5dt' has neck_cells 5, the level with its dx_over_h 4; a dt variant "
                  "differs from that level in dt only"]
+    # the levels' dt: one dt (dt_exponent 0), or dt = k dx_over_h^e with one k (dt refined with dx);
+    # a dt variant needs another dt than the level with its dx
+    scenes4 = {s.name: s.to_dict() for s in expand_cases({
+        "defaults": {"h1": 0.07, "h2": 0.1, "S": 0.0, "t_end": 50.0},
+        "cases": [{"name": "q4", "dx_over_h": 0.25, "dt": 0.01}, {"name": "q6", "dx_over_h": 1 / 6, "dt": 0.01 * (2 / 3) * (2 / 3)},
+                  {"name": "q8", "dx_over_h": 0.125, "dt": 0.0025}, {"name": "q8c", "dx_over_h": 0.125, "dt": 0.005},
+                  {"name": "q8dt", "dx_over_h": 0.125, "dt": 0.00125}, {"name": "q8same", "dx_over_h": 0.125, "dt": 0.0025}]})}
+    q = {"levels": ["q4", "q6", "q8"], "times": [1.0]}
+    assert cv.check_cases({**q, "dt_exponent": 2, "dt_variants": ["q8dt"]}, scenes4) == []
+    p = cv.check_cases({**q, "dt_exponent": 0}, scenes4)
+    assert len(p) == 1 and p[0].startswith("convergence.levels: the levels share one dt (dt_exponent 0), got q4: 0.01, q6: 0.00444"), p
+    assert p[0].endswith(", q8: 0.0025"), p
+    p = cv.check_cases({"levels": ["q4", "q6", "q8c"], "times": [1.0], "dt_exponent": 2}, scenes4)
+    assert len(p) == 1 and "dt / dx_over_h^2 (dt_exponent 2) must be the same at every level" in p[0], p
+    assert p[0].endswith("q8c: 0.005; from 'q4': q4: 0.01, q6: 0.004444444444, q8c: 0.0025"), p
+    p = cv.check_cases({**q, "dt_exponent": 2, "dt_variants": ["q8same"]}, scenes4)
+    assert p == ["convergence.dt_variants: 'q8same' has the dt 0.0025 of the level with its dx_over_h; a dt variant "
+                 "needs another dt"]
+    assert cv.level_dt([scenes4[n] for n in ("q4", "q6", "q8")], 2.0, 0.1) == pytest.approx(0.0016, rel=1e-12)
+    assert cv.level_dt([scenes4[n] for n in ("q4", "q8c")], 0.0, 0.1) == pytest.approx(0.005, rel=1e-12)
     assert cv.check_config({"enabled": True, "levels": ["a", "b", "c"], "thesis": {"graded_case": "G"}}) == [
         "convergence.thesis.graded_case: 'G' needs thesis.case set to another (the thesis setup's) short run"]
+
+
+def test_levels_with_dt_refined_as_dx_squared_extrapolate_together_and_cost_the_thesis_dx_at_its_dt():
+    """dt = k dx^2 at every level (dt_exponent 2): V_b = V + c h^2 (a temporal error O(dt) = O(h^2))
+    gives order 2 and V; the graded mesh at the thesis's dx/h 0.1 is costed at the levels' dt there,
+    k 0.1^2 = 0.0016 (not the finest level's dt)."""
+    k, c, V = 0.16, 0.3, 0.5
+    dxs = {"q4": 0.25, "q6": 1 / 6, "q8": 0.125}
+    cases = {}
+    for n, dx in dxs.items():
+        dt = k * dx * dx
+        frame = pd.DataFrame({"t_plus": [0.0, 10.0, 20.0], "V_b_plus": [V + c * dx * dx] * 3})
+        steps = int(round(20.0 / dt))
+        cases[n] = {"scene": {"name": n, "dx_over_h": dx, "dt": dt}, "frame": frame,
+                    "cost": {"cpu_s": 0.1 * steps, "clock_s": 0.1 * steps, "steps": steps, "t_reached": 20.0, "cells": 1000}}
+    step = {"cpu_per_step_s": 2.0, "measured_steps": 30, "steps_run": 36}
+    cases["T"] = {"scene": {"name": "T", "dx_over_h": 0.1, "dt": 0.005, "mesh_grading": "uniform"}, "frame": pd.DataFrame(),
+                  "cost": {"cells": 250000}, "step": step}
+    cases["G"] = {"scene": {"name": "G", "dx_over_h": 0.1, "dt": 0.005}, "frame": pd.DataFrame(),
+                  "cost": {"cells": 70000}, "step": {**step, "cpu_per_step_s": 0.4}}
+    s = {"levels": list(dxs), "dt_exponent": 2, "quantities": ["V_b"], "times": [10.0], "tolerance": 1e-6,
+         "thesis": {"case": "T", "graded_case": "G", "t_end": 100.0}}
+    out = cv.analyse(cases, pd.DataFrame(), s)
+    rich = out["recommended"]["richardson"]["V_b(t+=10)"]
+    assert rich["p_observed"] == pytest.approx(2.0, rel=1e-6) and rich["f0"] == pytest.approx(V, rel=1e-9)
+    assert out["recommended"]["dt_exponent"] == 2.0
+    assert out["recommended"]["levels_dt"]["q8"] == pytest.approx(k / 64, rel=1e-12)
+    th = out["recommended"]["thesis"]
+    # no level reaches the modelled error at dx/h 0.1: ours is G at the levels' dt at dx/h 0.1
+    assert th["our_cpu_s_per_t_plus"] == pytest.approx(0.4 / (k * 0.01), rel=1e-9)
+    assert th["speedup_equal_error"] == pytest.approx((2.0 / 0.005) / (0.4 / 0.0016), rel=1e-9)
+    assert th["factors"]["steps"] == pytest.approx(0.0016 / 0.005, rel=1e-9)
 
 
 # --------------------------------------------------------------------------- the rule, real formats

@@ -1,7 +1,9 @@
 """The convergence stage: run time against error of the DNS + closures chain.
 
-One reference scene is run at several grid levels (dx/h1) with one time step, and at one level
-with further time steps. Per quantity (V_b+ at given t+, interpolated in bridge.csv; the fitted
+One reference scene is run at several grid levels (dx/h1), and at one level with further time
+steps. The levels' time step is one dt+ (``dt_exponent`` 0) or refined with the mesh,
+dt+ proportional to (dx/h1)^dt_exponent (1: a constant Courant number; 2: a constant viscous
+number nu dt/dx^2), so that the extrapolated value is that of dx -> 0 and dt -> 0 together. Per quantity (V_b+ at given t+, interpolated in bridge.csv; the fitted
 phi_m1, phi_m2 of the filling model 4.6-4.7 and the stage-I volume V_b0+ = V_b+(t+ = 1) of
 case_fits.csv, sec. 4.4.1) the three finest grid levels give a Richardson extrapolation
 
@@ -10,10 +12,10 @@ case_fits.csv, sec. 4.4.1) the three finest grid levels give a Richardson extrap
 with the observed order p solved from the three values (any level ratios). When p is not
 defined (non-monotone sequence) or lies outside ``order_range``, f0 comes from the two finest
 levels with the stated ``fallback_order`` and the quantity is flagged. Each setting's error is
-``|f - f0| / |f0|`` against the grid-extrapolated value (at the grid levels' time step); the
+``|f - f0| / |f0|`` against the grid-extrapolated value (along the levels' dt(dx)); the
 time-step variants are measured against the same value, and, if there are two or more of them
 beside the level with the same dx, a Richardson extrapolation in dt gives their own order
-(a diagnostic of the temporal error at the grid levels' dt).
+(a diagnostic of the temporal error at that level's dt).
 
 Cost of a setting = the CPU seconds of its interFoam run (the last ``ExecutionTime`` of each run
 segment of log.interFoam, summed over restarts; with ``cost_t_end`` only up to that t+, so that
@@ -28,7 +30,7 @@ its t_end) and given the error of the model E(h) = |C| h^p at its dx/h (the grad
 same film resolution; ``grading_check`` compares graded and uniform V_b(t) over a short window).
 Speed-up at equal error = the thesis setup's CPU s per simulated t+ / that of the cheapest measured
 setting whose error is at most the thesis setup's; if none reaches it, ours is our graded mesh at
-the thesis's dx/h at the levels' dt, its CPU s per step measured on a short run
+the thesis's dx/h at the levels' dt there (dt(dx) above), its CPU s per step measured on a short run
 (``thesis.graded_case``) or, without one, extrapolated with a power law cost(h) = A h^-q fitted to
 the grid levels (flagged).
 """
@@ -66,6 +68,17 @@ def settings_with_defaults(section: dict | None) -> dict:
 
 
 # --------------------------------------------------------------------------- config checks
+def dt_coefficient(scene: dict, exponent: float) -> float:
+    """dt+ / (dx_over_h)^exponent of a scene: the same at every grid level (``dt_exponent``)."""
+    return float(scene["dt"]) / float(scene["dx_over_h"]) ** exponent
+
+
+def level_dt(levels: list[dict], exponent: float, dx_over_h: float) -> float:
+    """The levels' time step at ``dx_over_h``: dt+ = k (dx/h1)^exponent, k from the finest level."""
+    finest = min(levels, key=lambda sc: float(sc["dx_over_h"]))
+    return dt_coefficient(finest, exponent) * float(dx_over_h) ** exponent
+
+
 def check_config(section: dict) -> list[str]:
     """Cross-key checks of config['convergence'] (the schema checks types and ranges)."""
     s = settings_with_defaults(section)
@@ -105,7 +118,8 @@ def check_cases(section: dict, scenes: dict) -> list[str]:
     """Checks against the DNS scenes (name -> dict of scene keys, e.g. ``Scene.to_dict()``):
     every named case exists; the grid levels differ in dx_over_h only (and in neck_cells, when
     neck_cells x dx_over_h is the same at every level: the neck refinement scaled with the mesh)
-    and share dt; each dt variant has the dx_over_h and neck_cells of a level and another dt;
+    and in dt as dt+ = k (dx_over_h)^dt_exponent with one k (one dt for ``dt_exponent`` 0); each
+    dt variant has the dx_over_h and neck_cells of a level and another dt than that level;
     every time lies within the t_end of three levels and of every dt variant."""
     s = settings_with_defaults(section)
     p = []
@@ -139,11 +153,21 @@ def check_cases(section: dict, scenes: dict) -> list[str]:
             diff = sorted(k for k in ref if k not in ignore and sc.get(k) != ref.get(k))
             if diff:
                 p.append(f"convergence.levels: {n!r} differs from {s['levels'][0]!r} in {diff}; the levels may differ in dx_over_h only (and neck_cells scaled with it)")
-            if sc.get("dt") != ref.get("dt"):
-                p.append(f"convergence.levels: {n!r} has dt {sc.get('dt')} but {s['levels'][0]!r} has {ref.get('dt')}; the levels share one dt")
         dxs = [sc["dx_over_h"] for sc in levels]
         if len(set(dxs)) != len(dxs):
             p.append(f"convergence.levels: two levels have the same dx_over_h ({dxs})")
+        # the levels' time step: one dt (dt_exponent 0) or dt+ = k (dx_over_h)^dt_exponent with one k
+        e = float(s["dt_exponent"])
+        ks = [dt_coefficient(sc, e) for sc in levels]
+        if max(ks) - min(ks) > 1e-6 * max(ks):
+            got = ", ".join(f"{n}: {sc.get('dt')}" for n, sc in zip(s["levels"], levels))
+            if e == 0:
+                p.append(f"convergence.levels: the levels share one dt (dt_exponent 0), got {got}")
+            else:
+                want = ", ".join(f"{n}: {ks[0] * float(sc['dx_over_h']) ** e:.10g}" for n, sc in zip(s["levels"], levels))
+                p.append(f"convergence.levels: dt / dx_over_h^{e:g} (dt_exponent {e:g}) must be the same at every level, "
+                         f"got dt {got}; from {s['levels'][0]!r}: {want}")
+        dt_by_dx = {sc["dx_over_h"]: sc.get("dt") for sc in levels}
         # a systematic refinement: neck wall cell / dx = neck_film / (neck_cells dx_over_h) the same
         # at every level (or the refinement off at every level)
         prods = [float(sc.get("neck_cells") or 0.0) * sc["dx_over_h"] for sc in levels]
@@ -159,8 +183,8 @@ def check_cases(section: dict, scenes: dict) -> list[str]:
             elif sc.get("neck_cells", 0) != by_dx[sc["dx_over_h"]]:
                 p.append(f"convergence.dt_variants: {n!r} has neck_cells {sc.get('neck_cells', 0)}, the level with its dx_over_h "
                          f"{by_dx[sc['dx_over_h']]}; a dt variant differs from that level in dt only")
-            if sc.get("dt") == ref.get("dt"):
-                p.append(f"convergence.dt_variants: {n!r} has the levels' dt {sc.get('dt')}; a dt variant needs another dt")
+            if sc["dx_over_h"] in dt_by_dx and sc.get("dt") == dt_by_dx[sc["dx_over_h"]]:
+                p.append(f"convergence.dt_variants: {n!r} has the dt {sc.get('dt')} of the level with its dx_over_h; a dt variant needs another dt")
             diff = sorted(k for k in ref if k not in ignore and sc.get(k) != ref.get(k))
             if diff:
                 p.append(f"convergence.dt_variants: {n!r} differs from the levels in {diff}")
@@ -390,7 +414,10 @@ def analyse(cases: dict, fits: pd.DataFrame, settings: dict) -> dict:
     settings_names = levels + list(s["dt_variants"])
     vals = {n: case_values(n, cases[n]["frame"], fits, s) for n in settings_names}
     h = [float(cases[n]["scene"]["dx_over_h"]) for n in levels]
-    dt_levels = float(cases[levels[0]]["scene"]["dt"])
+    e_dt = float(s["dt_exponent"])
+    level_dts = {n: float(cases[n]["scene"]["dt"]) for n in levels}
+    dt_basis = (f"at the levels' dt+ {level_dts[levels[0]]:g}" if e_dt == 0 else
+                f"along the levels' dt+ = k (dx/h1)^{e_dt:g}: " + ", ".join(f"{n} {v:.4g}" for n, v in level_dts.items()))
 
     rich = {q: richardson(h, [vals[n][q] for n in levels], lo_hi, s["fallback_order"]) for q in qnames}
 
@@ -454,12 +481,12 @@ def analyse(cases: dict, fits: pd.DataFrame, settings: dict) -> dict:
     best = recommend(pareto, s["tolerance"])
     pareto["recommended"] = [i == best for i in pareto.index]
 
-    rec = {"tolerance": s["tolerance"], "quantities": qnames, "levels_dt": dt_levels,
+    rec = {"tolerance": s["tolerance"], "quantities": qnames, "levels_dt": level_dts, "dt_exponent": e_dt,
            "richardson": {q: {k: v for k, v in asdict(r).items()} for q, r in rich.items()},
            "order_range": list(lo_hi), "fallback_order": s["fallback_order"],
            "cost_basis": "CPU s = interFoam ExecutionTime (log.interFoam, summed over run segments)",
            "error_basis": "relative error |f - f0|/|f0| against the Richardson-extrapolated f0 of the three finest grid levels "
-                          f"(at the levels' dt+ {dt_levels:g}); per setting the largest over the quantities"}
+                          f"({dt_basis}); per setting the largest over the quantities"}
     flagged = {q: r.note for q, r in rich.items() if r.flag != "ok"}
     if flagged:
         rec["richardson_flags"] = flagged
@@ -513,7 +540,7 @@ def thesis_setup(case: dict, rich: dict, s: dict, levels: list, cases: dict, par
     t+ / ours, for the cheapest measured setting whose largest error is at most the thesis setup's
     modelled error. If none reaches it, ours is our graded mesh at the thesis's dx/h: its CPU s per
     step measured on the short run ``thesis.graded_case`` (else extrapolated from the levels with a
-    power law, flagged) at the levels' dt."""
+    power law, flagged) at the levels' dt at that dx/h (:func:`level_dt`)."""
     sc, st = case["scene"], case["step"]
     t_end = float(s["thesis"]["t_end"])
     dt = float(sc["dt"])
@@ -552,7 +579,7 @@ def thesis_setup(case: dict, rich: dict, s: dict, levels: list, cases: dict, par
                                           f"{float(pareto.loc[j, 't_costed']):.3g}")
     else:
         lv = pareto[pareto["role"] == "level"]
-        dt_ours = float(lv["dt"].iloc[0])
+        dt_ours = level_dt([cases[n]["scene"] for n in levels], float(s["dt_exponent"]), dx)
         gc = s["thesis"].get("graded_case")
         if gc:
             per_step = float(cases[gc]["step"]["cpu_per_step_s"])
@@ -571,7 +598,7 @@ def thesis_setup(case: dict, rich: dict, s: dict, levels: list, cases: dict, par
         ours_per_t = per_step / dt_ours
         out["our_cpu_s_per_t_plus"] = ours_per_t
         out["speedup_equal_error"] = thesis_per_t / ours_per_t
-        out["equal_error_setting"] = f"graded at dx/h1 {dx:g}, dt+ {dt_ours:g} (the levels' dt)"
+        out["equal_error_setting"] = f"graded at dx/h1 {dx:g}, dt+ {dt_ours:g} (the levels' dt at that dx/h1)"
         out["speedup_equal_error_how"] = (f"no measured setting reaches the thesis setup's error {err:.3g}; {how}, at the levels' "
                                           f"dt+ {dt_ours:g}: {ours_per_t:.4g} CPU s per t+ against the thesis's {thesis_per_t:.4g}")
         out["factors"] = {"per_step": st["cpu_per_step_s"] / per_step, "steps": dt_ours / dt,

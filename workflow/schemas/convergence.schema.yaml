@@ -26,7 +26,13 @@ properties:
     type: array
     default: []
     items: {$ref: "#/$defs/name"}
-    description: "DNS case names of the grid levels (same scene and dt, different dx_over_h, neck_cells x dx_over_h the same at every level; at least 3)"
+    description: "DNS case names of the grid levels (same scene, different dx_over_h, neck_cells x dx_over_h the same at every level, dt as dt_exponent says; at least 3)"
+  dt_exponent:
+    type: number
+    minimum: 0
+    maximum: 3
+    default: 0
+    description: "the levels' dt+ = k (dx_over_h)^dt_exponent with one k: 0 one dt at every level (the extrapolation is in dx at that dt); 1 a constant Courant number; 2 a constant viscous number nu dt/dx^2 (dx and dt refined together: the extrapolated value is that of dx, dt -> 0)"
   dt_variants:
     type: array
     default: []

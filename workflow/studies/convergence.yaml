@@ -46,19 +46,21 @@ dns:
              dt: 1.0e-2}
   cases:
     # the grid levels: the neck refinement scales with the mesh (neck_cells = h1/dx, so the neck
-    # wall cell is 0.3 dx on sphere 1 at every level): every cell is refined by the same ratio
-    - {name: dx0.33, dx_over_h: 0.3333333333, neck_cells: 3}
-    - {name: dx0.25, dx_over_h: 0.25, neck_cells: 4}
-    - {name: dx0.167, dx_over_h: 0.1666666667, neck_cells: 6}
-    - {name: dx0.125, dx_over_h: 0.125, neck_cells: 8}
+    # wall cell is 0.3 dx on sphere 1 at every level) and the time step with its square (dt+ =
+    # 0.16 (dx/h1)^2, a constant viscous number): dx and dt refined together (dt_exponent 2)
+    - {name: dx0.33, dx_over_h: 0.3333333333, neck_cells: 3, dt: 1.7777777776e-2}
+    - {name: dx0.25, dx_over_h: 0.25, neck_cells: 4, dt: 1.0e-2}
+    - {name: dx0.167, dx_over_h: 0.1666666667, neck_cells: 6, dt: 4.4444444449e-3}
+    - {name: dx0.125, dx_over_h: 0.125, neck_cells: 8, dt: 2.5e-3, t_end: 10.0}
+    # two more time steps at dx/h1 1/4 (the temporal error at one level)
     - {name: dx0.25_dt0.02, dx_over_h: 0.25, neck_cells: 4, dt: 2.0e-2}
     - {name: dx0.25_dt0.04, dx_over_h: 0.25, neck_cells: 4, dt: 4.0e-2}
     # the thesis's setup (uniform mesh at dx/h1 0.1, dt+ 5e-3) and our graded mesh at the same
     # dx/h1: short runs for their CPU s per step only
     - {name: thesis_uniform_dx0.1, dx_over_h: 0.1, mesh_grading: uniform, dt: 5.0e-3, t_end: 0.2}
     - {name: graded_dx0.1, dx_over_h: 0.1, neck_cells: 10, dt: 5.0e-3, t_end: 0.1}
-    # graded vs uniform at the same film resolution, over a short window (V_b(t) difference)
-    - {name: uniform_dx0.33, dx_over_h: 0.3333333333, mesh_grading: uniform, t_end: 2.0}
+    # graded vs uniform at the same film resolution and time step, over a short window (V_b(t) difference)
+    - {name: uniform_dx0.33, dx_over_h: 0.3333333333, mesh_grading: uniform, dt: 1.7777777776e-2, t_end: 2.0}
   sweeps: []
   verification: {dx_over_h: []}   # no single-sphere check here
   run:
@@ -92,7 +94,8 @@ convergence:
   tolerance: 0.02            # 2%: the largest relative error over the quantities of the recommended setting
   times: [1.0, 10.0, 50.0]   # V_b+ compared at these t+
   quantities: [V_b, phi_m1, phi_m2, V_b0]
-  levels: [dx0.33, dx0.25, dx0.167, dx0.125]
+  levels: [dx0.33, dx0.25, dx0.167, dx0.125]   # dx0.125 to t+ 10 only: V_b(t+ 1), V_b(t+ 10), V_b0 from the finest three
+  dt_exponent: 2             # the levels' dt+ = 0.16 (dx/h1)^2 (checked): the Richardson value is that of dx, dt -> 0
   dt_variants: [dx0.25_dt0.02, dx0.25_dt0.04]
   order_range: [0.5, 4.0]    # observed orders outside: fallback_order from the two finest, flagged
   fallback_order: 1.0
