@@ -246,6 +246,26 @@ def test_uniform_rippled_film_neck_at_the_meniscus_foot():
     assert h_n == pytest.approx(0.042, abs=0.002)
 
 
+def test_neck_tolerance_as_a_length_is_the_same_at_every_mesh(tmp_path):
+    """Scene key neck_tol_h: the neck tolerance is neck_tol_h min(h1, h2), not neck_tol cells. A
+    case with neck_tol_h 0.0625 at dx/h 0.125 extracts as the same case without the key at 0.5
+    cells (the same length) and ignores the cells argument; shallow dips 0.4 dx deep are necks at
+    0.25 cells but only partly at 0.5 cells, so the two lengths give different bridges."""
+    dx = 0.125 * 0.07
+    body = Body(1.0, 1.0, 0.07, 0.1, 0.01, 0.45, {1: (0.70, 0.4 * dx, 0.12), 2: (0.65, 0.4 * dx, 0.12)})
+    bodies = {0.5: body, 0.6: body}
+    a, _ = write_case(tmp_path / "a", mono_scene(dx_over_h=0.125, neck_tol_h=0.0625), bodies)
+    b, _ = write_case(tmp_path / "b", mono_scene(dx_over_h=0.125), bodies)
+    assert sampling.scene_geometry(mono_scene(neck_tol_h=0.0625))["neck_tol_len"] == pytest.approx(0.0625 * 0.07, rel=1e-12)
+    assert sampling.scene_geometry(mono_scene())["neck_tol_len"] == 0.0
+    va = extract.extract_case(a).V_b_plus.to_numpy()
+    vb_same = extract.extract_case(b, neck_tol=0.5).V_b_plus.to_numpy()
+    vb_cells = extract.extract_case(b, neck_tol=0.25).V_b_plus.to_numpy()
+    assert np.max(np.abs(va - vb_same)) < 1e-12 * np.max(va)
+    assert np.max(np.abs(extract.extract_case(a, neck_tol=0.9).V_b_plus.to_numpy() - va)) < 1e-12 * np.max(va)
+    assert np.min(np.abs(vb_cells - vb_same)) > 1e-3 * np.max(va)   # the tolerance matters on these profiles
+
+
 def test_slice_area_two_liquid_intervals_and_solid_limit():
     y = np.linspace(0.5, 1.5, 201)
     a = ((y < 0.8012) | ((y > 1.0012) & (y < 1.2012))).astype(float)

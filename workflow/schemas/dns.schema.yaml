@@ -35,6 +35,7 @@ $defs:
       mesh_grading: {enum: [graded, uniform], description: "graded: dx at the films and bridge, coarser outward; uniform: dx over the whole domain (the thesis's meshes)"}
       neck_cells: {type: number, minimum: 0, maximum: 40, description: "neck refinement (bodyfitted): the thinnest film expected at the end of the window (neck_film h_i) is this many wall cells thick; 0: off"}
       neck_film: {type: number, minimum: 0.02, maximum: 1, description: "thinnest film expected at the end of the window over the initial film h_i (sets the wall cell: neck_film h_i / neck_cells)"}
+      neck_tol_h: {type: number, minimum: 0, maximum: 0.5, description: "neck tolerance of the extraction over min(h1, h2), one length at every mesh (a grid study's levels share one neck definition); 0: 0.25 cells"}
       mesh_type: {enum: [bodyfitted, cartesian], description: "bodyfitted (config.yaml default): arc blocks, patched interFoam; cartesian: stair-stepped spheres, stock interFoam"}
       si:
         type: object

@@ -43,7 +43,10 @@ dns:
   enabled: true
   defaults: {R1: 1.0, R2: 1.0, h1: 0.07, h2: 0.10, S: 0.0, Re: 1.0, rho_ratio: 100.0, mu_ratio: 50.0,
              initial_shape: cylinder, mesh_type: bodyfitted, mesh_grading: graded, dx_over_h: 0.25, t_end: 50.0,
-             dt: 1.0e-2}
+             dt: 1.0e-2,
+             # one neck definition at every level: the extraction's neck tolerance 0.0625 h1 (0.25
+             # cells at dx/h1 1/4) instead of 0.25 cells, which moves the meniscus foot with dx
+             neck_tol_h: 0.0625}
   cases:
     # the grid levels: the neck refinement scales with the mesh (neck_cells = h1/dx, so the neck
     # wall cell is 0.3 dx on sphere 1 at every level) and the time step with its square (dt+ =

@@ -461,7 +461,7 @@ def analyse_sample(plan: sampling.Plan, sets: dict, neck_tol=0.25, level=0.5, r_
         al[ij[:, 0], ij[:, 1]] = sets[f"rays{num}"]
         h = np.array([film_thickness(al[k], plan.ray_offsets, level) for k in range(nr)])
         out["profiles"][num] = h
-        tol = max(neck_tol * g["dx"], 5.0 * profile_noise(plan.theta, h))
+        tol = max(g.get("neck_tol_len") or neck_tol * g["dx"], 5.0 * profile_noise(plan.theta, h))
         out[f"neck_tol{num}"] = tol
         nk = locate_neck(plan.theta, h, tol)
         if nk is None:
@@ -702,7 +702,8 @@ def extract_case(case_dir, neck_tol=0.25, rupture_tol=0.5, return_details=False,
     """Time series of one DNS case (columns :data:`COLUMNS`), truncated after rupture.
 
     ``neck_tol`` and ``rupture_tol`` are in cells (dx = dx_over_h * min(h1, h2) unless
-    case.json gives ``dx``). With ``return_details`` also returns a dict with the rupture
+    case.json gives ``dx``); a scene with ``neck_tol_h`` > 0 has the neck tolerance
+    neck_tol_h * min(h1, h2) instead of ``neck_tol`` cells. With ``return_details`` also returns a dict with the rupture
     time, the particle that ruptured, slice clipping counts, the untruncated frame and
     ``diagnostics`` (per sample: the films beyond the neck cones from the ray profiles,
     :func:`film_volume_rays`, the neck planes x_neck1/2 and the clipped slices) and the

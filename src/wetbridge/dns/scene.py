@@ -118,6 +118,10 @@ class Scene:
     # cells thick; 0: off (the film band keeps dx)
     neck_cells: float = 0.0
     neck_film: float = 0.3
+    # the neck tolerance of the extraction (wetbridge.dns.extract; docs/dns_postprocessing.md):
+    # 0: neck_tol cells (0.25 dx, a length that shrinks with the mesh); > 0: this fraction of
+    # min(h1, h2), one length at every dx (a grid study's levels then share one neck definition)
+    neck_tol_h: float = 0.0
     si: dict | None = field(default=None, compare=False)
 
     def __post_init__(self):
@@ -257,6 +261,8 @@ class Scene:
         d = dataclasses.asdict(self)
         if not self.neck_cells:  # (a scene without the neck refinement keeps the keys, and so the
             del d["neck_cells"], d["neck_film"]  # case setup, it had before these keys existed)
+        if not self.neck_tol_h:  # (likewise without a neck tolerance as a length)
+            del d["neck_tol_h"]
         return d
 
     @classmethod
