@@ -186,6 +186,21 @@ def test_check_cases_names_unknown_cases_and_inconsistent_levels():
         "convergence.thesis.graded_case: 'G' needs thesis.case set to another (the thesis setup's) short run"]
 
 
+def test_value_at_interpolates_and_reaches_an_end_time_the_sampling_falls_short_of():
+    """A run to t+ 50 at dt+ 0.0044444 samples every 22 steps (0.09778 t+): its last sample is at
+    49.96; the value at 50 is the line through the last two samples, not nan; a time further than
+    one sample spacing beyond the series, or before it, stays nan."""
+    dt_s = 22 * 0.0044444444
+    t = np.arange(0, int(50 / dt_s) + 1) * dt_s
+    frame = pd.DataFrame({"t_plus": t, "V_b_plus": 0.3 + 0.01 * t})
+    assert t[-1] < 50 and 50 - t[-1] < dt_s
+    assert cv.value_at(frame, 50.0) == pytest.approx(0.3 + 0.5, rel=1e-12)
+    assert cv.value_at(frame, 10.0) == pytest.approx(0.3 + 0.1, rel=1e-12)
+    assert math.isnan(cv.value_at(frame, t[-1] + 1.01 * dt_s))
+    assert math.isnan(cv.value_at(frame.iloc[3:], 0.0))
+    assert math.isnan(cv.value_at(frame.iloc[-1:], 50.0))
+
+
 def test_levels_with_dt_refined_as_dx_squared_extrapolate_together_and_cost_the_thesis_dx_at_its_dt():
     """dt = k dx^2 at every level (dt_exponent 2): V_b = V + c h^2 (a temporal error O(dt) = O(h^2))
     gives order 2 and V; the graded mesh at the thesis's dx/h 0.1 is costed at the levels' dt there,
@@ -211,6 +226,11 @@ def test_levels_with_dt_refined_as_dx_squared_extrapolate_together_and_cost_the_
     assert rich["p_observed"] == pytest.approx(2.0, rel=1e-6) and rich["f0"] == pytest.approx(V, rel=1e-9)
     assert out["recommended"]["dt_exponent"] == 2.0
     assert out["recommended"]["levels_dt"]["q8"] == pytest.approx(k / 64, rel=1e-12)
+    # a setting within tolerance of a value that rests on the fallback order says so
+    wavy = {n: {**c, "frame": c["frame"].assign(V_b_plus=V + (0.01 if n == "q6" else 0.0))} for n, c in cases.items()}
+    rec = cv.analyse(wavy, pd.DataFrame(), {**s, "tolerance": 0.5})["recommended"]
+    assert rec["setting"] is not None and rec["status"].startswith(
+        "within tolerance against Richardson values of which ['V_b(t+=10)'] have no observed order"), rec["status"]
     th = out["recommended"]["thesis"]
     # no level reaches the modelled error at dx/h 0.1: ours is G at the levels' dt at dx/h 0.1
     assert th["our_cpu_s_per_t_plus"] == pytest.approx(0.4 / (k * 0.01), rel=1e-9)

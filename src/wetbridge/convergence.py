@@ -332,15 +332,22 @@ def step_cost(case_work: str | Path, skip_steps: int = 5) -> dict:
 
 
 def value_at(frame: pd.DataFrame, t: float, column: str = "V_b_plus") -> float:
-    """``column`` at t+ = ``t`` by linear interpolation; nan if the series does not reach t."""
+    """``column`` at t+ = ``t`` by linear interpolation; nan if the series does not reach t. A
+    series whose last sample lies less than one sample spacing before t (a run to t_end = t whose
+    dt does not divide the sample interval samples every whole number of steps, so its last
+    sample falls short of t_end) gives the line through its last two samples at t."""
     if frame.empty:
         return float("nan")
     tt = frame["t_plus"].to_numpy(float)
     yy = frame[column].to_numpy(float)
     ok = np.isfinite(tt) & np.isfinite(yy)
     tt, yy = tt[ok], yy[ok]
-    if tt.size == 0 or t < tt[0] - 1e-9 or t > tt[-1] + 1e-9:
+    if tt.size == 0 or t < tt[0] - 1e-9:
         return float("nan")
+    if t > tt[-1] + 1e-9:
+        if tt.size < 2 or t - tt[-1] >= tt[-1] - tt[-2]:
+            return float("nan")
+        return float(yy[-1] + (yy[-1] - yy[-2]) * (t - tt[-1]) / (tt[-1] - tt[-2]))
     return float(np.interp(t, tt, yy))
 
 
@@ -518,7 +525,11 @@ def analyse(cases: dict, fits: pd.DataFrame, settings: dict) -> dict:
                           "cpu_s_per_t_plus": b["cpu_s_per_t_plus"]}
         rec["errors"] = {q: b[f"err_{q}"] for q in qnames}
         rec["max_rel_error"] = b["max_rel_error"]
-        rec["status"] = "ok"
+        # against Richardson values that rest on the fallback order (no observed order in range) the
+        # error is an estimate under that order, and a coarse dt can land near them by cancellation
+        rec["status"] = "ok" if not flagged else (
+            f"within tolerance against Richardson values of which {sorted(flagged)} have no observed order in "
+            f"{list(lo_hi)} (fallback order {s['fallback_order']:g} assumed): an estimate, not a measured error")
 
     # thesis setup and the speed-up
     th = s["thesis"].get("case")

@@ -2,8 +2,9 @@
 # h2+ 0.1, S+ 0, R1 = R2 = 1, Re 1, rho_l/rho_g 100, mu_l/mu_g 50, cylinder), body-fitted graded
 # mesh (patched interFoam) with the neck refinement scaled with the mesh (neck_cells = h1/dx, so
 # the neck wall cell is 0.3 dx at every level: a systematic refinement of every cell), at dx/h1 =
-# 1/3, 1/4, 1/6, 1/8 to t+ 50, all at dt+ = 1e-2, plus dt+ = 2e-2 and 4e-2 at dx/h1 = 1/4 (three
-# time steps at one level). Each case is fitted alone by the closures stage (a fixed at the
+# 1/3, 1/4, 1/6 to t+ 50 and 1/8 to t+ 10, with dt+ = 0.16 (dx/h1)^2 (dt_exponent 2: dx and dt
+# refined together), plus dt+ = 2e-2 and 4e-2 at dx/h1 = 1/4 (three time steps at one level). The
+# extraction's neck tolerance is one length at every level (neck_tol_h 0.0625). Each case is fitted alone by the closures stage (a fixed at the
 # published 0.025 so phi_m1/phi_m2 compare), and the convergence stage (wetbridge.convergence)
 # Richardson-extrapolates V_b+ at t+ = 1, 10, 50 and phi_m1, phi_m2, V_b0+ from the three finest
 # levels -> results/convergence/convergence/ (convergence.csv, pareto.csv, pareto.png,
@@ -13,23 +14,31 @@
 # steps left out) and multiplied by its 20,000 steps; our graded mesh at the same dx/h1 (with the
 # neck refinement of the levels) is costed the same way (graded_dx0.1). uniform_dx0.33 against
 # dx0.33 compares V_b(t) of a uniform mesh and of the graded, neck-refined one over t+ <= 2.
-# Measured (2026-12-17, one core each, load ~2; CPU s to t+ 50 and cells): dx0.33 359 (7,074),
-# dx0.25 677 (12,600), dx0.167 1,545 (27,456), dx0.125 3,045 (48,697); dt 2e-2 357, dt 4e-2 245.
-# No level ruptured (neck films 5-7.5 wall cells thick at t+ 50; without the refinement dx/h1 0.33
-# ruptured at t+ 19). Values at dx/h1 1/4, 1/6, 1/8: V_b(t+ 1) 0.2905/0.2804/0.2756, V_b(t+ 10)
-# 0.4878/0.4813/0.4708, V_b(t+ 50) 0.7164/0.7116/0.7063, V_b0+ 0.2922/0.2793/0.2757, phi_m1
-# 0.576/0.578/0.569, phi_m2 0.508/0.502/0.498. Observed orders: 1.21 (V_b(t+ 1)), 2.67 (V_b0+);
-# V_b(t+ 10), V_b(t+ 50) (the change from 1/6 to 1/8 is larger than that from 1/4 to 1/6), phi_m1
-# (non-monotone) and phi_m2 (order 0.07) have none in [0.5, 4] and fall back to p = 1, so their
-# Richardson values are estimates under that assumption. Largest error per setting: dx0.125 7.2%,
-# dx0.167 9.6%, dx0.25 11.0% (all V_b(t+ 10), against the p = 1 value); no setting is within 2% or
-# 5% (recommended.json: setting null; by_tolerance 10% -> dx0.25 at dt+ 4e-2). The time step is
-# part of the reason: at dx/h1 1/4 the dt study (4e-2/2e-2/1e-2, observed orders 0.5-1.5) puts
-# the error of dt+ 1e-2 at 3.8% on V_b(t+ 1) and 4.2% on V_b0+ (0.6-0.7% on V_b(t+ 10), V_b(t+ 50),
-# 0.05% on phi_m1), as large as the grid differences, and a fixed dt+ is not the same temporal
-# error at every level. Thesis setup: 6.73 CPU s per step (259,450 cells) against 1.37 for our
-# graded mesh at dx/h1 0.1 (75,894 cells): x4.9 per step, x2 from dt+ 1e-2 -> x9.8 per simulated
-# t+ at the same film resolution (its modelled error 5.7% rests on the p = 1 fallback).
+# Measured (2026-12-18, commit 4ecafad, i.e. without neck_tol_h; 2-4 runs on 2 cores, load 2-5;
+# CPU s to t+ 50, cells): dx0.33 at dt+ 1.78e-2 170 (7,074), dx0.25 at 1e-2 555 (12,600), dx0.167 at
+# 4.44e-3 2,609 (27,456), dx0.125 at 2.5e-3 1,879 to t+ 10 (48,697); dt 2e-2 290, dt 4e-2 176. No
+# level ruptured. Values at dx/h1 1/4, 1/6, 1/8, re-extracted with the neck tolerance 0.0625 h1
+# (what neck_tol_h gives): V_b(t+ 1) 0.2905/0.2840/0.2814 (order 1.70), V_b0+ 0.2922/0.2847/0.2813
+# (order 1.31), V_b(t+ 10) 0.4878/0.4850/0.4813 (no order: the change grows). At 1/3, 1/4, 1/6:
+# V_b(t+ 50) 0.7290/0.7164/0.7150 (order 8.0, out of range), phi_m1 0.604/0.576/0.578 (not
+# monotone), phi_m2 0.5086/0.5079/0.5050 (no order). So four of the six quantities fall back to
+# p = 1. recommended.json then names dx0.25 at dt+ 4e-2 (1.9% largest error), but only because
+# its temporal error cancels its spatial one: at dx/h1 1/4 the dt study puts dt+ 4e-2 8.5% below
+# the dt -> 0 value of V_b0+. Its status says the errors are estimates under the assumed order.
+# Why there is no order, measured:
+# - the time step dominates. Its order is 0.5-0.7 up to t+ 1.5 (V_b(t+ 1), V_b0+) and 0.75-1.2
+#   at t+ 5-10. At one dt+ the error grows as dx shrinks: at dt+ 1e-2, V_b(t+ 10) is 0.8% below the
+#   level's dt -> 0 value at 1/4, 1.8% at 1/6 and 3.4% at 1/8. dt+ = 0.16 (dx/h1)^2 does not hold it
+#   constant either (0.8%, 1.0%, 1.2%);
+# - at dt -> 0 (per level, from dt+ 1e-2/5e-3/2.5e-3 at 1/4, 6.67e-3/4.44e-3/3.33e-3 at 1/6,
+#   1e-2/5e-3/2.5e-3 at 1/8, to t+ 10), V_b(t+ 10) is 0.4919/0.4899/0.4872. That is a spatial change
+#   of 0.4-0.6% per level, and it does not shrink.
+#   V_b(t+ 2) and V_b(t+ 5) change by 0.1-0.4% per level. These changes are not much larger than
+#   V_b's own wiggle (the neck stepping between rays: about a cubic in t+ over t+ 6-10, rms
+#   0.04-0.09%, at most 0.25%), so no order can be read from them;
+# - the flat contact (cut at 0.25 dx, so the geometry changes with dx) is not a cause: the same
+#   cut length at every level changes V_b by <= 0.03%.
+# Thesis setup: 5.08 CPU s per step (259,450 cells; 1,015 CPU s per t+ at dt+ 5e-3).
 # This file is the whole study (with the schema defaults; config.yaml is not read).
 # Run: .venv/bin/snakemake --cores 2 --profile workflow/profiles/local --config study=workflow/studies/convergence.yaml
 study:
