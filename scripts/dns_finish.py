@@ -1,9 +1,12 @@
-"""Thin entry point: dns_finish.py CASE_DIR OUTDIR -> OUTDIR/{bridge.csv, case.json, bridge.png, status.json}.
+"""Thin entry point: dns_finish.py CASE_DIR OUTDIR [--neck-tol-h H] -> OUTDIR/{bridge.csv, case.json,
+bridge.png, status.json}. H: the scene's neck_tol_h (the extraction's neck tolerance over
+min(h1, h2); 0: 0.25 cells), handed to scripts/dns_extract.py.
 
 A successful run is post-processed by scripts/dns_extract.py (wetbridge.dns.extract); a failed
 run (or a failing extraction) gets the same files in a "failed" form (empty bridge.csv with the
 contract's columns, a figure saying why), so that the rest of the sweep goes on.
 """
+import argparse
 import json
 import subprocess
 import sys
@@ -59,7 +62,7 @@ RUN_KEYS = ("rupture", "rupture_levels", "result_dir", "cpu_s", "cpu_s_per_t_plu
             "t_reached_plus", "stop", "rupture_t_plus")
 
 
-def finish(case_dir: Path, outdir: Path) -> None:
+def finish(case_dir: Path, outdir: Path, neck_tol_h: float = 0.0) -> None:
     status = run_status(case_dir)
     if status.get("status") == RUN_OK:
         # the series of the level the rupture re-check kept (wetbridge.dns.recheck; "." = the case itself)
@@ -71,7 +74,8 @@ def finish(case_dir: Path, outdir: Path) -> None:
         # next to this script, not relative to the working directory (snakemake -d <dir> runs elsewhere)
         extract = Path(__file__).resolve().parent / "dns_extract.py"
         r = subprocess.run([sys.executable, str(extract), str(source), str(outdir), "--copy-case-json",
-                            "--summary", str(outdir / "summary.json")], capture_output=True, text=True)
+                            "--summary", str(outdir / "summary.json"), "--neck-tol-h", repr(float(neck_tol_h))],
+                           capture_output=True, text=True)
         sys.stdout.write(r.stdout)
         sys.stderr.write(r.stderr)
         if r.returncode == 0:
@@ -97,4 +101,9 @@ def finish(case_dir: Path, outdir: Path) -> None:
 
 
 if __name__ == "__main__":
-    finish(Path(sys.argv[1]), Path(sys.argv[2]))
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("case_dir")
+    ap.add_argument("outdir")
+    ap.add_argument("--neck-tol-h", type=float, default=0.0, help="neck tolerance over min(h1, h2) (0: 0.25 cells)")
+    a = ap.parse_args()
+    finish(Path(a.case_dir), Path(a.outdir), a.neck_tol_h)

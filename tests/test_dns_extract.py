@@ -19,6 +19,7 @@ import pytest
 from scipy.integrate import quad
 
 from wetbridge.dns import extract, outputs, sampling, solver
+from wetbridge.dns.scene import Scene, SceneError
 
 WEDGE = 2.0
 
@@ -247,23 +248,25 @@ def test_uniform_rippled_film_neck_at_the_meniscus_foot():
 
 
 def test_neck_tolerance_as_a_length_is_the_same_at_every_mesh(tmp_path):
-    """Scene key neck_tol_h: the neck tolerance is neck_tol_h min(h1, h2), not neck_tol cells. A
-    case with neck_tol_h 0.0625 at dx/h 0.125 extracts as the same case without the key at 0.5
-    cells (the same length) and ignores the cells argument; shallow dips 0.4 dx deep are necks at
-    0.25 cells but only partly at 0.5 cells, so the two lengths give different bridges."""
+    """neck_tol_h (the scene key the dns_extract rule passes): the neck tolerance is neck_tol_h
+    min(h1, h2), not neck_tol cells. At dx/h 0.125, neck_tol_h 0.0625 extracts as 0.5 cells (the
+    same length) and ignores the cells argument; shallow dips 0.4 dx deep are necks at 0.25 cells
+    but only partly at 0.5 cells, so the two lengths give different bridges. The case renders
+    without the key (Scene.EXTRACT_KEYS), so a change of it reruns the extraction only."""
     dx = 0.125 * 0.07
     body = Body(1.0, 1.0, 0.07, 0.1, 0.01, 0.45, {1: (0.70, 0.4 * dx, 0.12), 2: (0.65, 0.4 * dx, 0.12)})
-    bodies = {0.5: body, 0.6: body}
-    a, _ = write_case(tmp_path / "a", mono_scene(dx_over_h=0.125, neck_tol_h=0.0625), bodies)
-    b, _ = write_case(tmp_path / "b", mono_scene(dx_over_h=0.125), bodies)
-    assert sampling.scene_geometry(mono_scene(neck_tol_h=0.0625))["neck_tol_len"] == pytest.approx(0.0625 * 0.07, rel=1e-12)
-    assert sampling.scene_geometry(mono_scene())["neck_tol_len"] == 0.0
-    va = extract.extract_case(a).V_b_plus.to_numpy()
+    b, _ = write_case(tmp_path / "b", mono_scene(dx_over_h=0.125), {0.5: body, 0.6: body})
+    va = extract.extract_case(b, neck_tol_h=0.0625).V_b_plus.to_numpy()
     vb_same = extract.extract_case(b, neck_tol=0.5).V_b_plus.to_numpy()
     vb_cells = extract.extract_case(b, neck_tol=0.25).V_b_plus.to_numpy()
     assert np.max(np.abs(va - vb_same)) < 1e-12 * np.max(va)
-    assert np.max(np.abs(extract.extract_case(a, neck_tol=0.9).V_b_plus.to_numpy() - va)) < 1e-12 * np.max(va)
+    assert np.max(np.abs(extract.extract_case(b, neck_tol=0.9, neck_tol_h=0.0625).V_b_plus.to_numpy() - va)) < 1e-12 * np.max(va)
     assert np.min(np.abs(vb_cells - vb_same)) > 1e-3 * np.max(va)   # the tolerance matters on these profiles
+    sc = Scene.from_dict({**mono_scene(dx_over_h=0.125), "neck_tol_h": 0.0625})
+    assert "neck_tol_h" in Scene.EXTRACT_KEYS and sc.to_dict()["neck_tol_h"] == 0.0625
+    assert "neck_tol_h" not in Scene.from_dict(mono_scene()).to_dict()
+    with pytest.raises(SceneError, match="neck_tol_h"):
+        Scene.from_dict({**mono_scene(), "neck_tol_h": 0.6})
 
 
 def test_slice_area_two_liquid_intervals_and_solid_limit():

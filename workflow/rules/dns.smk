@@ -11,6 +11,7 @@
 # has resumed and finished it. Each job also depends on its code (common.smk: code()).
 from wetbridge.cluster import dns_job
 from wetbridge.dns.mesh import layout, mesh_cell_count
+from wetbridge.dns.scene import Scene
 from wetbridge.dns.solver import PATCHED_INTERFOAM
 
 S_DNS = config["dns"]
@@ -35,7 +36,8 @@ wildcard_constraints:
 
 
 def _scene_json(name):
-    return canonical(DNS_SCENES[name].to_dict())
+    """The scene the case is rendered from: without the extraction's keys (dns_extract passes them)."""
+    return canonical({k: v for k, v in DNS_SCENES[name].to_dict().items() if k not in Scene.EXTRACT_KEYS})
 
 
 def _mesh_scene(key):
@@ -128,12 +130,14 @@ rule dns_extract:
         png=report(f"{DNS_DIR}/{{case}}/bridge.png", caption=str(REPORT / "dns_bridge.rst"), category="dns",
                    subcategory="{case}"),
         status=f"{DNS_DIR}/{{case}}/status.json",
+    params:
+        neck_tol_h=lambda w: DNS_SCENES[w.case].neck_tol_h,
     resources:
         runtime=SMALL_JOB_MIN,
     log:
         f"{RESULTS}/logs/dns/{{case}}.extract.log",
     shell:
-        "{PY:q} {SCRIPTS}/dns_finish.py {DNS_WORK}/{wildcards.case} {DNS_DIR}/{wildcards.case} > {log:q} 2>&1"
+        "{PY:q} {SCRIPTS}/dns_finish.py {DNS_WORK}/{wildcards.case} {DNS_DIR}/{wildcards.case} --neck-tol-h {params.neck_tol_h} > {log:q} 2>&1"
 
 
 rule dns_failures:

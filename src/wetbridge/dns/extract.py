@@ -441,10 +441,11 @@ def _match(plan_pts, data, ds, label):
 
 
 # --------------------------------------------------------------------------- one sample
-def analyse_sample(plan: sampling.Plan, sets: dict, neck_tol=0.25, level=0.5, r_wall=None) -> dict:
+def analyse_sample(plan: sampling.Plan, sets: dict, neck_tol=0.25, level=0.5, r_wall=None, neck_len=0.0) -> dict:
     """Profiles, necks and volumes of one sampled time (solver units).
 
     ``sets``: set name -> alpha array aligned with ``plan.sets[name]`` (NaN = not sampled).
+    ``neck_len`` > 0: the neck tolerance as this length instead of ``neck_tol`` cells.
     ``r_wall``: the solid radius at each slice station (the mesh's faceted wall,
     :func:`wetbridge.dns.sampling.wall_radius`); default the exact spheres
     (:func:`wetbridge.dns.sampling.solid_radius`).
@@ -461,7 +462,7 @@ def analyse_sample(plan: sampling.Plan, sets: dict, neck_tol=0.25, level=0.5, r_
         al[ij[:, 0], ij[:, 1]] = sets[f"rays{num}"]
         h = np.array([film_thickness(al[k], plan.ray_offsets, level) for k in range(nr)])
         out["profiles"][num] = h
-        tol = max(g.get("neck_tol_len") or neck_tol * g["dx"], 5.0 * profile_noise(plan.theta, h))
+        tol = max(neck_len or neck_tol * g["dx"], 5.0 * profile_noise(plan.theta, h))
         out[f"neck_tol{num}"] = tol
         nk = locate_neck(plan.theta, h, tol)
         if nk is None:
@@ -698,12 +699,13 @@ def read_sets(case_dir: Path, plan: sampling.Plan, times=None):
 
 # --------------------------------------------------------------------------- public API
 def extract_case(case_dir, neck_tol=0.25, rupture_tol=0.5, return_details=False, after_t_plus=None,
-                 interfaces=None):
+                 interfaces=None, neck_tol_h=0.0):
     """Time series of one DNS case (columns :data:`COLUMNS`), truncated after rupture.
 
     ``neck_tol`` and ``rupture_tol`` are in cells (dx = dx_over_h * min(h1, h2) unless
-    case.json gives ``dx``); a scene with ``neck_tol_h`` > 0 has the neck tolerance
-    neck_tol_h * min(h1, h2) instead of ``neck_tol`` cells. With ``return_details`` also returns a dict with the rupture
+    case.json gives ``dx``); ``neck_tol_h`` > 0 (the scene key of that name, passed by the
+    dns_extract rule) makes the neck tolerance neck_tol_h * min(h1, h2), one length at every
+    mesh, instead of ``neck_tol`` cells. With ``return_details`` also returns a dict with the rupture
     time, the particle that ruptured, slice clipping counts, the untruncated frame and
     ``diagnostics`` (per sample: the films beyond the neck cones from the ray profiles,
     :func:`film_volume_rays`, the neck planes x_neck1/2 and the clipped slices) and the
@@ -737,7 +739,7 @@ def extract_case(case_dir, neck_tol=0.25, rupture_tol=0.5, return_details=False,
     r_wall = mesh_wall_radius(case_dir, plan, scene)
     rows, diag = [], []
     for t, sets in read_sets(case_dir, plan, times):
-        r = analyse_sample(plan, sets, neck_tol=neck_tol, r_wall=r_wall)
+        r = analyse_sample(plan, sets, neck_tol=neck_tol, r_wall=r_wall, neck_len=neck_tol_h * min(g["h1"], g["h2"]))
         if interfaces is not None:
             interfaces.append((t / t_ref, interface_curve(plan, r)))
         tot = math.nan

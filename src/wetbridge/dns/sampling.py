@@ -141,8 +141,6 @@ def scene_geometry(scene) -> dict:
         # the verification scene ``single`` meshes sphere 2 alone, centred at the origin
         "c1": -(R1 + S), "c2": 0.0 if single else R2 + S, "dx": dx, "delta": delta,
         "dx_wall1": dx_wall[1], "dx_wall2": dx_wall[2],
-        # the neck tolerance as a length (scene ``neck_tol_h``); 0: neck_tol cells of dx
-        "neck_tol_len": float(_get(d, "neck_tol_h", default=0.0)) * min(h1, h2),
         "symmetric": bool(_get(d, "symmetric", default=False)),
         "single": single,
         "wedge_deg": float(_get(d, "wedge_deg", "wedge_angle_deg", default=2.0)),

@@ -120,7 +120,8 @@ class Scene:
     neck_film: float = 0.3
     # the neck tolerance of the extraction (wetbridge.dns.extract; docs/dns_postprocessing.md):
     # 0: neck_tol cells (0.25 dx, a length that shrinks with the mesh); > 0: this fraction of
-    # min(h1, h2), one length at every dx (a grid study's levels then share one neck definition)
+    # min(h1, h2), one length at every dx (a grid study's levels then share one neck definition).
+    # An extraction setting (EXTRACT_KEYS): the dns_extract rule passes it; the case renders without it
     neck_tol_h: float = 0.0
     si: dict | None = field(default=None, compare=False)
 
@@ -272,6 +273,9 @@ class Scene:
         if unknown:
             raise SceneError(f"unknown scene key(s) {unknown}; allowed: {sorted(names)}")
         return cls(**d)
+
+    #: keys only the extraction uses (not rendered into the case, so a change reruns dns_extract only)
+    EXTRACT_KEYS = ("neck_tol_h",)
 
     MESH_KEYS = ("R1", "R2", "h1", "h2", "S", "dx_over_h", "symmetric", "single", "wedge_deg",
                  "domain", "far_cell", "angular_far", "flatten", "mesh_type")
