@@ -74,7 +74,8 @@ dns:
     - {name: poly_Rr0.65, R1: 0.65, h1: 0.06, h2: 0.06, S: 0.018, t_end: 2.0}  # Fig. 5.8a scene
   sweeps: []                  # grids, e.g. {name: grid, S: [0.0, 0.02], h1: [0.07, 0.1], h2: 0.1}
   resolution:                 # from: a convergence study's recommended.json -> its setting (the cheapest within
-    from: null                #   its tolerance) replaces dx_over_h and dt above; the 2026-12-15 study has none within 2%
+    from: null                #   its tolerance) replaces dx_over_h and dt above; the 2026-12-18 study's (dx/h1 1/4,
+                              #   dt+ 4e-2) is within 2% only against assumed-order values (its status says so)
   verification:               # single coated sphere: film pressure vs 2 sigma/(R+h), spurious currents
     dx_over_h: [0.33, 0.2]    # (thesis: -4.6% vs 2 sigma/R at dx/h 0.10, where the exact value is -9.1%)
     t_end: 0.5

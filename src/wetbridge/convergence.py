@@ -3,7 +3,8 @@
 One reference scene is run at several grid levels (dx/h1), and at one level with further time
 steps. The levels' time step is one dt+ (``dt_exponent`` 0) or refined with the mesh,
 dt+ proportional to (dx/h1)^dt_exponent (1: a constant Courant number; 2: a constant viscous
-number nu dt/dx^2), so that the extrapolated value is that of dx -> 0 and dt -> 0 together. Per quantity (V_b+ at given t+, interpolated in bridge.csv; the fitted
+number nu dt/dx^2), so that the extrapolated value is that of dx -> 0 and dt -> 0 together.
+Per quantity (V_b+ at given t+, interpolated in bridge.csv; the fitted
 phi_m1, phi_m2 of the filling model 4.6-4.7 and the stage-I volume V_b0+ = V_b+(t+ = 1) of
 case_fits.csv, sec. 4.4.1) the three finest grid levels give a Richardson extrapolation
 

@@ -705,8 +705,8 @@ def extract_case(case_dir, neck_tol=0.25, rupture_tol=0.5, return_details=False,
     ``neck_tol`` and ``rupture_tol`` are in cells (dx = dx_over_h * min(h1, h2) unless
     case.json gives ``dx``); ``neck_tol_h`` > 0 (the scene key of that name, passed by the
     dns_extract rule) makes the neck tolerance neck_tol_h * min(h1, h2), one length at every
-    mesh, instead of ``neck_tol`` cells. With ``return_details`` also returns a dict with the rupture
-    time, the particle that ruptured, slice clipping counts, the untruncated frame and
+    mesh, instead of ``neck_tol`` cells. With ``return_details`` also returns a dict with the
+    rupture time, the particle that ruptured, slice clipping counts, the untruncated frame and
     ``diagnostics`` (per sample: the films beyond the neck cones from the ray profiles,
     :func:`film_volume_rays`, the neck planes x_neck1/2 and the clipped slices) and the
     solver times skipped as incomplete (``incomplete_times``, e.g. a run still writing).
@@ -739,7 +739,8 @@ def extract_case(case_dir, neck_tol=0.25, rupture_tol=0.5, return_details=False,
     r_wall = mesh_wall_radius(case_dir, plan, scene)
     rows, diag = [], []
     for t, sets in read_sets(case_dir, plan, times):
-        r = analyse_sample(plan, sets, neck_tol=neck_tol, r_wall=r_wall, neck_len=neck_tol_h * min(g["h1"], g["h2"]))
+        r = analyse_sample(plan, sets, neck_tol=neck_tol, r_wall=r_wall,
+                           neck_len=neck_tol_h * min(g["h1"], g["h2"]))
         if interfaces is not None:
             interfaces.append((t / t_ref, interface_curve(plan, r)))
         tot = math.nan
