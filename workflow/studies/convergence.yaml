@@ -26,7 +26,7 @@
 # its temporal error cancels its spatial one: at dx/h1 1/4 the dt study puts dt+ 4e-2 8.5% below
 # the dt -> 0 value of V_b0+. Its status says the errors are estimates under the assumed order.
 # Why there is no order, measured:
-# - the time step dominates. Its order is 0.5-0.7 up to t+ 1.5 (V_b(t+ 1), V_b0+) and 0.75-1.2
+# - the time step dominates. Its order is 0.47-0.71 up to t+ 1.5 (V_b(t+ 1), V_b0+) and 0.40-1.2
 #   at t+ 5-10. At one dt+ the error grows as dx shrinks: at dt+ 1e-2, V_b(t+ 10) is 0.8% below the
 #   level's dt -> 0 value at 1/4, 1.8% at 1/6 and 3.4% at 1/8. dt+ = 0.16 (dx/h1)^2 does not hold it
 #   constant either (0.8%, 1.0%, 1.2%);
