@@ -168,7 +168,6 @@ def check_cases(section: dict, scenes: dict) -> list[str]:
                 want = ", ".join(f"{n}: {ks[0] * float(sc['dx_over_h']) ** e:.10g}" for n, sc in zip(s["levels"], levels))
                 p.append(f"convergence.levels: dt / dx_over_h^{e:g} (dt_exponent {e:g}) must be the same at every level, "
                          f"got dt {got}; from {s['levels'][0]!r}: {want}")
-        dt_by_dx = {sc["dx_over_h"]: sc.get("dt") for sc in levels}
         # a systematic refinement: neck wall cell / dx = neck_film / (neck_cells dx_over_h) the same
         # at every level (or the refinement off at every level)
         prods = [float(sc.get("neck_cells") or 0.0) * sc["dx_over_h"] for sc in levels]
@@ -176,16 +175,18 @@ def check_cases(section: dict, scenes: dict) -> list[str]:
             got = ", ".join(f"{n}: {sc.get('neck_cells', 0)} x {sc['dx_over_h']}" for n, sc in zip(s["levels"], levels))
             p.append(f"convergence.levels: neck_cells x dx_over_h must be the same at every level (the neck wall cell a fixed "
                      f"fraction of dx, so that every cell is refined by the same ratio), got {got}")
-        by_dx = {sc["dx_over_h"]: sc.get("neck_cells", 0) for sc in levels}
+        level_by_dx = {sc["dx_over_h"]: sc for sc in levels}   # the level a dt variant belongs to
         for n in s["dt_variants"]:
             sc = scenes[n]
-            if sc["dx_over_h"] not in dxs:
+            own = level_by_dx.get(sc["dx_over_h"])
+            if own is None:
                 p.append(f"convergence.dt_variants: {n!r} has dx_over_h {sc['dx_over_h']}, not that of a level ({dxs})")
-            elif sc.get("neck_cells", 0) != by_dx[sc["dx_over_h"]]:
-                p.append(f"convergence.dt_variants: {n!r} has neck_cells {sc.get('neck_cells', 0)}, the level with its dx_over_h "
-                         f"{by_dx[sc['dx_over_h']]}; a dt variant differs from that level in dt only")
-            if sc["dx_over_h"] in dt_by_dx and sc.get("dt") == dt_by_dx[sc["dx_over_h"]]:
-                p.append(f"convergence.dt_variants: {n!r} has the dt {sc.get('dt')} of the level with its dx_over_h; a dt variant needs another dt")
+            else:
+                if sc.get("neck_cells", 0) != own.get("neck_cells", 0):
+                    p.append(f"convergence.dt_variants: {n!r} has neck_cells {sc.get('neck_cells', 0)}, the level with its dx_over_h "
+                             f"{own.get('neck_cells', 0)}; a dt variant differs from that level in dt only")
+                if sc.get("dt") == own.get("dt"):
+                    p.append(f"convergence.dt_variants: {n!r} has the dt {sc.get('dt')} of the level with its dx_over_h; a dt variant needs another dt")
             diff = sorted(k for k in ref if k not in ignore and sc.get(k) != ref.get(k))
             if diff:
                 p.append(f"convergence.dt_variants: {n!r} differs from the levels in {diff}")

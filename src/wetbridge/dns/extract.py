@@ -737,10 +737,10 @@ def extract_case(case_dir, neck_tol=0.25, rupture_tol=0.5, return_details=False,
     # same-time tolerance relative to the sample spacing (SI solver times are ~1e-6 s)
     t_tol = _same_time_tol([t for t, _ in times] + list(total.index.values))
     r_wall = mesh_wall_radius(case_dir, plan, scene)
+    neck_len = neck_tol_h * min(g["h1"], g["h2"])
     rows, diag = [], []
     for t, sets in read_sets(case_dir, plan, times):
-        r = analyse_sample(plan, sets, neck_tol=neck_tol, r_wall=r_wall,
-                           neck_len=neck_tol_h * min(g["h1"], g["h2"]))
+        r = analyse_sample(plan, sets, neck_tol=neck_tol, r_wall=r_wall, neck_len=neck_len)
         if interfaces is not None:
             interfaces.append((t / t_ref, interface_curve(plan, r)))
         tot = math.nan
