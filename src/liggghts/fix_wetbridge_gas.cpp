@@ -186,7 +186,7 @@ FixWetbridgeGas::FixWetbridgeGas(LAMMPS *lmp, int narg, char **arg)
     glanes.ni[d] = (int)glanes.n[d];
   }
   glanes.lo[3] = 0.0; glanes.ih[3] = 0.0; glanes.n[3] = 1.0; glanes.ni[3] = 1;
-  glanes.str[0] = 8; glanes.str[1] = 8 * nx; glanes.str[2] = 8 * nx * ny; glanes.str[3] = 0;
+  glanes.str[0] = 1; glanes.str[1] = nx; glanes.str[2] = nx * ny; glanes.str[3] = 0;
   dep8.assign(5 * (size_t)nc + 8, 0.0);
   gath.assign(8 * (size_t)nc + 8, 0.0);
   d8p = align64(dep8.data());
@@ -219,7 +219,7 @@ void FixWetbridgeGas::init() {
 /* ---------------- grid helpers ---------------- */
 
 /* trilinear weights w[q] and cells of a point, corner q = a + 2 b + 4 c: cell (i_a, j_b, k_c);
-   cell[q] = 8 (i + nx (j + ny k)), the offset of the cell in the arrays of 8 doubles per cell */
+   cell[q] = i + nx (j + ny k), the cell's index (the passes scale it to their layouts) */
 inline void FixWetbridgeGas::weights(const double *x, int *cell, double *w) const {
   int i0, i1, j0, j1, k0, k1;
   double wx, wy, wz;
@@ -232,19 +232,22 @@ inline void FixWetbridgeGas::weights(const double *x, int *cell, double *w) cons
   const v2d WX = {1.0 - wx, wx};
   const v2d xy0 = WX * (1.0 - wy), xy1 = WX * wy;
   const double wz0 = 1.0 - wz;
-  for (int q = 0; q < 4; ++q) { cell[2 * q] = 8 * (i0 + r[q]); cell[2 * q + 1] = 8 * (i1 + r[q]); }
+  for (int q = 0; q < 4; ++q) { cell[2 * q] = i0 + r[q]; cell[2 * q + 1] = i1 + r[q]; }
   *(v2du *)(w + 0) = xy0 * wz0; *(v2du *)(w + 2) = xy1 * wz0;
   *(v2du *)(w + 4) = xy0 * wz; *(v2du *)(w + 6) = xy1 * wz;
 }
 
 /* the deposit (4 per cell: V, K, K vx, K vy; then K vz) packed into dep (the allreduced buffer): one
-   array of nc each for V, K, K vx, K vy, K vz, then the totals */
+   array of nc each for V, K, K vx, K vy, K vz (the totals after them are not touched); the deposit
+   array is left zero for the next deposit (one pass over it instead of a separate clear) */
 void FixWetbridgeGas::pack_deposit() {
-  const double *d4 = d8p, *d1 = d8p + 4 * (size_t)nc;
+  double *d4 = d8p, *d1 = d8p + 4 * (size_t)nc;
   double *d5 = dep.data();
-  for (int k = 0; k < 4; ++k)
-    for (int c = 0; c < nc; ++c) d5[(size_t)k * nc + c] = d4[4 * c + k];
+  for (int c = 0; c < nc; ++c)
+    for (int k = 0; k < 4; ++k) d5[(size_t)k * nc + c] = d4[4 * c + k];
+  std::fill(d4, d4 + 4 * (size_t)nc, 0.0);
   std::copy(d1, d1 + nc, d5 + 4 * (size_t)nc);
+  std::fill(d1, d1 + nc, 0.0);
 }
 
 namespace {
@@ -294,7 +297,7 @@ void FixWetbridgeGas::init_gas() {
     if (!(mask[i] & groupbit)) continue;
     const double Vp = 4.0 / 3.0 * M_PI * radius[i] * radius[i] * radius[i];
     weights(x[i], cell, w);
-    for (int q = 0; q < 8; ++q) vol[cell[q] >> 1] += w[q] * Vp;
+    for (int q = 0; q < 8; ++q) vol[4 * (size_t)cell[q]] += w[q] * Vp;
     for (int d = 0; d < 3; ++d) tail[d] += rmass[i] * v[i][d];
   }
   pack_deposit();
@@ -372,7 +375,7 @@ void FixWetbridgeGas::apply_held() {
 
 /* the particle passes, on vectors V of two (SSE2) or four (AVX2) doubles: the same arithmetic per
    lane in the same order whichever V (bitwise the same results); always inlined, so that the AVX2
-   callers compile them with AVX2. Cell offsets 8 c from weights(): the force's gather (u, grad p')
+   callers compile them with AVX2. Cell indices c from weights(): the force's gather (u, grad p')
    on 8 doubles (one cache line) per cell; the deposit's gather (eps, u) and the deposit (V, K, K vx,
    K vy; K vz apart) on 4 per cell (offset 4 c: two cells per line, so a particle's x pairs of corners
    often share one, and a smaller grid footprint; measured on Table 6.2 against 8 per cell: coupling
@@ -390,23 +393,28 @@ template <class V> inline __attribute__((always_inline)) void storeu(double *p, 
 template <class V> V bcast(double x);
 template <> inline __attribute__((always_inline)) v2d bcast<v2d>(double x) { return v2d{x, x}; }
 template <> inline __attribute__((always_inline)) wetbridge::v4d bcast<wetbridge::v4d>(double x) { return wetbridge::v4d{x, x, x, x}; }
+/* *p in every lane: one broadcast load (GCC builds {x, x, x, x} of a loaded x from two instructions) */
+inline __attribute__((always_inline)) v2d bcast_load(const v2d *, const double *p) { return bcast<v2d>(*p); }
+__attribute__((target("avx2"))) inline wetbridge::v4d bcast_load(const wetbridge::v4d *, const double *p) {
+  return (wetbridge::v4d)_mm256_broadcast_sd(p);
+}
 /* (a, b, c, d) in 4 / L vectors, built in registers (through a stack array, the AVX2 load of two
    SSE2 stores would stall store forwarding) */
 inline __attribute__((always_inline)) void set4(double a, double b, double c, double d, v2d *o) { o[0] = v2d{a, b}; o[1] = v2d{c, d}; }
 inline __attribute__((always_inline)) void set4(double a, double b, double c, double d, wetbridge::v4d *o) { o[0] = wetbridge::v4d{a, b, c, d}; }
-/* out[0 .. N L) = sum over the 8 corners q of w[q] g[(cell[q] >> S) + (0 .. N L)] (S = 1: an array of
-   4 doubles per cell) */
-template <class V, int N, int S>
+/* out[0 .. N L) = sum over the 8 corners q of w[q] g[M cell[q] + (0 .. N L)] (M doubles per cell) */
+template <class V, int N, int M>
 inline __attribute__((always_inline)) void gather8(const double *g, const int *cell, const double *w, double *out) {
   const int L = sizeof(V) / sizeof(double);
-  V acc[N];
-  for (int n = 0; n < N; ++n) acc[n] = V{};
+  V t[8][N];
   for (int q = 0; q < 8; ++q) {
-    const V wq = bcast<V>(w[q]);
-    const double *gq = g + ((unsigned)cell[q] >> S);   // unsigned: no sign extension (offsets >= 0)
-    for (int n = 0; n < N; ++n) acc[n] += wq * loadu<V>(gq + n * L);
+    const V wq = bcast_load((const V *)0, w + q);
+    const double *gq = g + M * (size_t)(unsigned)cell[q];   // unsigned: no sign extension (cells >= 0)
+    for (int n = 0; n < N; ++n) t[q][n] = wq * loadu<V>(gq + n * L);
   }
-  for (int n = 0; n < N; ++n) storeu<V>(out + n * L, acc[n]);
+  // summed as a tree (three additions deep, not eight: the particle passes wait on this sum)
+  for (int n = 0; n < N; ++n)
+    storeu<V>(out + n * L, ((t[0][n] + t[1][n]) + (t[2][n] + t[3][n])) + ((t[4][n] + t[5][n]) + (t[6][n] + t[7][n])));
 }
 
 /* {p[0], p[1], p[2], p[2]}: three doubles without reading past them or a masked load (slow on some
@@ -455,7 +463,7 @@ __attribute__((target("avx2"))) inline bool weights_fast(const wetbridge::v4d *,
   if (!_mm_testz_si128(out, out)) return false;
   __m128i k1 = _mm_add_epi32(k, _mm_set1_epi32(1));
   k1 = _mm_andnot_si128(_mm_cmpeq_epi32(k1, NI), k1);                  // k + 1 == n: 0
-  const __m128i S = _mm_loadu_si128((const __m128i *)g.str);           // 4, 4 nx, 4 nx ny, 0
+  const __m128i S = _mm_loadu_si128((const __m128i *)g.str);           // 1, nx, nx ny, 0
   const __m256i P = _mm256_set_m128i(_mm_mullo_epi32(k1, S), _mm_mullo_epi32(k, S));   // i0 j0 k0 - i1 j1 k1 -
   const __m256i C = _mm256_add_epi32(_mm256_add_epi32(_mm256_permutevar8x32_epi32(P, _mm256_setr_epi32(0, 4, 0, 4, 0, 4, 0, 4)),
                                                       _mm256_permutevar8x32_epi32(P, _mm256_setr_epi32(1, 1, 5, 5, 1, 1, 5, 5))),
@@ -471,9 +479,11 @@ __attribute__((target("avx2"))) inline bool weights_fast(const wetbridge::v4d *,
 }
 }  // namespace
 
-/* per particle: the cell weights (kept for the force pass), eps and u gathered, Re; per block of
-   particles the drag law; per particle K and the deposit of V_p, K, K v on its 8 cells and the
-   totals in tail */
+/* per block of particles: per particle the cell weights (kept for the force pass: cheaper than
+   computing them again there, measured), eps and u gathered, the squared slip; per block, L
+   particles per operation: Re, the drag law, K and |v| (sqrt and division correctly rounded, the
+   same per lane whichever L); per particle the deposit of V_p, K, K v on its 8 cells and the
+   totals in tail, in particle order */
 template <class V>
 inline __attribute__((always_inline)) void FixWetbridgeGas::deposit_pass(double *tail) {
   const int L = sizeof(V) / sizeof(double);
@@ -482,53 +492,64 @@ inline __attribute__((always_inline)) void FixWetbridgeGas::deposit_pass(double 
   // V, K, K vx, K vy (4 per cell) | K vz; restrict: the stores do not touch the particles' data
   double *__restrict d4 = d8p, *__restrict d1 = d8p + 4 * (size_t)nc;
   const double *gc4 = g8p;
-  // blocks of particles: gather and Re per particle, the drag law four particles per AVX2 (simd)
-  // or two per SSE2 operation (wetbridge::beetstra_F_batch), then the deposit
-  const int B = 128;
-  double bphi[B], bRe[B], bF[B];
+  const int B = 128;                          // a multiple of 4 (the lanes of the block loops)
+  double bphi[B], bRe[B], bF[B], bd[B], bK[B], bvm[B];
+  const V one = bcast<V>(1.0), rho = bcast<V>(rho_g), mu = bcast<V>(mu_g), c3pimu = bcast<V>(3.0 * M_PI * mu_g);
   double t0 = tail[0], t1 = tail[1], t2 = tail[2], t3 = tail[3], t4 = tail[4], t5 = tail[5], t6 = tail[6];   // in registers
   for (int i0 = 0; i0 < nlocal; i0 += B) {
-    const int nb = std::min(B, nlocal - i0);
+    const int nb = std::min(B, nlocal - i0), nbp = (nb + 3) & ~3;
     for (int b = 0; b < nb; ++b) {
       const int i = i0 + b;
+      const double *vi = v[i];
+      bvm[b] = vi[0] * vi[0] + vi[1] * vi[1] + vi[2] * vi[2];
+      bd[b] = 2.0 * radius[i];
       if (!(mask[i] & groupbit)) { bphi[b] = 0.0; bRe[b] = 0.0; continue; }
-      int *cell = &wcell[8 * (size_t)i];      // weights kept for the force pass (same positions)
+      int *cell = &wcell[8 * (size_t)i];
       double *w = &wwt[8 * (size_t)i];
       if (!weights_fast((const V *)0, glanes, x[i], cell, w)) weights(x[i], cell, w);
-      const double *vi = v[i];
       double g[4];                              // eps, ux, uy, uz at the particle
-      gather8<V, 4 / L, 1>(gc4, cell, w, g);
+      gather8<V, 4 / L, 4>(gc4, cell, w, g);
       const double sx = g[1] - vi[0], sy = g[2] - vi[1], sz = g[3] - vi[2];
-      const double slip = std::sqrt(sx * sx + sy * sy + sz * sz);
-      const double phi = std::min(std::max(1.0 - g[0], 0.0), 0.95);
-      bphi[b] = phi;
-      bRe[b] = wetbridge::beetstra_Re(phi, slip, 2.0 * radius[i], rho_g, mu_g);
+      bphi[b] = std::min(std::max(1.0 - g[0], 0.0), 0.95);
+      bRe[b] = sx * sx + sy * sy + sz * sz;     // the squared slip until the block loop below
     }
-    wetbridge::beetstra_F_batch(nb, bphi, bRe, bF, L == 4);
+    for (int b = nb; b < nbp; ++b) { bphi[b] = 0.0; bRe[b] = 0.0; bd[b] = 0.0; bvm[b] = 0.0; }
+    // Re = (1 - phi) rho_g d |u - v| / mu_g (wetbridge::beetstra_Re), |v|
+    for (int b = 0; b < nbp; b += L) {
+      const V phi = loadu<V>(bphi + b), d = loadu<V>(bd + b);
+      storeu<V>(bRe + b, (one - phi) * rho * d * wetbridge::wb_sqrt(loadu<V>(bRe + b)) / mu);
+      storeu<V>(bvm + b, wetbridge::wb_sqrt(loadu<V>(bvm + b)));
+    }
+    wetbridge::beetstra_F_batch(nbp, bphi, bRe, bF, L == 4);
+    // K = 3 pi mu_g d (1 - phi) F (wetbridge::beetstra_K_of_F)
+    for (int b = 0; b < nbp; b += L) {
+      const V phi = loadu<V>(bphi + b);
+      storeu<V>(bK + b, c3pimu * loadu<V>(bd + b) * (one - phi) * loadu<V>(bF + b));
+    }
     for (int b = 0; b < nb; ++b) {
       const int i = i0 + b;
       if (!(mask[i] & groupbit)) { Kp[i] = 0.0; continue; }
       const int *cell = &wcell[8 * (size_t)i];   // read from memory once per corner (memory operands)
       const double *w = &wwt[8 * (size_t)i];
       const double vx = v[i][0], vy = v[i][1], vz = v[i][2];
-      const double d = 2.0 * radius[i], Vp = M_PI / 6.0 * d * d * d;
-      const double K = wetbridge::beetstra_K_of_F(bphi[b], d, mu_g, bF[b]);
+      const double d = bd[b], Vp = M_PI / 6.0 * d * d * d;
+      const double K = bK[b];
       Kp[i] = K;
       // a cell's 4: (w (Vp, K, K, K)) (1, 1, vx, vy); the 5th (w K) vz
       V M1[4 / L], M2[4 / L];
       set4(Vp, K, K, K, M1);
       set4(1.0, 1.0, vx, vy, M2);
       for (int q = 0; q < 8; ++q) {
-        const unsigned cq = (unsigned)cell[q];
-        double *o = d4 + (cq >> 1);
-        const V wq = bcast<V>(w[q]);
+        const size_t cq = (unsigned)cell[q];
+        double *o = d4 + 4 * cq;
+        const V wq = bcast_load((const V *)0, w + q);
         for (int n = 0; n < 4 / L; ++n) storeu<V>(o + n * L, loadu<V>(o + n * L) + (wq * M1[n]) * M2[n]);
-        d1[cq >> 3] += (w[q] * K) * vz;
+        d1[cq] += (w[q] * K) * vz;
       }
       const double m = rmass[i];
       t0 += m; t1 += Vp;
       t2 += m * vx; t3 += m * vy; t4 += m * vz;
-      t5 += m * std::sqrt(vx * vx + vy * vy + vz * vz);
+      t5 += m * bvm[b];
       t6 += 1.0;
     }
   }
@@ -550,7 +571,7 @@ inline __attribute__((always_inline)) void FixWetbridgeGas::force_pass() {
     double g[8];                                // ux, uy, uz, gpx, gpy, gpz (, 2 unused)
     const int *cell = &wcell[8 * (size_t)i];
     const double *w = &wwt[8 * (size_t)i];
-    gather8<V, (6 + L - 1) / L, 0>(g8, cell, w, g);
+    gather8<V, (6 + L - 1) / L, 8>(g8, cell, w, g);
     held_force((const V *)0, g, v[i], Kp[i], Vp, G, fheld[i]);
   }
 }
@@ -561,13 +582,14 @@ void FixWetbridgeGas::couple() {
   const int nlocal = atom->nlocal;
   const double Vc = h[0] * h[1] * h[2];
   if ((int)Kp.size() < nlocal) { Kp.resize(nlocal); wcell.resize(8 * (size_t)nlocal); wwt.resize(8 * (size_t)nlocal); }
-  std::fill(dep.begin(), dep.end(), 0.0);
-  // per cell interleaved (one cache line per cell visit): deposit V, K, K v; gathered eps, u
+  // per cell interleaved (one cache line per cell visit): deposit V, K, K v; gathered eps, u. The
+  // deposit array is zero here (constructor, init_gas, the last pack_deposit), dep is overwritten by
+  // pack_deposit except for the totals
   double *dc = dep.data(), *tail = dc + 5 * (size_t)nc;
+  std::fill(tail, dc + dep.size(), 0.0);
   double *gc4 = g8p;
   // eps, u: 4 per cell (two cells per cache line: a particle's x pairs of corners often share one)
   for (int c = 0; c < nc; ++c) { gc4[4 * c] = eps[c]; gc4[4 * c + 1] = u[0][c]; gc4[4 * c + 2] = u[1][c]; gc4[4 * c + 3] = u[2][c]; }
-  std::fill(dep8.begin(), dep8.end(), 0.0);
   if (simd) deposit_pass_avx2(tail); else deposit_pass<v2d>(tail);
   pack_deposit();
   MPI_Allreduce(MPI_IN_PLACE, dep.data(), (int)dep.size(), MPI_DOUBLE, MPI_SUM, world);

@@ -43,7 +43,7 @@ class FixWetbridgeGas : public Fix {
   enum { NVEC = 21 };
   struct GridLanes {                          // grid constants per direction x, y, z (and an idle lane)
     double lo[4], ih[4], n[4];
-    int ni[4], str[4];                        // str: cell-offset strides 8, 8 nx, 8 nx ny
+    int ni[4], str[4];                        // str: cell-index strides 1, nx, nx ny
   };
 
  private:
