@@ -3,7 +3,7 @@
 Scenes (Table 6.2 particles: d_p 145 um, rho_p 1600, linear spring-dashpot; gas rho_g 2.28,
 mu_g 2.5e-5; cell 0.444 mm; dt_p 1e-6 s, dt_g 1e-5 s (couple_every 10); gravity with the
 balancing mean pressure gradient; particles on a cubic lattice of 2.19 d_p (phi_p 0.05) with
-random velocities of 0.3 m/s):
+random velocities of 0.3 m/s; the neighbour list of the cfddem stage, wetbridge.cfddem.case.neighbor_values):
   small       6 x 24 x 6 cells (2.7 x 10.7 x 2.7 mm), ~2.7k particles, dry
   thesis      18 x 72 x 18 cells (8 x 32 x 8 mm, Table 6.2), ~68k particles, dry
   thesis_wet  the same bed wet: fix wet/bridge model C (published mono closure, the fix's default),
@@ -43,6 +43,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from wetbridge.cfddem.case import neighbor_values
 from wetbridge.dem import inputs, run_driver
 from wetbridge.dem.runner import DRIVER, thermo_rows
 from wetbridge.io import write_csv, write_text
@@ -63,6 +64,7 @@ def wet_lines():
 def scene_input(cells, wet=False):
     box = [n * H for n in cells]
     s = D_P * (math.pi / 6 / 0.05) ** (1 / 3)
+    nb = neighbor_values(D_P)        # the cfddem stage's neighbour list (skin, bins of the cutoff)
     return f"""# bench_cfddem: dry bed of Table 6.2 particles, phi_p 0.05 (lattice), {cells} gas cells
 atom_style granular
 atom_modify map array sort 1000 0.0
@@ -72,8 +74,8 @@ communicate single vel yes
 units si
 region box block 0 {box[0]!r} 0 {box[1]!r} 0 {box[2]!r} units box
 create_box 1 box
-neighbor 5e-05 bin
-neigh_modify delay 0
+neighbor {nb["skin"]!r} bin
+neigh_modify delay 0 binsize {nb["binsize"]!r}
 fix m1 all property/global kn peratomtypepair 1 2.05
 fix m2 all property/global kt peratomtypepair 1 0.586
 fix m3 all property/global gamman_abs peratomtypepair 1 3.43e-6

@@ -24,6 +24,24 @@ from ..templating import fmt
 from .scene import CfdDemError, Run, place_particles, run_json, wet_mask, write_data_file
 
 FIX_WB, FIX_GAS = "wb", "gas"
+#: neighbour-list skin in particle diameters, and bins as large as the list cutoff (d_p + skin: a
+#: 27-bin stencil, instead of LIGGGHTS's default of half the cutoff, 125 mostly empty bins in a bed
+#: at phi_p 0.05). The list is checked every step (neigh_modify delay 0), so both change the cost
+#: only, not which contacts are found. Measured CPU s on one core (2026-12-18):
+#: - the Table 6.2 CFD-DEM bed of scripts/bench_cfddem.py (68k particles, 300 steps): skin 0.1 d_p
+#:   3.12 with the default bins, 1.83 with bins of the cutoff; skin 0.34 d_p 1.62 and 1.28-1.30;
+#:   with bins of the cutoff, skin 0.2/0.5/0.7 d_p 1.45/1.27/1.25;
+#: - a clustered wet bed (bench_dem.py's 20k_clustered, 1.96 bridges per particle, 600 steps,
+#:   bins of the cutoff), skin 0.1/0.2/0.34/0.5 d_p: plain contact 1.06/0.87/0.85/0.89, model C
+#:   2.95/2.93/2.93/3.04.
+#: 0.35 is about the clustered bed's best; the dilute bed gains little beyond it.
+SKIN_D_P = 0.35
+
+
+def neighbor_values(d_p: float) -> dict:
+    """``skin`` and ``binsize`` (m) of the neighbour list of a bed of diameter d_p (SKIN_D_P)."""
+    skin = SKIN_D_P * d_p
+    return {"skin": skin, "binsize": d_p + skin}
 #: the impact log of a run with ``impacts: true``: post/impacts.<rank>, appended to across resumes
 #: (the fresh start removes old logs; wetbridge.regime.impacts.read drops repeated onsets)
 IMPACTS_FIX = "fix impacts all wetbridge/impacts file post/impacts append yes"
@@ -76,7 +94,7 @@ def values(run: Run, impacts_fix: str | None = None) -> dict:
     if run.gas:
         per_atom += " " + " ".join(f"f_{FIX_GAS}[{i}]" for i in (1, 2, 3))
     return {
-        "skin": 0.1 * run.d_p, "g": float(run.g), "wetbridge_fix": wetbridge_fix_line(run), "gas_fix": gas_fix_line(run),
+        **neighbor_values(run.d_p), "g": float(run.g), "wetbridge_fix": wetbridge_fix_line(run), "gas_fix": gas_fix_line(run),
         "impacts_fix": impacts_fix or (IMPACTS_FIX if run.impacts else "# (no impact log)"), "dt": float(run.dt_p), "sample_steps": run.sample_steps,
         "series_variables": "\n".join(lines), "series_columns": columns, "vtk_steps": run.vtk_steps,
         "peratom_columns": per_atom.strip(),
