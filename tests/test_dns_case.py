@@ -62,6 +62,8 @@ def _probe_scene(key, v):
         return dict(R1=v, R2=v, h1=0.1 * min(v, 1.0), h2=0.1 * min(v, 1.0), S=0.0)
     if key == "S":
         return dict(S=v, single=True)           # S up to 0.5 needs no bridge (a single sphere)
+    if key == "dt_start" and v > 0:             # the start: one step of v, dt and the sampling at least v
+        return dict(h1=0.1, h2=0.1, S=0.01, dt_start=v, dt_start_until=v, dt=max(v, 1.0), sample_interval=max(v, 1.0))
     return {**dict(h1=0.1, h2=0.1, S=0.01), key: v}
 
 

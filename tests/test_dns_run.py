@@ -474,6 +474,40 @@ def test_adaptive_time_step_varies_respects_maxco_and_samples_on_time(tmp_path):
     assert df["neck1_angle_deg"].notna().all() and df["neck2_angle_deg"].notna().all()
 
 
+def test_start_runs_at_its_own_time_step_then_at_dt_and_samples_on_time(tmp_path):
+    """dt_start > 0: the start (t+ < dt_start_until) at dt_start, then dt (OpenFOAM's setTimeStep
+    function object, which needs adjustTimeStep yes); the steps, the end time and the sampling
+    times stay on the grids of the two steps (sampling every 0.02 t+, a whole number of steps of
+    both: the adjustableRunTime sampling stretches the steps before a sampling time that is not;
+    measured with 0.05: steps of 1/60 and 1/40 instead of 0.02)."""
+    from wetbridge.dns.foam import parse_log
+    from wetbridge.dns.sampling import SET_NAME
+
+    dt, dt0, until, t_end = 0.02, 0.005, 0.1, 0.3
+    s, case = prepare(tmp_path, "start", **{**TINY, "t_end": t_end, "dt": dt, "dt_start": dt0, "dt_start_until": until,
+                                             "sample_interval": 0.02})
+    cd = (case / "system/controlDict").read_text()
+    assert "adjustTimeStep  yes;" in cd and "type            setTimeStep;" in cd and f"deltaT          {dt0};" in cd
+    st = run_case(case, poll=0.5)
+    assert st["status"] == "ok" and st["t_reached_plus"] == pytest.approx(t_end), st
+    log = parse_log((case / "log.interFoam").read_text(), deltaT0=dt0)
+    start, rest = log[log["time"] < until + 1e-9], log[log["time"] > until + 1e-9]
+    # 20 steps of 0.005 to t+ 0.1, then 10 of 0.02 (a Courant limit never acts: the table sets the step)
+    assert len(start) == round(until / dt0) and len(rest) == round((t_end - until) / dt)
+    assert start["deltaT"].to_numpy() == pytest.approx(dt0, rel=1e-6)
+    assert rest["deltaT"].to_numpy() == pytest.approx(dt, rel=1e-6)
+    assert log["time"].iloc[-1] == pytest.approx(t_end, abs=1e-9)
+    times = [0.02 * k for k in range(1, 16)]
+    sampled = sorted(float(p.name) for p in (case / "postProcessing" / SET_NAME).iterdir())
+    assert sampled == pytest.approx(times, abs=1e-9)
+    df, det = extract(case)
+    assert list(df["t_plus"]) == pytest.approx(times, abs=1e-9)
+    assert (df["V_b_plus"] > 0).all()
+    # the scene's record keeps the start (and a scene without one keeps the keys it had before)
+    assert json.loads((case / "case.json").read_text())["dt_start"] == dt0
+    assert "dt_start" not in Scene(name="plain", **TINY).to_dict()
+
+
 def test_dry_wall_in_the_initial_field_is_a_fault_not_a_rupture(tmp_path):
     """A wall dry within the first steps (here: no liquid at all) is reported as a fault of the
     initial field (failed), not as a film rupture (ok, stop = rupture)."""

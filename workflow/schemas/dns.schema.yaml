@@ -32,6 +32,8 @@ $defs:
       write_interval: {type: number, minimum: 0, maximum: 100000}
       sample_interval: {type: number, exclusiveMinimum: 0, maximum: 10000}
       max_co: {type: number, minimum: 0, maximum: 1}
+      dt_start: {type: number, minimum: 0, maximum: 1.0, description: "time step in t+ of the start (t+ < dt_start_until), where the initial shape relaxes; 0: dt from the start (thesis). Measured: most of the time-step error of V_b(t+ >= 5) is made there"}
+      dt_start_until: {type: number, exclusiveMinimum: 0, maximum: 100, description: "t+ at which the start ends and dt takes over (a whole number of dt_start steps)"}
       mesh_grading: {enum: [graded, uniform], description: "graded: dx at the films and bridge, coarser outward; uniform: dx over the whole domain (the thesis's meshes)"}
       neck_cells: {type: number, minimum: 0, maximum: 40, description: "neck refinement (bodyfitted): the thinnest film expected at the end of the window (neck_film h_i) is this many wall cells thick; 0: off"}
       neck_film: {type: number, minimum: 0.02, maximum: 1, description: "thinnest film expected at the end of the window over the initial film h_i (sets the wall cell: neck_film h_i / neck_cells)"}

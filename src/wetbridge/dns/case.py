@@ -52,18 +52,32 @@ def solver_values(scene: Scene, function_objects: str = "") -> dict:
     end = scene.t_end * t_ref
     write = (scene.write_interval if scene.write_interval > 0 else scene.t_end) * t_ref
     adaptive = scene.max_co > 0
+    start = scene.dt_start > 0   # the time step set by the function object of time_step_function_objects
     return dict(
         name=scene.name,
         sigma=ph["sigma"], rho_l=ph["rho_l"], rho_g=ph["rho_g"], nu_l=ph["nu_l"], nu_g=ph["nu_g"],
-        deltaT=scene.dt * t_ref, endTime=end, writeInterval=write,
+        deltaT=(scene.dt_start if start else scene.dt) * t_ref, endTime=end, writeInterval=write,
         sampleInterval=scene.sample_interval * t_ref,
-        adjustTimeStep="yes" if adaptive else "no",
+        adjustTimeStep="yes" if adaptive or start else "no",
         maxCo=scene.max_co if adaptive else 1.0, maxAlphaCo=scene.max_co if adaptive else 1.0,
         maxDeltaT=scene.dt * t_ref,
         functions=function_objects,
         **numerics(scene),
         wallPatches="sphere2" if (scene.symmetric or scene.single) else "sphere1|sphere2",
     )
+
+
+def time_step_function_objects(scene: Scene) -> str:
+    """The start's time step (``dt_start`` up to ``dt_start_until``, then ``dt``): OpenFOAM's
+    setTimeStep function object with a table of solver time (it needs adjustTimeStep yes and sets
+    the step of every time step; the Courant limits then never act). Empty without a start."""
+    if not scene.dt_start > 0:
+        return ""
+    t_ref = scene.physical()["t_ref"]
+    until = scene.dt_start_until * t_ref
+    # the step that begins at `until` (to round-off) already takes dt
+    return foam.entry("functions/startStep", dt_start=scene.dt_start * t_ref, dt=scene.dt * t_ref,
+                      before=until * (1.0 - 1e-9), until=until)
 
 
 def monitor_function_objects(scene: Scene) -> str:
@@ -152,7 +166,7 @@ def render_case(scene: Scene, case_dir: str | Path, extra: dict | None = None) -
     if _recorded_setup(case_dir).get("setup_key") != setup_key(scene):
         clear_run_output(case_dir, initial=True)
     case_dir.mkdir(parents=True, exist_ok=True)
-    functions = sampling_text(scene) + "\n" + monitor_function_objects(scene)
+    functions = "\n".join(t for t in (time_step_function_objects(scene), sampling_text(scene), monitor_function_objects(scene)) if t)
     render_tree(OPENFOAM_TEMPLATES / "case", case_dir, solver_values(scene, functions))
     write_case_json(scene, case_dir, extra)
     write_hand_run_files(scene, case_dir)

@@ -355,9 +355,11 @@ def solver_t_ref(scene) -> float:
 
 def write_control(scene, options: dict) -> tuple[str, str]:
     """(writeControl, writeInterval) of the sampling: every n time steps with a fixed dt; with
-    an adaptive time step (``max_co`` > 0) at fixed solver times (adjustableRunTime)."""
+    an adaptive time step (``max_co`` > 0) or a start at its own step (``dt_start`` > 0) at fixed
+    solver times (adjustableRunTime)."""
     d = _scene_dict(scene)
-    if float(_get(d, "max_co", default=0.0)) > 0 and not options.get("every_steps"):
+    variable = float(_get(d, "max_co", default=0.0)) > 0 or float(_get(d, "dt_start", default=0.0)) > 0
+    if variable and not options.get("every_steps"):
         every = options.get("every_t_plus") or _get(d, "sample_interval", default=0.1)
         return "adjustableRunTime", repr(float(every) * solver_t_ref(scene))
     return "timeStep", str(every_steps(scene, options))

@@ -109,6 +109,12 @@ class Scene:
     # 0: fixed dt (thesis); > 0: adaptive with this max Courant number (measured: the sampling
     # times stretch the step before them, Courant up to 1.2x max_co; tests/test_dns_run.py)
     max_co: float = 0.0
+    # the start (t+ < dt_start_until) at its own, smaller time step dt_start (0: off, dt throughout);
+    # the run then has adjustTimeStep on, with the step set by a table (wetbridge.dns.case), and
+    # samples at fixed times. Measured on the Fig. 4.10 scene at dx/h1 1/4: dt+ 2.5e-3 up to t+ 0.2,
+    # then 1e-2, gives V_b(t+ 10) 0.4897 against 0.4878 at 1e-2 throughout and 0.4904 at 2.5e-3
+    dt_start: float = 0.0
+    dt_start_until: float = 0.2
     # bodyfitted (arc blocks, patched interFoam): film pressure within 0.4% of 2 sigma/(R+h) at
     # dx/h 0.33-0.1; cartesian (stair-stepped spheres, stock solver): -9 to -11%, not converging
     mesh_type: str = layouts.DEFAULT  # wetbridge.dns.layouts
@@ -158,6 +164,24 @@ class Scene:
             p.append(layouts.problem(self.mesh_type))
         if self.mesh_grading not in GRADINGS:
             p.append(f"mesh_grading={self.mesh_grading!r} not allowed; allowed: one of {list(GRADINGS)}")
+        if self.dt_start > 0:
+            if self.dt_start > self.dt:
+                p.append(f"dt_start={self.dt_start!r} > dt={self.dt!r}: the start's time step is the smaller one")
+            if self.max_co > 0:
+                p.append(f"dt_start={self.dt_start!r} and max_co={self.max_co!r} exclude each other (the start sets "
+                         "the time step; an adaptive run has no fixed one); set one of them to 0")
+            def steps(span, step):
+                n = span / step
+                return n if abs(n - round(n)) > 1e-6 * max(1.0, n) else None
+            if steps(self.dt_start_until, self.dt_start) is not None:
+                p.append(f"dt_start_until={self.dt_start_until!r} is {steps(self.dt_start_until, self.dt_start):.6g} "
+                         f"steps of dt_start={self.dt_start!r}; allowed: a whole number of them (the run's times then "
+                         "stay on the dt grid)")
+            for key, step in (("dt_start", self.dt_start), ("dt", self.dt)):
+                if steps(self.sample_interval, step) is not None:
+                    p.append(f"sample_interval={self.sample_interval!r} is {steps(self.sample_interval, step):.6g} steps "
+                             f"of {key}={step!r}; allowed with dt_start: a whole number of steps of dt_start and of dt "
+                             "(the samples are taken at their times, and a step before one would be stretched)")
         if self.neck_cells and not self.mesh_layout_faceted:
             p.append(f"neck_cells={self.neck_cells!r}: the neck refinement needs mesh_type bodyfitted "
                      "(wall-normal grading of the film shells); set neck_cells: 0 for a cartesian mesh")
@@ -264,6 +288,8 @@ class Scene:
             del d["neck_cells"], d["neck_film"]  # case setup, it had before these keys existed)
         if not self.neck_tol_h:  # (likewise without a neck tolerance as a length)
             del d["neck_tol_h"]
+        if not self.dt_start:  # (and without a start at its own time step)
+            del d["dt_start"], d["dt_start_until"]
         return d
 
     @classmethod
