@@ -492,7 +492,7 @@ def test_start_runs_at_its_own_time_step_then_at_dt_and_samples_on_time(tmp_path
     assert st["status"] == "ok" and st["t_reached_plus"] == pytest.approx(t_end), st
     log = parse_log((case / "log.interFoam").read_text(), deltaT0=dt0)
     start, rest = log[log["time"] < until + 1e-9], log[log["time"] > until + 1e-9]
-    # 20 steps of 0.005 to t+ 0.1, then 10 of 0.02 (a Courant limit never acts: the table sets the step)
+    # 20 steps of 0.005 to t+ 0.1, then 10 of 0.02 (the table sets the step)
     assert len(start) == round(until / dt0) and len(rest) == round((t_end - until) / dt)
     assert start["deltaT"].to_numpy() == pytest.approx(dt0, rel=1e-6)
     assert rest["deltaT"].to_numpy() == pytest.approx(dt, rel=1e-6)

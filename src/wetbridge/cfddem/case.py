@@ -12,7 +12,7 @@ friction mu); the two atom types (1 wet, 2 dry) share it. Liquid: fix wet/bridge
 ``film_type h0+ 0`` (type 2 starts dry). Gas: ``fix wetbridge/gas`` on the run's grid with the
 mean pressure gradient balancing the weight (``pgrad balance``) and the gas velocity that makes
 the total momentum zero at the start (``init_gas zero_momentum``), coupled every ``couple_every``
-DEM steps.
+DEM steps. Neighbour list: skin ``SKIN_D_P`` d_p, bins as large as its cutoff (:func:`neighbor_values`).
 """
 from __future__ import annotations
 
@@ -24,6 +24,22 @@ from ..templating import fmt
 from .scene import CfdDemError, Run, place_particles, run_json, wet_mask, write_data_file
 
 FIX_WB, FIX_GAS = "wb", "gas"
+#: the impact log of a run with ``impacts: true``: post/impacts.<rank>, appended to across resumes
+#: (the fresh start removes old logs; wetbridge.regime.impacts.read drops repeated onsets)
+IMPACTS_FIX = "fix impacts all wetbridge/impacts file post/impacts append yes"
+#: run keys that a resumed case may change (the physics and the particles stay those it started with)
+RESUMABLE = {"t_end", "restart_every", "nprocs", "steady"}
+#: the slip series as printed (thermo columns after step and atoms): name -> expression with gas /
+#: without gas (None: the same), per fix
+_GAS_SERIES = [("u_gx", "f_gas[1]", "0"), ("u_gy", "f_gas[2]", "0"), ("u_gz", "f_gas[3]", "0"),
+               ("v_px", "f_gas[4]", "c_vp[1]"), ("v_py", "f_gas[5]", "c_vp[2]"), ("v_pz", "f_gas[6]", "c_vp[3]"),
+               ("slip", "f_gas[7]", "-c_vp[2]"), ("mom_x", "f_gas[11]", "0"), ("mom_y", "f_gas[12]", "0"),
+               ("mom_z", "f_gas[13]", "0"), ("mom_scale", "f_gas[14]", "0"), ("gas_cpu_s", "f_gas[15]", "0"),
+               ("coupling_cpu_s", "f_gas[16]", "0")]
+_WB_SERIES = [("surface_liquid", 1), ("bridge_liquid", 2), ("bridges", 3), ("formed", 4), ("ruptured", 5), ("lost", 6)]
+SERIES = [n for n, _, _ in _GAS_SERIES] + [n for n, _ in _WB_SERIES]
+#: counters of fix wet/bridge that restart from zero at a resume (not in LIGGGHTS restart files)
+CUMULATIVE = ("formed", "ruptured", "lost")
 #: neighbour-list skin in particle diameters, and bins as large as the list cutoff (d_p + skin: a
 #: 27-bin stencil, instead of LIGGGHTS's default of half the cutoff, 125 mostly empty bins in a bed
 #: at phi_p 0.05). The list is checked every step (neigh_modify delay 0), so both change the cost
@@ -42,22 +58,6 @@ def neighbor_values(d_p: float) -> dict:
     """``skin`` and ``binsize`` (m) of the neighbour list of a bed of diameter d_p (SKIN_D_P)."""
     skin = SKIN_D_P * d_p
     return {"skin": skin, "binsize": d_p + skin}
-#: the impact log of a run with ``impacts: true``: post/impacts.<rank>, appended to across resumes
-#: (the fresh start removes old logs; wetbridge.regime.impacts.read drops repeated onsets)
-IMPACTS_FIX = "fix impacts all wetbridge/impacts file post/impacts append yes"
-#: run keys that a resumed case may change (the physics and the particles stay those it started with)
-RESUMABLE = {"t_end", "restart_every", "nprocs", "steady"}
-#: the slip series as printed (thermo columns after step and atoms): name -> expression with gas /
-#: without gas (None: the same), per fix
-_GAS_SERIES = [("u_gx", "f_gas[1]", "0"), ("u_gy", "f_gas[2]", "0"), ("u_gz", "f_gas[3]", "0"),
-               ("v_px", "f_gas[4]", "c_vp[1]"), ("v_py", "f_gas[5]", "c_vp[2]"), ("v_pz", "f_gas[6]", "c_vp[3]"),
-               ("slip", "f_gas[7]", "-c_vp[2]"), ("mom_x", "f_gas[11]", "0"), ("mom_y", "f_gas[12]", "0"),
-               ("mom_z", "f_gas[13]", "0"), ("mom_scale", "f_gas[14]", "0"), ("gas_cpu_s", "f_gas[15]", "0"),
-               ("coupling_cpu_s", "f_gas[16]", "0")]
-_WB_SERIES = [("surface_liquid", 1), ("bridge_liquid", 2), ("bridges", 3), ("formed", 4), ("ruptured", 5), ("lost", 6)]
-SERIES = [n for n, _, _ in _GAS_SERIES] + [n for n, _ in _WB_SERIES]
-#: counters of fix wet/bridge that restart from zero at a resume (not in LIGGGHTS restart files)
-CUMULATIVE = ("formed", "ruptured", "lost")
 
 
 def _series(run: Run) -> tuple[list[str], str]:
