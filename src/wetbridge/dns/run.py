@@ -428,6 +428,11 @@ def _run_locked(case_dir: Path, lock, *, wall_alpha_dry, growth_tol, growth_wind
     with open(logfile, "rb") as fh:  # this run's part of the (appended) log
         fh.seek(offset)
         tail = fh.read().decode(errors="replace")[-20000:]
+    # the monitor's own restart signal can reach interFoam while it exits after its last step (its
+    # writeNowSignal handler is gone then, so the signal ends it): a run that printed its final
+    # "End" line has finished (seen in tests/test_resume.py: killed by SIGUSR1 after "End")
+    if rc == -int(RESTART_SIGNAL) and re.search(r"^End\s*$", tail[-500:], flags=re.M):
+        rc = 0
     times = time_dirs(case_dir)
     t_last = max(times) if times else 0.0
     status["wall_time_s"] = time.time() - t0
