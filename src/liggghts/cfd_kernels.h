@@ -104,16 +104,16 @@ inline void beetstra_F_batch(int n, const double *phi, const double *Re, double 
   }
 }
 
-/* particle Reynolds number and drag coefficient K of one particle, f_drag = K (u - v),
-   K = 3 pi mu d (1 - phi) F(phi, Re) */
-inline double beetstra_Re(double phi, double slip, double d, double rho_g, double mu_g) {
+/* particle Reynolds number and drag coefficient K of a particle, f_drag = K (u - v),
+   K = 3 pi mu d (1 - phi) F(phi, Re); T = double or a vector of particles (v2d, v4d: the same
+   operations per lane, always inlined like beetstra_F_t) */
+template <class T>
+inline __attribute__((always_inline)) T beetstra_Re(const T &phi, const T &slip, const T &d, double rho_g, double mu_g) {
   return (1.0 - phi) * rho_g * d * slip / mu_g;
 }
-inline double beetstra_K_of_F(double phi, double d, double mu_g, double F) {
+template <class T>
+inline __attribute__((always_inline)) T beetstra_K_of_F(const T &phi, const T &d, double mu_g, const T &F) {
   return 3.0 * M_PI * mu_g * d * (1.0 - phi) * F;
-}
-inline double beetstra_K(double phi, double slip, double d, double rho_g, double mu_g) {
-  return beetstra_K_of_F(phi, d, mu_g, beetstra_F(phi, beetstra_Re(phi, slip, d, rho_g, mu_g)));
 }
 
 /* trilinear weights of a point on a periodic cell-centred grid (one direction): the two

@@ -494,7 +494,6 @@ inline __attribute__((always_inline)) void FixWetbridgeGas::deposit_pass(double 
   const double *gc4 = g8p;
   const int B = 128;                          // a multiple of 4 (the lanes of the block loops)
   double bphi[B], bRe[B], bF[B], bd[B], bK[B], bvm[B];
-  const V one = bcast<V>(1.0), rho = bcast<V>(rho_g), mu = bcast<V>(mu_g), c3pimu = bcast<V>(3.0 * M_PI * mu_g);
   double t0 = tail[0], t1 = tail[1], t2 = tail[2], t3 = tail[3], t4 = tail[4], t5 = tail[5], t6 = tail[6];   // in registers
   for (int i0 = 0; i0 < nlocal; i0 += B) {
     const int nb = std::min(B, nlocal - i0), nbp = (nb + 3) & ~3;
@@ -514,18 +513,15 @@ inline __attribute__((always_inline)) void FixWetbridgeGas::deposit_pass(double 
       bRe[b] = sx * sx + sy * sy + sz * sz;     // the squared slip until the block loop below
     }
     for (int b = nb; b < nbp; ++b) { bphi[b] = 0.0; bRe[b] = 0.0; bd[b] = 0.0; bvm[b] = 0.0; }
-    // Re = (1 - phi) rho_g d |u - v| / mu_g (wetbridge::beetstra_Re), |v|
+    // Re from the slip, |v|
     for (int b = 0; b < nbp; b += L) {
-      const V phi = loadu<V>(bphi + b), d = loadu<V>(bd + b);
-      storeu<V>(bRe + b, (one - phi) * rho * d * wetbridge::wb_sqrt(loadu<V>(bRe + b)) / mu);
+      const V slip = wetbridge::wb_sqrt(loadu<V>(bRe + b));
+      storeu<V>(bRe + b, wetbridge::beetstra_Re(loadu<V>(bphi + b), slip, loadu<V>(bd + b), rho_g, mu_g));
       storeu<V>(bvm + b, wetbridge::wb_sqrt(loadu<V>(bvm + b)));
     }
     wetbridge::beetstra_F_batch(nbp, bphi, bRe, bF, L == 4);
-    // K = 3 pi mu_g d (1 - phi) F (wetbridge::beetstra_K_of_F)
-    for (int b = 0; b < nbp; b += L) {
-      const V phi = loadu<V>(bphi + b);
-      storeu<V>(bK + b, c3pimu * loadu<V>(bd + b) * (one - phi) * loadu<V>(bF + b));
-    }
+    for (int b = 0; b < nbp; b += L)
+      storeu<V>(bK + b, wetbridge::beetstra_K_of_F(loadu<V>(bphi + b), loadu<V>(bd + b), mu_g, loadu<V>(bF + b)));
     for (int b = 0; b < nb; ++b) {
       const int i = i0 + b;
       if (!(mask[i] & groupbit)) { Kp[i] = 0.0; continue; }

@@ -82,6 +82,11 @@ def neck_wall_cell(dx: float, h_i: float, neck_cells: float, neck_film: float) -
     return min(dx, neck_film * h_i / neck_cells)
 
 
+def _whole(n: float) -> bool:
+    """n is a whole number (to a relative 1e-6): a span holds a whole number of time steps."""
+    return abs(n - round(n)) <= 1e-6 * max(1.0, n)
+
+
 @dataclass(frozen=True)
 class Scene:
     name: str = "case"
@@ -170,18 +175,16 @@ class Scene:
             if self.max_co > 0:
                 p.append(f"dt_start={self.dt_start!r} and max_co={self.max_co!r} exclude each other (the start sets "
                          "the time step; an adaptive run has no fixed one); set one of them to 0")
-            def steps(span, step):
-                n = span / step
-                return n if abs(n - round(n)) > 1e-6 * max(1.0, n) else None
-            if steps(self.dt_start_until, self.dt_start) is not None:
-                p.append(f"dt_start_until={self.dt_start_until!r} is {steps(self.dt_start_until, self.dt_start):.6g} "
-                         f"steps of dt_start={self.dt_start!r}; allowed: a whole number of them (the run's times then "
-                         "stay on the dt grid)")
+            n = self.dt_start_until / self.dt_start
+            if not _whole(n):
+                p.append(f"dt_start_until={self.dt_start_until!r} is {n:.6g} steps of dt_start={self.dt_start!r}; "
+                         "allowed: a whole number of them (the run's times then stay on the dt grid)")
             for key, step in (("dt_start", self.dt_start), ("dt", self.dt)):
-                if steps(self.sample_interval, step) is not None:
-                    p.append(f"sample_interval={self.sample_interval!r} is {steps(self.sample_interval, step):.6g} steps "
-                             f"of {key}={step!r}; allowed with dt_start: a whole number of steps of dt_start and of dt "
-                             "(the samples are taken at their times, and a step before one would be stretched)")
+                n = self.sample_interval / step
+                if not _whole(n):
+                    p.append(f"sample_interval={self.sample_interval!r} is {n:.6g} steps of {key}={step!r}; allowed "
+                             "with dt_start: a whole number of steps of dt_start and of dt (the samples are taken at "
+                             "their times, and a step before one would be stretched)")
         if self.neck_cells and not self.mesh_layout_faceted:
             p.append(f"neck_cells={self.neck_cells!r}: the neck refinement needs mesh_type bodyfitted "
                      "(wall-normal grading of the film shells); set neck_cells: 0 for a cartesian mesh")
